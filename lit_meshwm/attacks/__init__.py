@@ -1,0 +1,27 @@
+"""Attack layers: ``(mesh, strength=None, generator=None) -> mesh`` (see :mod:`.base`)."""
+from lit_meshwm.attacks.base import Attack, graph_ids, keep_vertices, replace
+from lit_meshwm.attacks.crop import Cropping
+from lit_meshwm.attacks.geometric import Identity, Rotation, rotation_matrices
+from lit_meshwm.attacks.noise import GaussianNoise
+from lit_meshwm.attacks.random import RandomAttack
+from lit_meshwm.attacks.smoothing import LaplacianSmoothing
+
+__all__ = [
+    "Attack",
+    "Cropping",
+    "GaussianNoise",
+    "Identity",
+    "LaplacianSmoothing",
+    "RandomAttack",
+    "Rotation",
+    "graph_ids",
+    "keep_vertices",
+    "replace",
+    "rotation_matrices",
+]
+
+
+def paper_attacks() -> list[Attack]:
+    """The paper's five attack layers at their training ranges."""
+    return [Identity(), Rotation((0.0, 15.0)), GaussianNoise((0.0, 0.03)), LaplacianSmoothing((0.0, 0.2)),
+            Cropping((0.8, 1.0))]

@@ -1,0 +1,83 @@
+"""Command line: ``python -m lit_meshwm`` / ``meshwm``.
+
+``fit | validate | test | predict`` go to :class:`MeshWMCLI` (LightningCLI, configs in ``conf/``);
+the other subcommands (listed in :data:`COMMANDS`) are dispatched to their own modules, imported
+only when used.
+"""
+from __future__ import annotations
+
+import importlib
+import logging
+import os
+import sys
+from typing import Optional
+
+LIGHTNING_COMMANDS = ("fit", "validate", "test", "predict")
+# subcommand -> (module, function(argv) -> exit code, one-line help)
+COMMANDS: dict[str, tuple[str, str, str]] = {}
+
+
+def _setup_logging() -> None:
+    logger = logging.getLogger("lit_meshwm")
+    if not logger.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter("[lit_meshwm] %(message)s"))
+        logger.addHandler(handler)
+        logger.setLevel(logging.INFO)
+        logger.propagate = False
+
+
+def lightning_main(args: Optional[list[str]] = None, run: bool = True):
+    """Run LightningCLI (``args`` like ``["fit", "--config", "conf/hand.yaml"]``); returns the CLI."""
+    import warnings
+
+    warnings.filterwarnings("ignore", message=r".*isinstance\(treespec, LeafSpec\)", category=FutureWarning)
+    os.environ.setdefault("WANDB_MODE", "offline")
+    os.environ.setdefault("WANDB_SILENT", "true")
+    from lightning.pytorch.cli import LightningCLI
+
+    from lit_meshwm.system import LitMeshWatermark
+
+    return LightningCLI(
+        LitMeshWatermark,
+        subclass_mode_model=True,
+        subclass_mode_data=True,
+        args=args,
+        run=run,
+        save_config_kwargs={"overwrite": True},
+    )
+
+
+def usage() -> str:
+    lines = ["usage: python -m lit_meshwm {fit,validate,test,predict," + ",".join(COMMANDS) + "} ...", ""]
+    lines.append("  fit/validate/test/predict   train or evaluate a model (LightningCLI; --help for options)")
+    for name, (_, _, help_) in COMMANDS.items():
+        lines.append(f"  {name:<27s} {help_}")
+    return "\n".join(lines)
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    _setup_logging()
+    if not argv or argv[0] in ("-h", "--help"):
+        print(usage())
+        return 0 if argv else 2
+    from lit_meshwm.errors import MeshWMError
+
+    cmd = argv[0]
+    try:
+        if cmd in LIGHTNING_COMMANDS:
+            lightning_main(argv)
+            return 0
+        if cmd in COMMANDS:
+            module, func, _ = COMMANDS[cmd]
+            return int(getattr(importlib.import_module(module), func)(argv[1:]) or 0)
+    except MeshWMError as exc:
+        print(f"meshwm: error: {exc}", file=sys.stderr)
+        return 2
+    print(f"meshwm: unknown command {cmd!r}\n\n{usage()}", file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,100 @@
+"""Watermark embedding sub-network (the paper's Fig. 3, top)."""
+from __future__ import annotations
+
+from typing import Optional
+
+import torch
+from torch import Tensor, nn
+
+from lit_meshwm.geometry import mean_adjacency
+from lit_meshwm.models.features import FeatureModule
+from lit_meshwm.nn import GraphConv, GraphResBlock
+
+
+class MeshEmbedder(nn.Module):
+    r"""Embeds ``num_bits`` message bits into vertex positions.
+
+    ``F`` (``num_blocks`` residual blocks, xyz -> ``hidden_channels``) learns per-vertex features; the
+    message encoder ``E`` (one fully connected layer) maps the bits to a code that is expanded over the
+    vertices (a symmetric function, so embedding is equivariant to vertex reordering);
+    ``[xyz, F(xyz), code]`` goes through the aggregation module ``A`` (``num_agg_blocks`` residual
+    blocks) and a final GraphConv branch to 3 coordinates.
+
+    The paper's branch outputs the watermarked coordinates themselves (``residual=False``, default).
+    ``residual=True`` outputs a displacement added to the input, scaled by ``offset_scale`` — a
+    recipe option (the network then starts near the identity map).
+
+    Args:
+        num_bits (int): message length ``L``. (default: ``64``)
+        hidden_channels (int): feature width. (default: ``64``)
+        num_blocks (int): residual blocks in ``F``. (default: ``5``)
+        num_agg_blocks (int): residual blocks in ``A``. (default: ``2``)
+        degree_norm (bool): degree normalisation in every GraphConv. (default: ``True``)
+        batch_norm (bool): BatchNorm in every residual block. (default: ``True``)
+        residual (bool): predict a displacement instead of coordinates. (default: ``False``)
+        offset_scale (float): multiplies the predicted displacement when ``residual``. (default: ``1.0``)
+        sparse (bool): run GraphConv on a sparse CSR adjacency (fast path) instead of gather/scatter.
+
+    Shapes:
+        - **input:** ``pos (N, 3)``, ``edge_index (2, E)``, ``batch (N,)``, ``msg (B, L)``
+        - **output:** ``pos_w (N, 3)``
+    """
+
+    def __init__(
+        self,
+        num_bits: int = 64,
+        hidden_channels: int = 64,
+        num_blocks: int = 5,
+        num_agg_blocks: int = 2,
+        degree_norm: bool = True,
+        batch_norm: bool = True,
+        residual: bool = False,
+        offset_scale: float = 1.0,
+        sparse: bool = True,
+    ):
+        super().__init__()
+        self.num_bits = num_bits
+        self.degree_norm = degree_norm
+        self.residual = residual
+        self.offset_scale = offset_scale
+        self.sparse = sparse
+        self.features = FeatureModule(3, hidden_channels, num_blocks, degree_norm, batch_norm)
+        self.msg_encoder = nn.Linear(num_bits, hidden_channels)
+        agg_in = 3 + 2 * hidden_channels
+        sizes = [agg_in] + [hidden_channels] * num_agg_blocks
+        self.aggregation = nn.ModuleList(
+            GraphResBlock(a, b, degree_norm=degree_norm, batch_norm=batch_norm) for a, b in zip(sizes, sizes[1:])
+        )
+        self.to_xyz = GraphConv(hidden_channels, 3, degree_norm=degree_norm)
+        if residual:
+            nn.init.zeros_(self.to_xyz.lin_rel.weight)
+            nn.init.zeros_(self.to_xyz.lin_rel.bias)
+            nn.init.zeros_(self.to_xyz.lin_root.weight)
+
+    def adjacency(self, edge_index: Tensor, num_nodes: int, dtype: torch.dtype):
+        """The operand every GraphConv receives: CSR (fast path) or the edge index itself."""
+        if self.sparse:
+            return mean_adjacency(edge_index, num_nodes, normalize=self.degree_norm, dtype=dtype)
+        return edge_index
+
+    def forward(
+        self,
+        pos: Tensor,
+        edge_index: Tensor,
+        msg: Tensor,
+        batch: Optional[Tensor] = None,
+        adj: Optional[Tensor] = None,
+    ) -> Tensor:
+        if msg.dim() != 2 or msg.size(1) != self.num_bits:
+            raise ValueError(f"msg must have shape (B, {self.num_bits}), got {tuple(msg.shape)}")
+        if batch is None:
+            batch = pos.new_zeros(pos.size(0), dtype=torch.long)
+        if adj is None:
+            adj = self.adjacency(edge_index, pos.size(0), pos.dtype)
+        feat = self.features(pos, adj)  # (N, H)
+        code = self.msg_encoder(msg)[batch]  # (B, H) -> (N, H)
+        h = torch.cat([pos, feat, code], dim=-1)  # (N, 3 + 2H)
+        for block in self.aggregation:
+            h = block(h, adj)  # (N, H)
+        out = self.to_xyz(h, adj)  # (N, 3)
+        return pos + self.offset_scale * out if self.residual else out

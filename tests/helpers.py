@@ -1,0 +1,29 @@
+"""Shared test helpers: vertex permutation and a tolerance assert that reports where it failed."""
+from __future__ import annotations
+
+import torch
+from torch_geometric.data import Data
+
+from lit_meshwm.geometry import edges_from_faces
+
+
+def permute_vertices(data: Data, perm: torch.Tensor) -> Data:
+    """Relabel the mesh so that new vertex ``k`` is old vertex ``perm[k]``; faces follow."""
+    inv = torch.empty_like(perm)
+    inv[perm] = torch.arange(perm.numel())
+    face = inv[data.face]
+    out = data.clone()
+    out.pos, out.face = data.pos[perm], face
+    out.edge_index = edges_from_faces(face, perm.numel())
+    return out
+
+
+def assert_close(actual, expected, rtol=1e-5, atol=1e-6, msg=""):
+    diff = (actual - expected).abs()
+    tol = atol + rtol * expected.abs()
+    if not bool((diff <= tol).all()):
+        idx = int(torch.argmax(diff - tol))
+        raise AssertionError(
+            f"{msg} max abs diff {float(diff.max()):.3g} at flat index {idx} "
+            f"(actual {float(actual.flatten()[idx]):.6g}, expected {float(expected.flatten()[idx]):.6g})"
+        )
