@@ -14,7 +14,17 @@ from typing import Optional
 
 LIGHTNING_COMMANDS = ("fit", "validate", "test", "predict")
 # subcommand -> (module, function(argv) -> exit code, one-line help)
-COMMANDS: dict[str, tuple[str, str, str]] = {}
+COMMANDS: dict[str, tuple[str, str, str]] = {
+    "evaluate": ("lit_meshwm.evaluate", "main", "robustness curves and the paper's Table 1 for a model or baseline"),
+    "bench": ("lit_meshwm.bench", "main", "latency, throughput and large-mesh timings (writes bench.json)"),
+    "embed": ("lit_meshwm.user_cli", "embed_main", "watermark a mesh file with a text, integer or bits"),
+    "extract": ("lit_meshwm.user_cli", "extract_main", "read the message back from a mesh file"),
+    "detect": ("lit_meshwm.user_cli", "detect_main", "is a mesh watermarked? (p-value, exit 1 if not)"),
+    "attack": ("lit_meshwm.user_cli", "attack_main", "apply an evaluation attack to a mesh file"),
+    "viz": ("lit_meshwm.viz.cli", "main", "displacement colormaps and Laplace-Beltrami spectra"),
+    "data": ("lit_meshwm.data.describe", "main", "describe a dataset config (counts, sizes, sample PNG)"),
+    "sweep": ("lit_meshwm.sweep", "main", "run an ablation sweep and write its comparison table"),
+}
 
 
 def _setup_logging() -> None:
