@@ -104,11 +104,35 @@ def keep_vertices(mesh: Data, keep: Tensor) -> Data:
     ei = mesh.edge_index
     ei = new_id[ei[:, keep[ei].all(0)]]  # (2, E')
     attrs = dict(pos=mesh.pos[keep], face=face, edge_index=ei)
-    if getattr(mesh, "batch", None) is not None:
-        new_batch = batch[keep]
-        attrs["batch"] = new_batch
-        counts = torch.bincount(new_batch, minlength=num_graphs)
-        attrs["ptr"] = torch.cat([counts.new_zeros(1), torch.cumsum(counts, 0)])
+    if getattr(mesh, "adj", None) is not None:
+        attrs["adj"] = None
+    is_batch = getattr(mesh, "batch", None) is not None
+    if is_batch:
+        attrs["batch"] = batch[keep]
+        attrs["ptr"] = _ptr(attrs["batch"], num_graphs)
     out = replace(mesh, **attrs)
     out.num_nodes = int(keep.sum())
+    if is_batch:
+        rebuild_slices(out, mesh, num_graphs)
     return out
+
+
+def _ptr(index: Tensor, num_graphs: int) -> Tensor:
+    counts = torch.bincount(index, minlength=num_graphs)
+    return torch.cat([counts.new_zeros(1), torch.cumsum(counts, 0)])
+
+
+def rebuild_slices(out: Data, mesh: Data, num_graphs: int) -> None:
+    """Update PyG's per-graph bookkeeping of a ``Batch`` whose ``pos``/``face``/``edge_index`` changed,
+    so that ``out.to_data_list()`` still splits it into its meshes."""
+    if not hasattr(mesh, "_slice_dict"):
+        return
+    slices, incs = copy.copy(mesh._slice_dict), copy.copy(mesh._inc_dict)
+    ptr = out.ptr.cpu()
+    slices.update(
+        pos=ptr,
+        face=_ptr(out.batch[out.face[0]].cpu(), num_graphs),
+        edge_index=_ptr(out.batch[out.edge_index[0]].cpu(), num_graphs),
+    )
+    incs.update(face=ptr[:-1], edge_index=ptr[:-1])
+    out._slice_dict, out._inc_dict = slices, incs

@@ -1,6 +1,8 @@
 """Laplacian smoothing attack layer."""
 from __future__ import annotations
 
+import torch
+
 from lit_meshwm.attacks.base import Attack, replace
 from lit_meshwm.geometry import neighbour_mean
 
@@ -23,4 +25,6 @@ class LaplacianSmoothing(Attack):
         pos = mesh.pos
         a = strength[batch].unsqueeze(-1)  # (N, 1)
         mean = neighbour_mean(pos, mesh.edge_index)  # (N, 3)
+        isolated = torch.bincount(mesh.edge_index[0], minlength=pos.size(0)) == 0
+        mean = torch.where(isolated.unsqueeze(-1), pos, mean)  # vertices without neighbours stay put
         return replace(mesh, pos=pos - a * (pos - mean))

@@ -9,7 +9,6 @@ deterministic; the ``generator`` is unused.
 """
 from __future__ import annotations
 
-import copy
 from typing import Callable, Optional, Sequence, Union
 
 import numpy as np
@@ -17,7 +16,7 @@ import torch
 from torch import Tensor
 from torch_geometric.data import Data
 
-from lit_meshwm.attacks.base import Attack, graph_ids, replace
+from lit_meshwm.attacks.base import Attack, graph_ids, rebuild_slices, replace
 from lit_meshwm.attacks.quantize import check_integer_strength, sample_integers
 from lit_meshwm.geometry import edges_from_faces
 
@@ -68,15 +67,8 @@ def merge_meshes(mesh: Data, parts: Sequence[MeshArrays]) -> Data:
         attrs["ptr"] = torch.cat([counts.new_zeros(1), torch.cumsum(counts, 0)])  # (B + 1,)
     out = replace(mesh, **attrs)
     out.num_nodes = n
-    if is_batch and hasattr(mesh, "_slice_dict"):
-        ptr = attrs["ptr"].cpu()
-        edge_graph = attrs["batch"][edge_index[0]].cpu()
-        edge_ptr = torch.cat([ptr.new_zeros(1), torch.cumsum(torch.bincount(edge_graph, minlength=len(parts)), 0)])
-        face_ptr = torch.cat([ptr.new_zeros(1), torch.cumsum(torch.tensor([f.size(1) for f in faces]), 0)])
-        slices, incs = copy.copy(mesh._slice_dict), copy.copy(mesh._inc_dict)
-        slices.update(pos=ptr, face=face_ptr, edge_index=edge_ptr)
-        incs.update(face=ptr[:-1], edge_index=ptr[:-1])
-        out._slice_dict, out._inc_dict = slices, incs
+    if is_batch:
+        rebuild_slices(out, mesh, len(parts))
     return out
 
 

@@ -46,3 +46,12 @@ def test_crop_is_a_plane_cut():
     assert k == 81
     lowest, highest = set(np.argsort(t)[:k]), set(np.argsort(-t)[:k])
     assert set(np.flatnonzero(mask.numpy())) in (lowest, highest)
+
+
+def test_cropped_batch_still_splits_into_its_meshes(two_mesh_batch):
+    out = Cropping()(two_mesh_batch, strength=0.7, generator=torch.Generator().manual_seed(1))
+    parts = out.to_data_list()
+    assert [p.pos.size(0) for p in parts] == torch.bincount(out.batch).tolist()
+    for p in parts:
+        assert p.face.numel() == 0 or int(p.face.max()) < p.pos.size(0)
+        assert int(p.edge_index.max()) < p.pos.size(0)
