@@ -1,5 +1,5 @@
 """Differentiable, parameter-free mesh maths on ``(pos, face, edge_index)``: the single source of mesh maths."""
-from lit_meshwm.geometry.adjacency import mean_adjacency, neighbour_mean
+from lit_meshwm.geometry.adjacency import mean_adjacency, neighbour_mean, spmm, transpose_symmetric
 from lit_meshwm.geometry.edges import edges_from_faces, edges_from_tets, faces_from_tets
 from lit_meshwm.geometry.normalize import Normalization, normalize_unit_cube
 from lit_meshwm.geometry.normals import face_normals, vertex_normals
@@ -13,5 +13,7 @@ __all__ = [
     "mean_adjacency",
     "neighbour_mean",
     "normalize_unit_cube",
+    "spmm",
+    "transpose_symmetric",
     "vertex_normals",
 ]

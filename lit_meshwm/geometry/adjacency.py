@@ -43,4 +43,46 @@ def neighbour_mean(x: Tensor, edge_index: Tensor, adj: Optional[Tensor] = None) 
     """Mean of each vertex's neighbours' rows of ``x`` ``(N, C) -> (N, C)``; isolated vertices give 0."""
     if adj is None:
         adj = mean_adjacency(edge_index, x.size(0), dtype=x.dtype)
-    return torch.sparse.mm(adj, x)
+    return spmm(adj, x)
+
+
+def transpose_symmetric(adj: Tensor) -> Tensor:
+    """``A^T`` of a :func:`mean_adjacency` CSR in O(E), without sorting.
+
+    The sparsity pattern of a mesh adjacency is symmetric, so ``A^T`` has the same ``crow``/``col``;
+    only the values move: ``A^T[i, j] = A[j, i] = 1/deg(j)``, i.e. ``1/deg[col]``.
+    """
+    crow, col, values = adj.crow_indices(), adj.col_indices(), adj.values()
+    deg = (crow[1:] - crow[:-1]).to(values.dtype)  # (N,)
+    if values.numel() and bool(torch.all(values == 1)):
+        values_t = values
+    else:
+        values_t = (1.0 / deg.clamp(min=1))[col]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        return torch.sparse_csr_tensor(crow, col, values_t, size=adj.shape, check_invariants=False)
+
+
+class _SymmetricSpMM(torch.autograd.Function):
+    """``A @ x`` whose backward uses the precomputed ``A^T`` (torch's generic CSR backward sorts)."""
+
+    @staticmethod
+    def forward(ctx, adj: Tensor, adj_t: Tensor, x: Tensor) -> Tensor:
+        ctx.save_for_backward(adj_t)
+        return torch.sparse.mm(adj, x)
+
+    @staticmethod
+    def backward(ctx, grad: Tensor):
+        (adj_t,) = ctx.saved_tensors
+        return None, None, torch.sparse.mm(adj_t, grad)
+
+
+def spmm(adj: Tensor, x: Tensor) -> Tensor:
+    """``adj @ x`` for a :func:`mean_adjacency` CSR, with a sort-free backward pass."""
+    if not x.requires_grad:
+        return torch.sparse.mm(adj, x)
+    adj_t = getattr(adj, "_lit_transpose", None)
+    if adj_t is None:
+        adj_t = transpose_symmetric(adj)
+        adj._lit_transpose = adj_t  # built once per adjacency, reused by every layer
+    return _SymmetricSpMM.apply(adj, adj_t, x)

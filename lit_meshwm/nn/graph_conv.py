@@ -6,6 +6,7 @@ from torch import Tensor
 from torch_geometric.nn import MessagePassing
 from torch_geometric.nn.dense.linear import Linear
 
+from lit_meshwm.geometry.adjacency import spmm
 from lit_meshwm.typing import Adj
 
 
@@ -60,8 +61,8 @@ class GraphConv(MessagePassing):
         return x_j
 
     def message_and_aggregate(self, adj_t: Tensor, x: Tensor) -> Tensor:
-        # adj_t rows are already 1/deg (or 1) weighted: the mean is one SpMM.
-        return torch.sparse.mm(adj_t, x)
+        # adj_t rows are already 1/deg (or 1) weighted: the mean is one SpMM (sort-free backward).
+        return spmm(adj_t, x)
 
     def __repr__(self) -> str:
         return (

@@ -80,3 +80,16 @@ def test_edges_from_faces_are_undirected_unique_sorted(tetrahedron):
     assert (key[1:] > key[:-1]).all()
     dup = torch.cat([tetrahedron.face, tetrahedron.face.flip(0)], 1)
     assert torch.equal(edges_from_faces(dup), ei)
+
+
+def test_symmetric_transpose_and_sort_free_backward_match_dense(two_mesh_batch):
+    from lit_meshwm.geometry import spmm, transpose_symmetric
+
+    b = two_mesh_batch
+    for normalize in (True, False):
+        adj = mean_adjacency(b.edge_index, b.num_nodes, normalize=normalize, dtype=torch.float64)
+        assert_close(transpose_symmetric(adj).to_dense(), adj.to_dense().t())
+        x = torch.randn(b.num_nodes, 4, dtype=torch.float64, requires_grad=True)
+        g = torch.randn(b.num_nodes, 4, dtype=torch.float64)
+        (spmm(adj, x) * g).sum().backward()
+        assert_close(x.grad, adj.to_dense().t() @ g)
