@@ -48,14 +48,20 @@ def lightning_main(args: Optional[list[str]] = None, run: bool = True):
 
     from lit_meshwm.system import LitMeshWatermark
 
-    return LightningCLI(
-        LitMeshWatermark,
-        subclass_mode_model=True,
-        subclass_mode_data=True,
-        args=args,
-        run=run,
-        save_config_kwargs={"overwrite": True},
-    )
+    argv0 = sys.argv
+    if args is not None:  # args replace the command line (LightningCLI warns when both are present)
+        sys.argv = sys.argv[:1]
+    try:
+        return LightningCLI(
+            LitMeshWatermark,
+            subclass_mode_model=True,
+            subclass_mode_data=True,
+            args=args,
+            run=run,
+            save_config_kwargs={"overwrite": True},
+        )
+    finally:
+        sys.argv = argv0
 
 
 def usage() -> str:

@@ -1,0 +1,270 @@
+"""``python -m lit_meshwm evaluate``: the paper's Table 1 and robustness curves for models and baselines.
+
+    python -m lit_meshwm evaluate --config conf/hand.yaml --ckpt_path CKPT --out results/hand
+    python -m lit_meshwm evaluate --config conf/hand.yaml --methods model,bin,lm,laplacian --ckpt_path CKPT --out DIR
+
+Every method sees the same test meshes, messages and attack randomness (seeded per mesh, attack and
+strength). Meshes are evaluated one at a time (batch of one), in their unit-cube normalisation, so
+distortion numbers are comparable with the paper's Table 1. Outputs: ``metrics.json`` (one method) or
+``metrics.json`` with ``methods`` (several) plus ``<method>/metrics.json``, ``curves.csv``, one PNG per
+attack family and ``table.md``. Two runs give identical JSON except for the timing fields.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import hashlib
+import json
+import logging
+import math
+import statistics
+import time
+from pathlib import Path
+from typing import Optional, Sequence
+
+import numpy as np
+import torch
+from torch_geometric.data import Data
+
+from lit_meshwm.attacks import EvalAttack, build_grid, paper_attacks, replace
+from lit_meshwm.errors import MeshWMError
+from lit_meshwm.losses import curvature_consistency
+from lit_meshwm.methods import WatermarkMethod, build_method
+from lit_meshwm.metrics import bit_accuracy
+
+log = logging.getLogger(__name__)
+
+# The seed paper's Table 1 (bit accuracy under the attack layers, %), for table.md.
+PAPER_TABLE1 = {
+    "hand": {"bin": (0.003, 0.0, 0.0, 71.84, 0.327, 0.013), "lm": (0.006, 0.0, 0.0, 70.09, 1040, 0.013),
+             "laplacian": (0.021, 0.006, 0.028, 91.22, 0.523, 0.347), "model": (0.113, 0.018, 0.003, 92.06, 0.022, 0.012)},
+    "asiadragon": {"bin": (0.003, 0.0, 0.0, 74.47, 0.406, 0.015), "lm": (0.003, 0.0, 0.0, 76.62, 2547, 0.015),
+                   "laplacian": (0.032, 0.012, 0.030, 94.34, 0.725, 0.566),
+                   "model": (0.050, 0.014, 0.001, 95.22, 0.032, 0.016)},
+}
+
+
+def _generator(seed: int, *parts) -> torch.Generator:
+    h = hashlib.sha256(repr((seed,) + parts).encode()).digest()
+    return torch.Generator().manual_seed(int.from_bytes(h[:8], "little") & ((1 << 63) - 1))
+
+
+def _single(mesh: Data) -> Data:
+    """A clean single-mesh ``Data`` (no batch vector) with just the geometry."""
+    return Data(pos=mesh.pos, face=mesh.face, edge_index=mesh.edge_index)
+
+
+def evaluate_method(
+    method: WatermarkMethod,
+    meshes: Sequence[Data],
+    grid: Sequence[EvalAttack],
+    seed: int = 0,
+    num_samples: int = 20000,
+    progress: bool = True,
+) -> dict:
+    """Embed a random message into every mesh, measure distortion and timing, and sweep the grid.
+
+    Returns a dict with ``hd``, ``hd_vertex``, ``mrms``, ``mrms_relative``, ``l_cur``, ``snr_db``,
+    ``bit_acc`` (``attack_layers``, ``identity`` and per family at its training strength), ``curves``,
+    ``embed_s``, ``extract_s`` (medians, batch of one).
+    """
+    from tqdm.auto import tqdm
+
+    from lit_meshwm.metrics.distance import distortion
+
+    layers = paper_attacks()
+    dist, l_cur, t_embed, t_extract, acc_layers, acc_id = [], [], [], [], [], []
+    curve_acc: dict[tuple[str, float], list[float]] = {}
+    for i, mesh in enumerate(tqdm(meshes, desc=f"evaluate {method.name}", disable=not progress)):
+        mesh = _single(mesh)
+        g = _generator(seed, "msg", i)
+        msg = torch.randint(0, 2, (1, method.num_bits), generator=g).float()
+        t0 = time.perf_counter()
+        pos_w = method.embed(mesh, msg)
+        t_embed.append(time.perf_counter() - t0)
+        mesh_w = replace(mesh, pos=pos_w.detach().float())
+        t0 = time.perf_counter()
+        logits = method.extract(mesh_w)
+        t_extract.append(time.perf_counter() - t0)
+        acc_id.append(float(bit_accuracy(logits, msg)))
+        faces = mesh.face.t().numpy()
+        dist.append(distortion(mesh.pos.double().numpy(), faces, mesh_w.pos.double().numpy(), faces,
+                               num_samples=num_samples, seed=seed))
+        l_cur.append(float(curvature_consistency(mesh.pos.double(), mesh_w.pos.double(), mesh.face, mesh.edge_index)))
+        accs = []
+        for layer in layers:  # the training mix: each attack layer at a strength drawn from its range
+            atk = layer(mesh_w, generator=_generator(seed, "layers", i, layer.name))
+            accs.append(float(bit_accuracy(method.extract(atk), msg)))
+        acc_layers.append(sum(accs) / len(accs))
+        for entry in grid:
+            for s in entry.strengths:
+                atk = entry.attack(mesh_w, strength=s, generator=_generator(seed, entry.family, s, i))
+                curve_acc.setdefault((entry.family, s), []).append(float(bit_accuracy(method.extract(atk), msg)))
+
+    def mean(values):
+        values = [v for v in values if not math.isnan(v)]
+        return float(np.mean(values)) if values else math.nan
+
+    curves = {e.family: [[s, mean(curve_acc[(e.family, s)])] for s in e.strengths] for e in grid}
+    bit_acc = {"attack_layers": mean(acc_layers), "identity": mean(acc_id)}
+    for e in grid:
+        if e.training_strength is not None:
+            bit_acc[e.family] = mean(curve_acc[(e.family, e.training_strength)])
+    return {
+        "method": method.name,
+        "num_bits": method.num_bits,
+        "hd": mean(d.hd_surface for d in dist),
+        "hd_vertex": mean(d.hd_vertex for d in dist),
+        "mrms": mean(d.mrms for d in dist),
+        "mrms_relative": mean(d.mrms_relative for d in dist),
+        "l_cur": mean(l_cur),
+        "snr_db": mean(d.snr_db for d in dist if math.isfinite(d.snr_db)),
+        "bit_acc": bit_acc,
+        "curves": curves,
+        "embed_s": statistics.median(t_embed),
+        "extract_s": statistics.median(t_extract),
+    }
+
+
+def write_outputs(out: Path, results: list[dict], grid: Sequence[EvalAttack], common: dict) -> None:
+    """``metrics.json`` (+ ``<method>/metrics.json`` when several), ``curves.csv``, PNGs, ``table.md``."""
+    out.mkdir(parents=True, exist_ok=True)
+    full = [{**common, **r} for r in results]
+    if len(full) == 1:
+        (out / "metrics.json").write_text(json.dumps(full[0], indent=2) + "\n")
+    else:
+        (out / "metrics.json").write_text(json.dumps({**common, "methods": full}, indent=2) + "\n")
+        for r in full:
+            (out / r["method"]).mkdir(exist_ok=True)
+            (out / r["method"] / "metrics.json").write_text(json.dumps(r, indent=2) + "\n")
+    with open(out / "curves.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["method", "attack", "strength", "bit_acc"])
+        for r in full:
+            for family, points in r["curves"].items():
+                for s, a in points:
+                    w.writerow([r["method"], family, s, f"{a:.6f}"])
+    plot_curves(out, full, grid)
+    (out / "table.md").write_text(table_md(full, common))
+
+
+def plot_curves(out: Path, results: list[dict], grid: Sequence[EvalAttack]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    for entry in grid:
+        fig, ax = plt.subplots(figsize=(5, 3.6))
+        for r in results:
+            pts = r["curves"][entry.family]
+            xs = list(range(len(pts))) if len(pts) == 1 else [p[0] for p in pts]
+            ax.plot(xs, [100 * p[1] for p in pts], marker="o", label=r["method"])
+        if entry.training_strength is not None:
+            ax.axvline(entry.training_strength, color="grey", ls=":", lw=1, label="training strength")
+        ax.axhline(50, color="k", ls="--", lw=0.8, label="chance")
+        ax.set_xlabel(entry.label)
+        ax.set_ylabel("bit accuracy (%)")
+        ax.set_ylim(30, 102)
+        ax.set_title(f"{results[0].get('dataset', '')}: {entry.family}")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(out / f"curve_{entry.family}.png", dpi=110)
+        plt.close(fig)
+
+
+def table_md(results: list[dict], common: dict) -> str:
+    """A Markdown table laid out like the paper's Table 1, with the paper's rows for reference."""
+    lines = [
+        f"# {common['dataset']} ({common['data_source']}, {common['num_meshes']} test meshes, L = {common['num_bits']})",
+        "",
+        "HD: symmetric surface Hausdorff (METRO-style, sampled); MRMS: max one-sided RMS surface distance; both on",
+        "unit-cube meshes. Accuracy: mean over the five attack layers at strengths drawn from their training ranges.",
+        "",
+        "| method | HD | MRMS | l_cur | accuracy (%) | embed (s) | extract (s) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in results:
+        lines.append(
+            f"| {r['method']} | {r['hd']:.4f} | {r['mrms']:.4f} | {r['l_cur']:.5f} | "
+            f"{100 * r['bit_acc']['attack_layers']:.2f} | {r['embed_s']:.4f} | {r['extract_s']:.4f} |"
+        )
+    paper = PAPER_TABLE1.get(common["dataset"])
+    if paper:
+        lines += ["", f"Paper (Wang et al., Table 1, real {common['dataset']} data, Xeon Gold 5218):", "",
+                  "| method | HD | MRMS | l_cur | accuracy (%) | embed (s) | extract (s) |", "|---|---|---|---|---|---|---|"]
+        for name, (hd, mrms, lc, acc, te, tx) in paper.items():
+            lines.append(f"| {name} (paper) | {hd} | {mrms} | {lc} | {acc} | {te} | {tx} |")
+    lines += ["", "Per attack at its training strength (bit accuracy, %):", "",
+              "| method | " + " | ".join(k for k in results[0]["bit_acc"]) + " |",
+              "|---|" + "---|" * len(results[0]["bit_acc"])]
+    for r in results:
+        lines.append(f"| {r['method']} | " + " | ".join(f"{100 * v:.2f}" for v in r["bit_acc"].values()) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def load_test_meshes(config: str, extra: Sequence[str] = ()) -> tuple[list[Data], object]:
+    """The test split of the DataModule a config describes (and the DataModule)."""
+    from lit_meshwm.cli import lightning_main
+
+    cli = lightning_main(["--config", config, "--trainer.logger=false", *extra], run=False)
+    dm = cli.datamodule
+    dm.setup("test")
+    return [dm.splits["test"][i] for i in range(len(dm.splits["test"]))], dm
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m lit_meshwm evaluate", description=__doc__.split("\n\n")[0])
+    p.add_argument("--config", required=True, help="dataset config (its test split is evaluated)")
+    p.add_argument("--ckpt_path", help="checkpoint of a trained model (for the method 'model')")
+    p.add_argument("--method", default=None, help="one method: model, bin, lm or laplacian (default: model)")
+    p.add_argument("--methods", default=None, help="comma-separated methods evaluated side by side")
+    p.add_argument("--random_init", action="store_true", help="evaluate the config's model untrained (sanity check)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--attacks", default="all", help="grid families or groups (paper, benchmark, all), comma-separated")
+    p.add_argument("--limit", type=int, default=None, help="evaluate only the first N test meshes")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--num_samples", type=int, default=20000, help="surface samples for HD / MRMS")
+    p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
+    p.add_argument("--data", nargs="*", default=[], help="extra config overrides, e.g. --data --data.init_args.root=DIR")
+    p.add_argument("--no_progress", action="store_true")
+    args = p.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    names = (args.methods or args.method or "model").split(",")
+    grid = build_grid(args.attacks.split(","))
+    meshes, dm = load_test_meshes(args.config, args.data)
+    if args.limit:
+        meshes = meshes[: args.limit]
+    if not meshes:
+        raise MeshWMError(f"{args.config}: the test split is empty")
+    system = None
+    if "model" in names and args.random_init:
+        from lit_meshwm.cli import lightning_main
+
+        torch.manual_seed(args.seed)
+        system = lightning_main(["--config", args.config, "--trainer.logger=false", *args.data], run=False).model
+    names = [n.strip() for n in names]
+    model = build_method("model", ckpt_path=args.ckpt_path, system=system) if "model" in names else None
+    num_bits = model.num_bits if model is not None else 64  # baselines carry as many bits as the model
+    methods = [model if n == "model" else build_method(n, num_bits=num_bits) for n in names]
+    torch.manual_seed(args.seed)
+    results = [evaluate_method(m, meshes, grid, args.seed, args.num_samples, not args.no_progress) for m in methods]
+    common = {
+        "dataset": getattr(dm, "name", "meshes"),
+        "data_source": dm.data_source,
+        "config": args.config,
+        "ckpt_path": args.ckpt_path,
+        "num_meshes": len(meshes),
+        "num_bits": results[0]["num_bits"],
+        "threads": torch.get_num_threads(),
+        "seed": args.seed,
+        "num_samples": args.num_samples,
+    }
+    write_outputs(Path(args.out), results, grid, common)
+    for r in results:
+        log.info("%s: attack-layer accuracy %.2f %%, identity %.2f %%, MRMS %.4f, l_cur %.4f -> %s",
+                 r["method"], 100 * r["bit_acc"]["attack_layers"], 100 * r["bit_acc"]["identity"], r["mrms"],
+                 r["l_cur"], args.out)
+    print((Path(args.out) / "table.md").read_text())
+    return 0

@@ -1,0 +1,70 @@
+"""`evaluate` end to end on the debug config (tiny model, few meshes, a few grid families)."""
+import json
+from pathlib import Path
+
+import matplotlib.image
+import pytest
+
+from lit_meshwm.cli import lightning_main, main
+
+ROOT = Path(__file__).resolve().parents[1]
+DEBUG = str(ROOT / "conf/debug.yaml")
+ATTACKS = "rotation,crop,simplification,reordering,quantization"
+FIELDS = {"method", "dataset", "data_source", "num_meshes", "num_bits", "hd", "mrms", "l_cur", "bit_acc", "curves",
+          "embed_s", "extract_s", "threads", "seed"}
+
+
+@pytest.fixture(scope="module")
+def debug_ckpt(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("fit")
+    cli = lightning_main(["fit", "--config", DEBUG, "--trainer.logger=false", "--trainer.max_epochs=2",
+                          "--trainer.enable_progress_bar=false", f"--trainer.default_root_dir={tmp}"])
+    return cli.trainer.checkpoint_callback.best_model_path
+
+
+def _run(out, *extra):
+    return main(["evaluate", "--config", DEBUG, "--out", str(out), "--limit", "3", "--attacks", ATTACKS,
+                 "--num_samples", "2000", "--no_progress", *extra])
+
+
+def test_evaluate_writes_every_output_and_is_deterministic(debug_ckpt, tmp_path):
+    assert _run(tmp_path / "a", "--ckpt_path", debug_ckpt) == 0
+    assert _run(tmp_path / "b", "--ckpt_path", debug_ckpt) == 0
+    a = json.loads((tmp_path / "a/metrics.json").read_text())
+    b = json.loads((tmp_path / "b/metrics.json").read_text())
+    assert FIELDS <= set(a)
+    assert a["data_source"] == "stand-in" and a["num_meshes"] == 3 and a["num_bits"] == 16
+    assert {"attack_layers", "identity", "rotation", "crop"} <= set(a["bit_acc"])
+    assert set(a["curves"]) == set(ATTACKS.split(","))
+    assert a["curves"]["rotation"][0][0] == 0.0 and len(a["curves"]["rotation"]) == 9
+    for key in ("embed_s", "extract_s"):
+        a.pop(key), b.pop(key)
+    assert a == b
+    for family in ATTACKS.split(","):
+        img = matplotlib.image.imread(tmp_path / "a" / f"curve_{family}.png")
+        assert img.shape[0] > 100 and img.shape[1] > 100
+    assert "| model |" in (tmp_path / "a/table.md").read_text()
+    assert (tmp_path / "a/curves.csv").read_text().startswith("method,attack,strength,bit_acc")
+
+
+def test_random_model_sits_near_chance(tmp_path):
+    assert main(["evaluate", "--config", DEBUG, "--out", str(tmp_path), "--random_init", "--limit", "8",
+                 "--attacks", "rotation,gaussian_noise", "--num_samples", "500", "--no_progress"]) == 0
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    accs = [a for pts in m["curves"].values() for _, a in pts]
+    assert 0.35 < sum(accs) / len(accs) < 0.65
+
+
+def test_methods_side_by_side_share_one_table(debug_ckpt, tmp_path):
+    assert _run(tmp_path, "--ckpt_path", debug_ckpt, "--methods", "model,bin") == 0
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert [r["method"] for r in m["methods"]] == ["model", "bin"]
+    assert (tmp_path / "bin/metrics.json").is_file()
+    assert m["methods"][1]["bit_acc"]["identity"] == 1.0  # Bin extracts its own 16 bits exactly
+    assert "| bin |" in (tmp_path / "table.md").read_text()
+
+
+def test_missing_checkpoint_is_one_line_and_exit_2(tmp_path, capsys):
+    assert _run(tmp_path, "--ckpt_path", str(tmp_path / "nope.ckpt")) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "nope.ckpt" in err[0]
