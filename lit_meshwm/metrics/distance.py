@@ -80,7 +80,7 @@ __all__ = [
 # nearest-centroid triangles that give the first upper bound of a point's distance
 _NUM_CANDIDATES = 1
 # neighbours fetched by the first KD query of the exact stage (x4 for points that need more)
-_NUM_NEIGHBOURS = 16
+_NUM_NEIGHBOURS = 24
 # query points handled at once, bounds the memory of the candidate arrays
 _CHUNK_POINTS = 8192
 # point-triangle pairs per block of the exact distance
@@ -380,16 +380,15 @@ class _Surface:
         ``(c_T, sqrt((U + R)^2 - (U + r_T)^2))`` in 4D turns ``|p - c_T| <= U + r_T`` into
         ``|(p, 0) - lifted_T| <= U + R``, one radius for every triangle.
         """
-        out = np.empty(len(points), dtype=np.float64)
-        for start in range(0, len(points), _CHUNK_POINTS):
-            out[start : start + _CHUNK_POINTS] = self._distance_chunk(points[start : start + _CHUNK_POINTS])
-        return out
-
-    def _distance_chunk(self, p: np.ndarray) -> np.ndarray:
+        p = points
         m = len(p)
         k = min(_NUM_CANDIDATES, len(self.tri))
-        _, cidx = self.tree.query(p, k=k)  # (m, k)
-        best = self.terms.sqdist(np.repeat(p, k, axis=0), cidx.reshape(-1)).reshape(m, k).min(axis=1)  # (m,)
+        best = np.empty(m, dtype=np.float64)  # (m,) squared distance found so far
+        for start in range(0, m, _CHUNK_POINTS):
+            chunk = slice(start, start + _CHUNK_POINTS)
+            _, cidx = self.tree.query(p[chunk], k=k)  # (c, k)
+            sq = self.terms.sqdist(np.repeat(p[chunk], k, axis=0), cidx.reshape(-1))  # (c * k,)
+            best[chunk] = sq.reshape(-1, k).min(axis=1)
         upper = np.sqrt(best) * (1.0 + 1e-9) + 1e-12  # (m,) upper bound, slack against rounding
         for ids in self.groups:
             radius, centroids = self.radius[ids], self.centroids[ids]  # (Fg,), (Fg, 3)
@@ -403,8 +402,10 @@ class _Surface:
                 reach = u_bin + r_max
                 lift = np.sqrt(np.maximum(reach**2 - (u_bin + radius) ** 2, 0.0))  # (Fg,)
                 tree = cKDTree(np.column_stack([centroids, lift]))  # (Fg, 4)
-                query = np.column_stack([p[sel], np.zeros(len(sel))])  # (s, 4)
-                self._lifted_candidates(p, sel, query, tree, ids, lift, reach * (1.0 + 1e-12), upper, best)
+                for start in range(0, len(sel), _CHUNK_POINTS):
+                    part = sel[start : start + _CHUNK_POINTS]  # (c,)
+                    query = np.column_stack([p[part], np.zeros(len(part))])  # (c, 4)
+                    self._lifted_candidates(p, part, query, tree, ids, lift, reach * (1.0 + 1e-12), upper, best)
         return np.sqrt(best)
 
     def _lifted_candidates(
@@ -427,15 +428,17 @@ class _Surface:
             dist, nbr = tree.query(query[todo], k=k, distance_upper_bound=reach)  # (t, k)
             dist, nbr = dist.reshape(len(todo), k), nbr.reshape(len(todo), k)
             found = np.isfinite(dist)  # (t, k); a missing neighbour has index num
-            local = np.where(found, nbr, 0)  # (t, k)
+            rows, cols = np.nonzero(found)  # (P,) each, the pairs within reach
+            local = nbr[rows, cols]  # (P,)
+            pt = sel[todo[rows]]  # (P,)
             # back to 3D: |p - c_T|^2 = dist^2 - lift^2; keep |p - c_T| <= u_p + r_T (own bound),
             # in squares with an absolute slack above the rounding of the subtraction
-            planar_sq = np.where(found, dist, 0.0) ** 2 - lift[local] ** 2  # (t, k)
-            pt_bound = upper[sel[todo]][:, None] + self.radius[ids[local]]  # (t, k)
-            rows, cols = np.nonzero(found & (planar_sq <= pt_bound**2 * (1.0 + 1e-9) + 1e-11 * reach**2))
-            if len(rows):
-                pt = sel[todo[rows]]  # (P,)
-                np.minimum.at(best, pt, self.terms.sqdist(p[pt], ids[local[rows, cols]]))
+            planar_sq = dist[rows, cols] ** 2 - lift[local] ** 2  # (P,)
+            pt_bound = upper[pt] + self.radius[ids[local]]  # (P,)
+            keep = planar_sq <= pt_bound**2 * (1.0 + 1e-9) + 1e-11 * reach**2  # (P,)
+            if keep.any():
+                pt = pt[keep]
+                np.minimum.at(best, pt, self.terms.sqdist(p[pt], ids[local[keep]]))
             if k == num:
                 break
             todo = todo[found[:, -1]]  # every slot used within reach: there may be more
