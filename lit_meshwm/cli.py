@@ -49,14 +49,15 @@ def lightning_main(args: Optional[list[str]] = None, run: bool = True):
     from lit_meshwm.system import LitMeshWatermark
 
     argv0 = sys.argv
-    if args is not None:  # args replace the command line (LightningCLI warns when both are present)
-        sys.argv = sys.argv[:1]
+    if args is not None:
+        # The arguments become the command line: LightningCLI parses it, and Lightning's DDP launcher
+        # re-executes it in the other ranks.
+        sys.argv = [sys.argv[0], *args]
     try:
         return LightningCLI(
             LitMeshWatermark,
             subclass_mode_model=True,
             subclass_mode_data=True,
-            args=args,
             run=run,
             save_config_kwargs={"overwrite": True},
         )

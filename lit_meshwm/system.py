@@ -5,6 +5,7 @@ Networks are injected (Lightning's "systems vs models"): the pipeline itself is 
 """
 from __future__ import annotations
 
+import logging
 import warnings
 from typing import Optional, Sequence
 
@@ -18,6 +19,8 @@ from lit_meshwm.attacks import Attack, RandomAttack, paper_attacks
 from lit_meshwm.losses import WatermarkLoss, vertex_curvature
 from lit_meshwm.metrics import bit_accuracy
 from lit_meshwm.models import MeshEmbedder, MeshExtractor, Watermarker
+
+log = logging.getLogger(__name__)
 
 
 class LitMeshWatermark(pl.LightningModule):
@@ -110,6 +113,15 @@ class LitMeshWatermark(pl.LightningModule):
             self.log("train/global_batch_size", float(bsz * world), batch_size=bsz, on_step=True, on_epoch=False,
                      rank_zero_only=True)
         return losses["loss"]
+
+    def on_train_end(self) -> None:
+        # Every rank reports (not only rank zero): under DDP this shows that each process trained.
+        world = self.trainer.world_size
+        seen = self.trainer.num_training_batches * self.trainer.datamodule.batch_size if self.trainer.datamodule else 0
+        log.info("rank %d/%d: trained %d optimizer steps (per-device batch %s, global batch %s, ~%d meshes per epoch "
+                 "on this rank)", self.global_rank, world, self.global_step,
+                 getattr(self.trainer.datamodule, "batch_size", "?"),
+                 getattr(self.trainer.datamodule, "batch_size", 0) * world, seen)
 
     # -- validation -------------------------------------------------------------------------------
     @torch.no_grad()
