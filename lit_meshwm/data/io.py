@@ -66,8 +66,8 @@ def load_trimesh(path: PathLike, min_vertices: int = 4):
 
 def mesh_to_data(verts, faces, normalize: bool = True) -> Data:
     """``(V, 3)`` vertices and ``(F, 3)`` faces (numpy or torch) -> ``Data`` (see module docstring)."""
-    pos = torch.as_tensor(np.asarray(verts), dtype=torch.float32)  # (N, 3)
-    face = torch.as_tensor(np.asarray(faces), dtype=torch.long).t().contiguous()  # (3, F)
+    pos = torch.tensor(np.asarray(verts), dtype=torch.float32)  # (N, 3), a copy: inputs may be read-only
+    face = torch.tensor(np.asarray(faces), dtype=torch.long).t().contiguous()  # (3, F)
     if normalize:
         pos, norm = normalize_unit_cube(pos)
     else:

@@ -1,0 +1,236 @@
+"""``python -m lit_meshwm bench``: speed of the paper network on this machine, all figures from one run.
+
+    python -m lit_meshwm bench --out bench.json [--quick] [--baselines] [--sizes 10000,100000,1000000]
+
+Measures: single-mesh embed / extract latency on the 778-vertex Hand stand-in (median over ``--repeats``
+runs after warm-up) for the sparse CSR fast path and for PyG's gather/scatter message passing (the
+reference) in the same process; training throughput (forward + backward + Adam step, batch 32);
+graph building from faces; large procedural meshes (torus grids) embedded and extracted in one
+subprocess per size (wall time and peak resident memory). Timings are medians; the thread count is recorded.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Callable, Optional
+
+import numpy as np
+import torch
+
+
+def _median_ms(fn: Callable[[], object], repeats: int, warmup: int = 10) -> float:
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return 1000 * statistics.median(times)
+
+
+def _hand_batch(num: int):
+    from torch_geometric.data import Batch
+
+    from lit_meshwm.data import hand_standin, mesh_to_data
+
+    faces = hand_standin.hand_template().faces
+    meshes = [mesh_to_data(v, faces) for v in hand_standin.generate_hands(num, seed=123)]
+    return meshes, Batch.from_data_list(meshes)
+
+
+def _nets(sparse: bool, seed: int = 0):
+    from lit_meshwm.models import MeshEmbedder, MeshExtractor
+
+    torch.manual_seed(seed)
+    return MeshEmbedder(sparse=sparse), MeshExtractor(sparse=sparse)
+
+
+def bench_latency(repeats: int) -> dict:
+    meshes, _ = _hand_batch(1)
+    mesh = meshes[0]
+    msg = torch.randint(0, 2, (1, 64)).float()
+    out = {"num_vertices": int(mesh.num_nodes)}
+    for label, sparse in (("csr", True), ("gather_scatter", False)):
+        emb, ext = (m.eval() for m in _nets(sparse))
+        with torch.inference_mode():
+            out[f"embed_ms_{label}"] = _median_ms(lambda: emb(mesh.pos, mesh.edge_index, msg), repeats)
+            out[f"extract_ms_{label}"] = _median_ms(lambda: ext(mesh.pos, mesh.edge_index), repeats)
+    out["embed_speedup"] = out["embed_ms_gather_scatter"] / out["embed_ms_csr"]
+    out["extract_speedup"] = out["extract_ms_gather_scatter"] / out["extract_ms_csr"]
+    return out
+
+
+def bench_training(batch_size: int, steps: int) -> dict:
+    from lit_meshwm.attacks import RandomAttack, paper_attacks
+    from lit_meshwm.losses import WatermarkLoss
+    from lit_meshwm.models import Watermarker
+
+    _, batch = _hand_batch(batch_size)
+    out = {"batch_size": batch_size}
+    for label, sparse in (("csr", True), ("gather_scatter", False)):
+        emb, ext = _nets(sparse)
+        wm = Watermarker(emb, ext, RandomAttack(paper_attacks()))
+        loss_fn = WatermarkLoss()
+        opt = torch.optim.Adam(wm.parameters(), lr=1e-4)
+        gen = torch.Generator().manual_seed(0)
+
+        def step():
+            msg = torch.randint(0, 2, (batch_size, 64), generator=gen).float()
+            res = wm(batch, msg, generator=gen)
+            loss = loss_fn(res["msg_logits"], msg, batch.pos, res["pos_w"], batch.face, batch.edge_index)["loss"]
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+
+        sec = _median_ms(step, steps, warmup=2) / 1000
+        out[f"step_s_{label}"] = sec
+        out[f"meshes_per_s_{label}"] = batch_size / sec
+    return out
+
+
+def bench_graph_building(repeats: int) -> dict:
+    from lit_meshwm.data import hand_standin
+    from lit_meshwm.geometry import edges_from_faces, mean_adjacency
+
+    face = torch.tensor(np.asarray(hand_standin.hand_template().faces), dtype=torch.long).t().contiguous()
+    edges = edges_from_faces(face, 778)
+    return {
+        "edges_from_faces_ms": _median_ms(lambda: edges_from_faces(face, 778), repeats),
+        "csr_from_edges_ms": _median_ms(lambda: mean_adjacency(edges, 778), repeats),
+    }
+
+
+def torus_grid(num_vertices: int):
+    """A ``n x m`` torus grid with about ``num_vertices`` vertices (numpy verts, faces)."""
+    from lit_meshwm.data.synthetic import torus
+
+    m = max(8, int(round((num_vertices / 4) ** 0.5)))
+    n = max(8, num_vertices // m)
+    return torus(n, m)
+
+
+def _large_child(num_vertices: int) -> dict:
+    """Runs in its own process: embed and extract one large mesh; peak RSS of this process."""
+    from lit_meshwm.data import mesh_to_data
+
+    base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    verts, faces = torus_grid(num_vertices)
+    t0 = time.perf_counter()
+    mesh = mesh_to_data(verts, faces)
+    t_graph = time.perf_counter() - t0
+    emb, ext = (m.eval() for m in _nets(True))
+    msg = torch.randint(0, 2, (1, 64)).float()
+    with torch.inference_mode():
+        emb(mesh.pos[:100], mesh.edge_index[:, :0], msg)  # warm-up of the kernels
+        t0 = time.perf_counter()
+        pos_w = emb(mesh.pos, mesh.edge_index, msg)
+        t_embed = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        ext(pos_w, mesh.edge_index)
+        t_extract = time.perf_counter() - t0
+    return {
+        "num_vertices": int(mesh.num_nodes),
+        "num_faces": int(mesh.face.size(1)),
+        "graph_s": t_graph,
+        "embed_s": t_embed,
+        "extract_s": t_extract,
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "rss_after_imports_mb": base_rss,
+    }
+
+
+def bench_large(size: int, threads: Optional[int]) -> dict:
+    cmd = [sys.executable, "-m", "lit_meshwm", "bench", "--_large", str(size)]
+    if threads:
+        cmd += ["--threads", str(threads)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        return {"num_vertices": size, "error": proc.stderr.strip().splitlines()[-1] if proc.stderr else "failed"}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def bench_baselines(repeats: int) -> dict:
+    from lit_meshwm.baselines import BASELINES, build_baseline
+
+    meshes, _ = _hand_batch(1)
+    verts, faces = meshes[0].pos.double().numpy(), meshes[0].face.t().numpy()
+    bits = np.random.default_rng(0).integers(0, 2, 64)
+    out = {}
+    for name in BASELINES:
+        wm = build_baseline(name)
+        n = 3 if name == "lm" else repeats
+        vw = wm.embed(verts, faces, bits)
+        out[f"{name}_embed_ms"] = _median_ms(lambda: wm.embed(verts, faces, bits), n, warmup=1)
+        out[f"{name}_extract_ms"] = _median_ms(lambda: wm.extract(vw, faces), n, warmup=1)
+    return out
+
+
+def print_table(res: dict) -> None:
+    lat, tr = res["latency_778"], res["training"]
+    rows = [
+        ("embed, 778 vertices (ms)", lat["embed_ms_csr"], lat["embed_ms_gather_scatter"], lat["embed_speedup"]),
+        ("extract, 778 vertices (ms)", lat["extract_ms_csr"], lat["extract_ms_gather_scatter"], lat["extract_speedup"]),
+        (f"train step, batch {tr['batch_size']} (s)", tr["step_s_csr"], tr["step_s_gather_scatter"],
+         tr["step_s_gather_scatter"] / tr["step_s_csr"]),
+        ("training throughput (meshes/s)", tr["meshes_per_s_csr"], tr["meshes_per_s_gather_scatter"],
+         tr["meshes_per_s_csr"] / tr["meshes_per_s_gather_scatter"]),
+    ]
+    print(f"lit_meshwm bench — {res['machine']['threads']} threads, torch {res['machine']['torch']}")
+    print(f"{'':34s} {'CSR (ours)':>12s} {'gather/scatter':>15s} {'ratio':>7s}")
+    for name, a, b, r in rows:
+        print(f"{name:34s} {a:12.3f} {b:15.3f} {r:7.2f}x")
+    g = res["graph_building"]
+    print(f"graph from faces (778 v): edges {g['edges_from_faces_ms']:.3f} ms, CSR {g['csr_from_edges_ms']:.3f} ms")
+    print(f"{'large mesh':>12s} {'embed s':>9s} {'extract s':>10s} {'graph s':>8s} {'peak RSS MB':>12s}")
+    for row in res["large"]:
+        if "error" in row:
+            print(f"{row['num_vertices']:12d} error: {row['error']}")
+        else:
+            print(f"{row['num_vertices']:12d} {row['embed_s']:9.3f} {row['extract_s']:10.3f} {row['graph_s']:8.3f} "
+                  f"{row['peak_rss_mb']:12.0f}")
+    for key, value in res.get("baselines", {}).items():
+        print(f"baseline {key}: {value:.2f}")
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m lit_meshwm bench", description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", default="bench.json")
+    p.add_argument("--repeats", type=int, default=100, help="timed runs per latency figure (after warm-up)")
+    p.add_argument("--train_steps", type=int, default=10)
+    p.add_argument("--batch_size", type=int, default=32)
+    p.add_argument("--sizes", default="10000,100000,1000000", help="large-mesh vertex counts ('' to skip)")
+    p.add_argument("--threads", type=int, default=None)
+    p.add_argument("--quick", action="store_true", help="few repeats, small sizes (a smoke run)")
+    p.add_argument("--baselines", action="store_true", help="also time the classical baselines")
+    p.add_argument("--_large", type=int, default=None, help=argparse.SUPPRESS)
+    args = p.parse_args(argv)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    if args._large is not None:
+        print(json.dumps(_large_child(args._large)))
+        return 0
+    if args.quick:
+        args.repeats, args.train_steps, args.batch_size, args.sizes = 5, 2, 4, "2000"
+    res = {
+        "machine": {"threads": torch.get_num_threads(), "torch": torch.__version__, "python": platform.python_version(),
+                    "processor": platform.processor() or platform.machine()},
+        "latency_778": bench_latency(args.repeats),
+        "training": bench_training(args.batch_size, args.train_steps),
+        "graph_building": bench_graph_building(args.repeats),
+        "large": [bench_large(int(s), args.threads) for s in args.sizes.split(",") if s],
+    }
+    if args.baselines:
+        res["baselines"] = bench_baselines(max(3, args.repeats // 10))
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(res, indent=2) + "\n")
+    print_table(res)
+    print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,18 @@
+import json
+
+from lit_meshwm.cli import main
+
+
+def test_bench_quick_writes_every_field(tmp_path):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--quick", "--out", str(out), "--threads", "1"]) == 0
+    res = json.loads(out.read_text())
+    lat = res["latency_778"]
+    assert lat["num_vertices"] == 778
+    for key in ("embed_ms_csr", "embed_ms_gather_scatter", "extract_ms_csr", "extract_ms_gather_scatter",
+                "embed_speedup", "extract_speedup"):
+        assert lat[key] > 0
+    assert res["training"]["meshes_per_s_csr"] > 0 and res["machine"]["threads"] == 1
+    assert res["graph_building"]["edges_from_faces_ms"] > 0
+    (large,) = res["large"]
+    assert large["num_vertices"] >= 1900 and large["embed_s"] > 0 and large["peak_rss_mb"] > 0
