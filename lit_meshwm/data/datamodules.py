@@ -155,7 +155,7 @@ class HandDataModule(MeshDataModule):
         path = self.cache_dir / "processed" / f"standin-{cache_key(params)}.pt"
         obj = cached(path, lambda: {
             "frames": torch.from_numpy(hand_standin.generate_hands(n, self.seed)),
-            "faces": torch.from_numpy(np.asarray(hand_standin.hand_template().faces)).long(),
+            "faces": torch.tensor(np.asarray(hand_standin.hand_template().faces), dtype=torch.long),
         })
         log.info("hand: using the procedural Hand STAND-IN (no real data configured; cached at %s)", path)
         self.data_source = "stand-in"
