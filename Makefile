@@ -16,7 +16,7 @@ demo: $(STAMP)
 	$(BIN)/python -m lit_meshwm fit --config conf/hand.yaml --config conf/demo.yaml
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q
 
 clean-venv:
 	rm -rf $(VENV)
