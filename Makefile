@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml constraints.txt scripts/install.sh
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/python -m lit_meshwm fit --config conf/hand.yaml --config conf/demo.yaml
+	$(BIN)/python -m lit_meshwm fit --config conf/hand.yaml --config conf/recipes/hand_fast.yaml --config conf/demo.yaml
 
 test: $(STAMP)
 	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q

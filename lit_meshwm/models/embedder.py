@@ -7,6 +7,7 @@ import torch
 from torch import Tensor, nn
 
 from lit_meshwm.geometry import mean_adjacency
+from lit_meshwm.models.features import INPUT_FEATURES, vertex_features
 from lit_meshwm.models.features import FeatureModule
 from lit_meshwm.nn import GraphConv, GraphResBlock
 
@@ -22,7 +23,14 @@ class MeshEmbedder(nn.Module):
 
     The paper's branch outputs the watermarked coordinates themselves (``residual=False``, default).
     ``residual=True`` outputs a displacement added to the input, scaled by ``offset_scale`` — a
-    recipe option (the network then starts near the identity map).
+    recipe option: the network starts near the identity map, while a message-dependent displacement of
+    size ~``offset_scale`` is there from the first step for the extractor to learn from (a zero-initialised
+    branch never starts: measured, the message gradient through a random extractor is too weak).
+
+    ``message_mode="carrier"`` (a recipe option, beyond the paper) makes the displacement linear in the
+    message: the last GraphConv outputs one 3D vector field per bit and the displacement is
+    :math:`\frac{s}{\sqrt{L}} \sum_k (2 m_k - 1) \mathbf{c}_k(v)` (spread-spectrum style, always
+    residual); measured on the Hand stand-in it learns markedly faster than the concatenated code.
 
     Args:
         num_bits (int): message length ``L``. (default: ``64``)
@@ -51,25 +59,32 @@ class MeshEmbedder(nn.Module):
         residual: bool = False,
         offset_scale: float = 1.0,
         sparse: bool = True,
+        input_features: str = "xyz",
+        message_mode: str = "concat",
     ):
         super().__init__()
+        if input_features not in INPUT_FEATURES:
+            raise ValueError(f"input_features must be one of {sorted(INPUT_FEATURES)}, got {input_features!r}")
+        self.input_features = input_features
+        in_channels = INPUT_FEATURES[input_features]
         self.num_bits = num_bits
         self.degree_norm = degree_norm
         self.residual = residual
         self.offset_scale = offset_scale
         self.sparse = sparse
-        self.features = FeatureModule(3, hidden_channels, num_blocks, degree_norm, batch_norm)
+        self.features = FeatureModule(in_channels, hidden_channels, num_blocks, degree_norm, batch_norm)
         self.msg_encoder = nn.Linear(num_bits, hidden_channels)
         agg_in = 3 + 2 * hidden_channels
         sizes = [agg_in] + [hidden_channels] * num_agg_blocks
         self.aggregation = nn.ModuleList(
             GraphResBlock(a, b, degree_norm=degree_norm, batch_norm=batch_norm) for a, b in zip(sizes, sizes[1:])
         )
-        self.to_xyz = GraphConv(hidden_channels, 3, degree_norm=degree_norm)
-        if residual:
-            nn.init.zeros_(self.to_xyz.lin_rel.weight)
-            nn.init.zeros_(self.to_xyz.lin_rel.bias)
-            nn.init.zeros_(self.to_xyz.lin_root.weight)
+        if message_mode not in ("concat", "carrier"):
+            raise ValueError(f"message_mode must be 'concat' or 'carrier', got {message_mode!r}")
+        self.message_mode = message_mode
+        # "carrier": one learned 3D vector field per bit, displacement = sum_k (2 m_k - 1) field_k / sqrt(L)
+        self.to_xyz = GraphConv(hidden_channels, 3 * num_bits if message_mode == "carrier" else 3,
+                                degree_norm=degree_norm)
 
     def adjacency(self, edge_index: Tensor, num_nodes: int, dtype: torch.dtype):
         """The operand every GraphConv receives: CSR (fast path) or the edge index itself."""
@@ -91,10 +106,16 @@ class MeshEmbedder(nn.Module):
             batch = pos.new_zeros(pos.size(0), dtype=torch.long)
         if adj is None:
             adj = self.adjacency(edge_index, pos.size(0), pos.dtype)
-        feat = self.features(pos, adj)  # (N, H)
+        mean_adj = adj if self.sparse and self.degree_norm else None
+        feat = self.features(vertex_features(pos, edge_index, self.input_features, mean_adj), adj)  # (N, H)
         code = self.msg_encoder(msg)[batch]  # (B, H) -> (N, H)
         h = torch.cat([pos, feat, code], dim=-1)  # (N, 3 + 2H)
         for block in self.aggregation:
             h = block(h, adj)  # (N, H)
-        out = self.to_xyz(h, adj)  # (N, 3)
+        out = self.to_xyz(h, adj)  # (N, 3) or (N, 3 L)
+        if self.message_mode == "carrier":
+            fields = out.view(-1, self.num_bits, 3)  # (N, L, 3)
+            signs = (2 * msg - 1)[batch]  # (N, L)
+            delta = torch.einsum("nl,nlc->nc", signs, fields) / self.num_bits**0.5  # (N, 3)
+            return pos + self.offset_scale * delta
         return pos + self.offset_scale * out if self.residual else out

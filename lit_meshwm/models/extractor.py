@@ -8,6 +8,7 @@ from torch import Tensor, nn
 from torch_geometric.nn import global_mean_pool
 
 from lit_meshwm.geometry import mean_adjacency
+from lit_meshwm.models.features import INPUT_FEATURES, vertex_features
 from lit_meshwm.models.features import FeatureModule
 
 
@@ -38,12 +39,17 @@ class MeshExtractor(nn.Module):
         degree_norm: bool = True,
         batch_norm: bool = True,
         sparse: bool = True,
+        input_features: str = "xyz",
     ):
         super().__init__()
+        if input_features not in INPUT_FEATURES:
+            raise ValueError(f"input_features must be one of {sorted(INPUT_FEATURES)}, got {input_features!r}")
+        self.input_features = input_features
+        in_channels = INPUT_FEATURES[input_features]
         self.num_bits = num_bits
         self.degree_norm = degree_norm
         self.sparse = sparse
-        self.features = FeatureModule(3, hidden_channels, num_blocks, degree_norm, batch_norm)
+        self.features = FeatureModule(in_channels, hidden_channels, num_blocks, degree_norm, batch_norm)
         mlp_channels = mlp_channels or hidden_channels
         self.mlp = nn.Sequential(
             nn.Linear(hidden_channels, mlp_channels), nn.ReLU(), nn.Linear(mlp_channels, num_bits)
@@ -67,6 +73,7 @@ class MeshExtractor(nn.Module):
             num_graphs = 1
         if adj is None:
             adj = self.adjacency(edge_index, pos.size(0), pos.dtype)
-        feat = self.features(pos, adj)  # (N, H)
+        mean_adj = adj if self.sparse and self.degree_norm else None
+        feat = self.features(vertex_features(pos, edge_index, self.input_features, mean_adj), adj)  # (N, H)
         pooled = global_mean_pool(feat, batch, size=num_graphs)  # (B, H)
         return self.mlp(pooled)  # (B, L)

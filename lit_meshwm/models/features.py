@@ -1,10 +1,34 @@
 """The feature learning module F: cascaded graph residual blocks."""
 from __future__ import annotations
 
+from typing import Optional
+
+import torch
 from torch import Tensor, nn
+
+from lit_meshwm.geometry.adjacency import neighbour_mean
 
 from lit_meshwm.nn import GraphResBlock
 from lit_meshwm.typing import Adj
+
+
+# name -> number of input channels of the first residual block
+INPUT_FEATURES = {"xyz": 3, "xyz+laplacian": 6}
+LAPLACIAN_SCALE = 20.0  # unit-cube meshes of ~1k vertices have Laplacian coordinates of ~0.01-0.05
+
+
+def vertex_features(pos: Tensor, edge_index: Tensor, kind: str = "xyz", mean_adj: Optional[Tensor] = None) -> Tensor:
+    """Per-vertex network input ``(N, C)``.
+
+    ``"xyz"``: the coordinates (the paper). ``"xyz+laplacian"``: plus the uniform Laplacian (differential)
+    coordinates ``pos - mean(neighbours)`` (scaled by :data:`LAPLACIAN_SCALE`), which carry local detail
+    largely independent of the pose — a recipe option that makes small displacements visible to the
+    extractor from the first step. ``mean_adj``: a degree-normalised CSR adjacency to reuse.
+    """
+    if kind == "xyz":
+        return pos
+    mean = neighbour_mean(pos, edge_index, mean_adj)  # (N, 3)
+    return torch.cat([pos, LAPLACIAN_SCALE * (pos - mean)], dim=-1)  # (N, 6)
 
 
 class FeatureModule(nn.Module):
