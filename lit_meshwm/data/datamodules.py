@@ -1,10 +1,19 @@
-"""Lightning DataModules for the Hand set, procedural debug meshes, and their stand-ins."""
+"""Lightning DataModules: Hand, Asiadragon, their remeshed variants, procedural debug meshes, stand-ins.
+
+Real data is read in the layouts it is published in (:mod:`lit_meshwm.data.readers`); without it,
+procedural stand-ins are used and logged as such (``data_source == "stand-in"``). Processed
+datasets are cached under ``<cache_dir>/processed/`` (default ``data/<name>/processed/``, or
+``$LIT_MESHWM_DATA/<name>/processed/``) with a key of everything that determines them (input files'
+paths, sizes and modification times, or the stand-in's version, size and seed; the remeshing
+parameters), so a change of source or parameters rebuilds and anything else reuses the cache.
+"""
 from __future__ import annotations
 
 import logging
 import os
+import time
 from pathlib import Path
-from typing import Literal, Optional
+from typing import Callable, Literal, Optional
 
 import lightning.pytorch as pl
 import numpy as np
@@ -13,7 +22,6 @@ from torch_geometric.loader import DataLoader
 
 from lit_meshwm.data.datasets import MeshListDataset, TemplateMeshDataset, cache_key, cached
 from lit_meshwm.errors import DataError
-from lit_meshwm.data.readers import list_mesh_files, read_template_folder
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +49,8 @@ class MeshDataModule(pl.LightningDataModule):
         super().__init__()
         self.batch_size, self.num_workers, self.seed = batch_size, num_workers, seed
         self.data_source: str = "unknown"  # "real" or "stand-in", set by build_splits
+        self.source_path: Optional[str] = None  # what the real data was read from, set by build_splits
+        self.cache_info: list[dict] = []  # {"path", "built", "seconds"} of every cache used by build_splits
         self.splits: Optional[dict] = None
 
     def build_splits(self) -> dict:
@@ -52,6 +62,16 @@ class MeshDataModule(pl.LightningDataModule):
             self.splits = self.build_splits()
             sizes = ", ".join(f"{k} {len(v)}" for k, v in self.splits.items())
             log.info("%s (%s): %s meshes", self.name, self.data_source, sizes)
+
+    def _cached(self, path: Path, build: Callable[[], dict]) -> dict:
+        """:func:`~lit_meshwm.data.datasets.cached` that records whether it built and how long it took."""
+        built = not path.is_file()
+        t0 = time.perf_counter()
+        obj = cached(path, build)
+        seconds = time.perf_counter() - t0
+        self.cache_info.append({"path": str(path), "built": built, "seconds": seconds})
+        log.info("%s: %s %s in %.2f s", self.name, "built and cached" if built else "loaded cache", path, seconds)
+        return obj
 
     def _loader(self, split: str, shuffle: bool) -> DataLoader:
         self.setup()
@@ -109,21 +129,183 @@ class SyntheticMeshDataModule(MeshDataModule):
         return {"train": data.subset(idx[:a]), "val": data.subset(idx[a:b]), "test": data.subset(idx[b:])}
 
 
-class HandDataModule(MeshDataModule):
+READER_VERSION = 1  # bump when the readers' processed output changes (invalidates real-data caches)
+SPLITS = ("train", "val", "test")
+
+
+def split_indices(n: int, parts: dict, num_train: int, num_val: int, num_test: int,
+                  where: str = "dataset") -> tuple[dict[str, np.ndarray], str]:
+    """Train / val / test indices of ``n`` frames, and a sentence saying how they were chosen.
+
+    * With predefined ``parts`` (``train`` and ``test`` at least: subfolders, Zhou et al.'s
+      arrays, a split file) those are used, the first ``num_train`` / ``num_test`` of each; the
+      validation split is ``parts["val"]`` (first ``num_val``) if given, else carved from the end
+      of the training split (``min(num_val, max(1, train // 10))`` frames).
+    * Otherwise the last ``min(num_test, max(1, n // 10))`` frames are the test split — the
+      paper's ``num_test`` when there are at least ten times as many frames, else 10 % — the
+      first ``num_train`` of the others the training split, and validation is carved from its
+      end as above.
+
+    Raises:
+        DataError: fewer than 3 frames, or an empty training split.
+    """
+    def carve(train: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = min(num_val, max(1, len(train) // 10))
+        return train[: len(train) - k], train[len(train) - k:]
+
+    if parts.get("train") is not None and parts.get("test") is not None and len(parts["train"]) and len(parts["test"]):
+        train, test = np.asarray(parts["train"])[:num_train], np.asarray(parts["test"])[:num_test]
+        if parts.get("val") is not None and len(parts["val"]):
+            val = np.asarray(parts["val"])[:num_val]
+            how = "given train / val / test"
+        else:
+            train, val = carve(train)
+            how = "given train / test; val = the last training frames"
+    else:
+        if n < 3:
+            raise DataError(f"{where}: need at least 3 meshes for train/val/test, found {n}")
+        k = min(num_test, max(1, n // 10))
+        test = np.arange(n - k, n)
+        train, val = carve(np.arange(n - k)[:num_train])
+        rule = f"the paper's {num_test}" if k == num_test else "10 %, fewer frames than 10 x num_test"
+        how = f"test = the last {k} frames ({rule}); val = the last training frames"
+    if not len(train):
+        raise DataError(f"{where}: the training split is empty")
+    return {"train": train, "val": val, "test": test}, how
+
+
+def _edge_index(faces: np.ndarray, tets: Optional[np.ndarray], num_vertices: int) -> torch.Tensor:
+    """Graph edges of a template: every tet edge for tet meshes, else every triangle edge."""
+    from lit_meshwm.data.tet import tet_edge_index
+    from lit_meshwm.geometry import edges_from_faces
+
+    if tets is not None:
+        return tet_edge_index(tets, num_vertices)
+    return edges_from_faces(torch.as_tensor(faces, dtype=torch.long).t(), num_vertices)
+
+
+class TemplateDataModule(MeshDataModule):
+    """Base of the template sets (Hand, Asiadragon): real layouts via :mod:`~lit_meshwm.data.readers`,
+    else the subclass's procedural stand-in.
+
+    Attributes set by :meth:`build_splits`: ``data_source``, ``source_path``, ``source_key`` (a key
+    of the exact frames used, for derived caches), ``tets`` (``(K, 4)`` numpy for tet meshes, else
+    None), ``split_rule`` (how the splits were chosen).
+    """
+
+    name = "template"
+
+    def __init__(self, root: Optional[str] = None, template: Optional[str] = None, split_file: Optional[str] = None,
+                 cache_dir: Optional[str] = None, num_train: int = 1, num_val: int = 1, num_test: int = 1,
+                 batch_size: int = 32, num_workers: int = 0, seed: int = 0):
+        super().__init__(batch_size, num_workers, seed)
+        self.root, self.template, self.split_file = root, template, split_file
+        self.cache_dir = Path(cache_dir) if cache_dir else default_data_dir() / self.name
+        self.num_train, self.num_val, self.num_test = num_train, num_val, num_test
+        self.source_key: Optional[str] = None
+        self.tets: Optional[np.ndarray] = None
+        self.split_rule: str = ""
+
+    def build_splits(self) -> dict:
+        if self.root:
+            return self._real_splits()
+        if self.template or self.split_file:
+            raise DataError(f"{self.name}: template / split_file need root (the frames) to be set")
+        return self._standin_splits()
+
+    def _standin(self, n: int) -> dict:
+        """``{"frames" (n, V, 3), "faces" (F, 3), "tets" (K, 4) or absent}`` tensors of the stand-in."""
+        raise NotImplementedError
+
+    standin_version: int = 1
+
+    def _standin_splits(self) -> dict:
+        n = self.num_train + self.num_val + self.num_test
+        params = {"kind": f"{self.name}_standin", "version": self.standin_version, "n": n, "seed": self.seed,
+                  "format": 2}
+        self.source_key = cache_key(params)
+        path = self.cache_dir / "processed" / f"standin-{self.source_key}.pt"
+
+        def build() -> dict:
+            obj = self._standin(n)
+            tets = obj["tets"].numpy() if "tets" in obj else None
+            obj["edge_index"] = _edge_index(obj["faces"].numpy(), tets, obj["frames"].shape[1])
+            return obj
+
+        obj = self._cached(path, build)
+        log.info("%s: using the procedural %s STAND-IN (no real data configured: set data.init_args.root; "
+                 "cached at %s)", self.name, self.name.capitalize(), path)
+        self.data_source, self.source_path = "stand-in", None
+        self.tets = obj["tets"].numpy() if "tets" in obj else None
+        data = TemplateMeshDataset(obj["frames"], obj["faces"].t(), obj["edge_index"])
+        a, b = self.num_train, self.num_train + self.num_val
+        idx = np.arange(n)
+        self.split_rule = f"stand-in frames 0-{a - 1} train, {a}-{b - 1} val, {b}-{n - 1} test"
+        return self._subsets(data, {"train": idx[:a], "val": idx[a:b], "test": idx[b:]})
+
+    def _real_splits(self) -> dict:
+        from lit_meshwm.data.readers import load_template_layout, scan_template_layout
+
+        layout = scan_template_layout(self.root, self.template, self.split_file)
+        params = {"kind": f"{self.name}_real", "version": READER_VERSION, **layout.signature()}
+        key = cache_key(params)
+        path = self.cache_dir / "processed" / f"real-{key}.pt"
+
+        def build() -> dict:
+            ts = load_template_layout(layout)
+            out = {
+                "frames": torch.from_numpy(np.ascontiguousarray(ts.frames)),
+                "faces": torch.tensor(ts.faces, dtype=torch.long),
+                "edge_index": _edge_index(ts.faces, ts.tets, ts.frames.shape[1]),
+                "names": list(ts.names),
+                "parts": {k: torch.as_tensor(v, dtype=torch.long) for k, v in ts.parts.items()},
+            }
+            if ts.tets is not None:
+                out["tets"] = torch.tensor(ts.tets, dtype=torch.long)
+            return out
+
+        obj = self._cached(path, build)
+        self.data_source, self.source_path = "real", layout.describe()
+        self.tets = obj["tets"].numpy() if "tets" in obj else None
+        parts = {k: v.numpy() for k, v in obj["parts"].items()}
+        idx, self.split_rule = split_indices(len(obj["frames"]), parts, self.num_train, self.num_val, self.num_test,
+                                             where=str(self.root))
+        self.source_key = cache_key({"files": key, "splits": {k: v.tolist() for k, v in idx.items()}})
+        used = sum(len(v) for v in idx.values())
+        log.info("%s: using REAL data from %s: %d of %d frames (%s)", self.name, layout.describe(), used,
+                 len(obj["frames"]), self.split_rule)
+        data = TemplateMeshDataset(obj["frames"], obj["faces"].t(), obj["edge_index"], names=obj["names"])
+        return self._subsets(data, idx)
+
+    @staticmethod
+    def _subsets(data: TemplateMeshDataset, idx: dict) -> dict:
+        return {k: data.subset(torch.as_tensor(idx[k], dtype=torch.long)) for k in SPLITS}
+
+
+class HandDataModule(TemplateDataModule):
     """The Hand dataset (MANO topology: 778 vertices, 1538 faces), real or stand-in.
 
-    With ``root`` pointing at a folder of OBJ/PLY/OFF meshes sharing one topology, those are used
-    (``root/train`` and ``root/test`` subfolders if present, else the last ``num_test`` files by name
-    are the test split); validation is the last ``num_val`` training meshes. A folder whose meshes do
-    not share the first mesh's topology, or holding an unreadable file, is refused with an error that
-    names the file.
+    ``root`` may be (see :mod:`lit_meshwm.data.readers`):
+
+    * a folder of OBJ/PLY/OFF meshes sharing one topology (``root/train`` and ``root/test``
+      subfolders if present);
+    * a ``.npy`` array ``(N, 778, 3)`` (or a folder holding one, or ``train.npy`` / ``test.npy``)
+      with one template mesh for the faces: ``template``, or ``template.obj`` next to it.
+
+    ``split_file`` (JSON or text, :func:`~lit_meshwm.data.readers.read_split_file`) optionally
+    lists which meshes are train / (val) / test. Otherwise :func:`split_indices` applies: the last
+    ``num_test`` meshes (by name) are the test split and validation is the last ``num_val``
+    training meshes. A folder whose meshes do not share the first mesh's topology, or holding an
+    unreadable file, is refused with an error that names the file.
 
     Without ``root``, the procedural stand-in (:mod:`lit_meshwm.data.hand_standin`: same counts and
     open wrist boundary, posed hands) is generated once, cached under ``cache_dir`` and used — with
     ``num_train`` / ``num_val`` / ``num_test`` meshes of disjoint random poses (paper: 1554 / - / 50).
 
     Args:
-        root (str, optional): folder of real Hand meshes.
+        root (str, optional): real Hand data (folder or ``.npy``).
+        template (str, optional): template mesh for ``.npy`` frames.
+        split_file (str, optional): JSON / text file listing the train / test names.
         cache_dir (str, optional): cache folder (default: ``$LIT_MESHWM_DATA/hand`` or ``data/hand``).
     """
 
@@ -139,61 +321,290 @@ class HandDataModule(MeshDataModule):
         batch_size: int = 32,
         num_workers: int = 0,
         seed: int = 0,
+        template: Optional[str] = None,
+        split_file: Optional[str] = None,
     ):
-        super().__init__(batch_size, num_workers, seed)
-        self.root = root
-        self.cache_dir = Path(cache_dir) if cache_dir else default_data_dir() / "hand"
-        self.num_train, self.num_val, self.num_test = num_train, num_val, num_test
+        super().__init__(root, template, split_file, cache_dir, num_train, num_val, num_test, batch_size,
+                         num_workers, seed)
 
-    def build_splits(self) -> dict:
-        if self.root:
-            return self._real_splits(Path(self.root))
+    @property
+    def standin_version(self) -> int:  # type: ignore[override]
         from lit_meshwm.data import hand_standin
 
-        n = self.num_train + self.num_val + self.num_test
-        params = {"kind": "hand_standin", "version": getattr(hand_standin, "VERSION", 1), "n": n, "seed": self.seed}
-        path = self.cache_dir / "processed" / f"standin-{cache_key(params)}.pt"
-        obj = cached(path, lambda: {
+        return getattr(hand_standin, "VERSION", 1)
+
+    def _standin(self, n: int) -> dict:
+        from lit_meshwm.data import hand_standin
+
+        return {
             "frames": torch.from_numpy(hand_standin.generate_hands(n, self.seed)),
             "faces": torch.tensor(np.asarray(hand_standin.hand_template().faces), dtype=torch.long),
-        })
-        log.info("hand: using the procedural Hand STAND-IN (no real data configured; cached at %s)", path)
-        self.data_source = "stand-in"
-        data = TemplateMeshDataset(obj["frames"], obj["faces"].t())
-        idx = torch.arange(n)
-        a, b = self.num_train, self.num_train + self.num_val
-        return {"train": data.subset(idx[:a]), "val": data.subset(idx[a:b]), "test": data.subset(idx[b:])}
-
-    def _real_splits(self, root: Path) -> dict:
-        if (root / "train").is_dir() and (root / "test").is_dir():
-            train_files, test_files = list_mesh_files(root / "train"), list_mesh_files(root / "test")
-        else:
-            files = list_mesh_files(root)
-            if len(files) < 3:
-                raise DataError(f"{root}: need at least 3 meshes for train/val/test, found {len(files)}")
-            n_test = min(self.num_test, max(1, len(files) // 10))
-            train_files, test_files = files[:-n_test], files[-n_test:]
-        files = train_files + test_files
-        params = {"kind": "hand_folder", "files": [(str(p), p.stat().st_mtime_ns, p.stat().st_size) for p in files]}
-        path = self.cache_dir / "processed" / f"folder-{cache_key(params)}.pt"
-
-        def build():
-            frames, faces = read_template_folder(files)
-            return {"frames": torch.from_numpy(frames), "faces": torch.from_numpy(faces)}
-
-        obj = cached(path, build)
-        log.info("hand: using REAL meshes from %s (%d files)", root, len(files))
-        self.data_source = "real"
-        names = [p.name for p in files]
-        data = TemplateMeshDataset(obj["frames"], obj["faces"].t(), names=names)
-        n_tr = len(train_files)
-        n_val = min(self.num_val, max(1, n_tr // 10))
-        idx = torch.arange(len(files))
-        return {
-            "train": data.subset(idx[: n_tr - n_val]),
-            "val": data.subset(idx[n_tr - n_val : n_tr]),
-            "test": data.subset(idx[n_tr:]),
         }
 
 
-__all__ = ["HandDataModule", "MeshDataModule", "MeshListDataset", "SyntheticMeshDataModule", "TemplateMeshDataset"]
+class AsiadragonDataModule(TemplateDataModule):
+    """The Asiadragon dataset: FEM deformations of one tet mesh (959 vertices, 2591 tets), real or stand-in.
+
+    A tet mesh enters the network with every tet edge as a graph edge and the 4 triangles of
+    every tet as its faces (the paper's 10364 faces; see :mod:`lit_meshwm.data.tet`). ``root``
+    may be (see :mod:`lit_meshwm.data.readers`):
+
+    * Zhou et al.'s layout: ``train.npy`` / ``test.npy`` (/ ``eval.npy``, used as validation) of
+      shape ``(frames, 959, 3)`` with a template ``sample.veg`` / ``sample_tet.obj`` /
+      ``sample_tet.ply`` (a ``.veg`` gives the tets; an OBJ/PLY its triangles);
+    * a Vega ``.veg`` template (``template`` or found in ``root``) with the frames as one ``.npy``
+      or as a folder of meshes with its vertices;
+    * a folder of OBJ/PLY meshes sharing one topology.
+
+    Splits: :func:`split_indices` (the paper's 7503 / 500 when there are that many frames, else
+    10 % test; validation carved from the end of the training split), or ``split_file``.
+
+    Without ``root``, the procedural stand-in (:mod:`lit_meshwm.data.asiadragon_standin`: a
+    959-vertex dragon-like tet mesh, 2659 tets, deformed by spine skinning) is generated once,
+    cached and used, with ``num_train`` / ``num_val`` / ``num_test`` frames (default 7503 / 100 /
+    500, the paper's train and test counts plus a validation split).
+
+    Args:
+        root (str, optional): real Asiadragon data (folder or ``.npy``).
+        template (str, optional): template (``.veg``, OBJ, PLY) for ``.npy`` frames.
+        split_file (str, optional): JSON / text file listing the train / test names.
+        cache_dir (str, optional): cache folder (default: ``$LIT_MESHWM_DATA/asiadragon`` or
+            ``data/asiadragon``).
+    """
+
+    name = "asiadragon"
+
+    def __init__(
+        self,
+        root: Optional[str] = None,
+        template: Optional[str] = None,
+        split_file: Optional[str] = None,
+        cache_dir: Optional[str] = None,
+        num_train: int = 7503,
+        num_val: int = 100,
+        num_test: int = 500,
+        batch_size: int = 400,
+        num_workers: int = 0,
+        seed: int = 0,
+    ):
+        super().__init__(root, template, split_file, cache_dir, num_train, num_val, num_test, batch_size,
+                         num_workers, seed)
+
+    @property
+    def standin_version(self) -> int:  # type: ignore[override]
+        from lit_meshwm.data import asiadragon_standin
+
+        return asiadragon_standin.VERSION
+
+    def _standin(self, n: int) -> dict:
+        from lit_meshwm.data import asiadragon_standin as standin
+        from lit_meshwm.data.tet import tet_faces
+
+        tpl = standin.dragon_template()
+        return {
+            "frames": torch.from_numpy(standin.generate_dragons(n, self.seed)),
+            "faces": torch.from_numpy(tet_faces(tpl.tets)),
+            "tets": torch.from_numpy(tpl.tets.copy()),
+        }
+
+
+def _both_directions(upper: np.ndarray, num_nodes: int) -> torch.Tensor:
+    """``(2, E/2)`` edges with row < col -> ``(2, E)`` long, both directions, sorted by (row, col) (as
+    :func:`lit_meshwm.geometry.edges_from_faces` returns them). Numpy: per-item torch ops are slow
+    when the CPU is busy."""
+    row = np.concatenate([upper[0], upper[1]]).astype(np.int64)
+    col = np.concatenate([upper[1], upper[0]]).astype(np.int64)
+    key = np.sort(row * num_nodes + col)
+    return torch.from_numpy(np.stack([key // num_nodes, key % num_nodes]))
+
+
+class PackedMeshDataset(MeshListDataset):
+    """Meshes with their own topologies, stored packed (one tensor per attribute) for fast caching.
+
+    Vertex positions are float32, faces and one direction of the edges int16 (the remeshed sets
+    have 1024 vertices per mesh): 8103 remeshed dragons take about 300 MB instead of 1.2 GB with
+    int64. ``__getitem__`` returns a ``Data(pos, face, edge_index, center, scale)`` with long indices
+    and edges in both directions, sorted by row (what the network and
+    :func:`lit_meshwm.geometry.mean_adjacency` expect).
+
+    Args:
+        packed: ``{"pos" (ΣV, 3), "face" (3, ΣF), "edge" (2, ΣE/2), "num_nodes" (M,), "num_faces" (M,),
+            "num_edges" (M,), "center" (M, 3), "scale" (M,)}``.
+        index: which of the M meshes this dataset holds (default: all).
+        names: optional names of the M meshes.
+    """
+
+    def __init__(self, packed: dict, index: Optional[torch.Tensor] = None, names: Optional[list] = None):
+        self.packed = packed
+        self.numpy = {k: packed[k].numpy() for k in ("pos", "face", "edge", "center", "scale")}  # shared memory
+        m = len(packed["num_nodes"])
+        self.index = torch.arange(m) if index is None else torch.as_tensor(index, dtype=torch.long)
+        self.all_names = names
+        self._node_ptr, self._face_ptr, self._edge_ptr = (
+            np.concatenate([[0], np.cumsum(packed[k].numpy().astype(np.int64))])
+            for k in ("num_nodes", "num_faces", "num_edges")
+        )
+
+    @property
+    def names(self) -> Optional[list]:
+        return [self.all_names[int(i)] for i in self.index] if self.all_names else None
+
+    @property
+    def meshes(self) -> list:
+        return [self[i] for i in range(len(self))]
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    def __getitem__(self, i: int):
+        from torch_geometric.data import Data
+
+        j = int(self.index[i])
+        n0, n1 = int(self._node_ptr[j]), int(self._node_ptr[j + 1])
+        f0, f1 = int(self._face_ptr[j]), int(self._face_ptr[j + 1])
+        e0, e1 = int(self._edge_ptr[j]), int(self._edge_ptr[j + 1])
+        p = self.numpy
+        return Data(
+            pos=torch.from_numpy(p["pos"][n0:n1]),
+            face=torch.from_numpy(p["face"][:, f0:f1].astype(np.int64)),
+            edge_index=_both_directions(p["edge"][:, e0:e1], n1 - n0),
+            center=torch.from_numpy(p["center"][j : j + 1]),
+            scale=torch.from_numpy(p["scale"][j : j + 1]),
+        )
+
+    def subset(self, index) -> "PackedMeshDataset":
+        return PackedMeshDataset(self.packed, self.index[torch.as_tensor(index, dtype=torch.long)], self.all_names)
+
+
+def upper_edges(faces: np.ndarray) -> np.ndarray:
+    """Distinct undirected edges of ``(F, 3)`` triangles as ``(2, E/2)`` pairs with row < col, sorted
+    (numpy; one direction of :func:`lit_meshwm.geometry.edges_from_faces`)."""
+    e = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    e = e[e[:, 0] != e[:, 1]]
+    n = int(faces.max()) + 1 if faces.size else 1
+    key = np.unique(e[:, 0] * n + e[:, 1])
+    return np.stack([key // n, key % n])
+
+
+def pack_meshes(meshes: list[tuple[np.ndarray, np.ndarray]]) -> dict:
+    """Normalise ``(vertices (V, 3), faces (F, 3))`` pairs to the unit cube and pack them with their
+    edges for :class:`PackedMeshDataset` (indices must fit int16: fewer than 32768 vertices).
+
+    Numpy throughout: thousands of small torch ops are slow on a busy CPU.
+    """
+    pos, face, edge, nn, nf, ne, center, scale = [], [], [], [], [], [], [], []
+    for v, f in meshes:
+        if len(v) >= 2**15:
+            raise ValueError(f"pack_meshes stores int16 indices: a mesh has {len(v)} vertices")
+        lo, hi = v.min(0), v.max(0)
+        c, sc = (lo + hi) / 2, max(float((hi - lo).max()), 1e-12)  # as lit_meshwm.geometry.normalize_unit_cube
+        upper = upper_edges(f)
+        pos.append(((v - c) / sc).astype(np.float32))
+        face.append(f.T.astype(np.int16))
+        edge.append(upper.astype(np.int16))
+        nn.append(len(v))
+        nf.append(len(f))
+        ne.append(upper.shape[1])
+        center.append(c)
+        scale.append(sc)
+    return {
+        "pos": torch.from_numpy(np.concatenate(pos)), "face": torch.from_numpy(np.concatenate(face, 1)),
+        "edge": torch.from_numpy(np.concatenate(edge, 1)),
+        "num_nodes": torch.tensor(nn, dtype=torch.int32), "num_faces": torch.tensor(nf, dtype=torch.int32),
+        "num_edges": torch.tensor(ne, dtype=torch.int32),
+        "center": torch.from_numpy(np.asarray(center, dtype=np.float32)),
+        "scale": torch.tensor(scale, dtype=torch.float32),
+    }
+
+
+class RemeshedDataModule(MeshDataModule):
+    """The remeshed variants (non-template): every shape of Hand or Asiadragon remeshed independently
+    to ``target_vertices`` vertices (paper: 1024), so every shape has its own connectivity.
+
+    The source is :class:`HandDataModule` or :class:`AsiadragonDataModule` with the same ``root``,
+    ``template``, ``split_file`` and ``num_*`` (``None``: the source's defaults), real or stand-in;
+    its train / val / test shapes stay in the same splits. Each shape is remeshed by
+    :mod:`lit_meshwm.data.remesh` (midpoint subdivision, then quadric decimation to exactly
+    ``target_vertices``; tet meshes through their boundary surface), normalised to the unit cube
+    and cached with its edges under ``<cache_dir>/processed/`` (default ``data/<source>_remeshed``;
+    the source's own cache stays at ``data/<source>``, or ``<cache_dir>/source`` when ``cache_dir``
+    is given). Graph edges are the remeshed triangles' edges.
+
+    Args:
+        source (str): ``"hand"`` or ``"asiadragon"``.
+        target_vertices (int): vertices per remeshed shape.
+    """
+
+    name = "remeshed"
+
+    def __init__(
+        self,
+        source: Literal["hand", "asiadragon"] = "hand",
+        target_vertices: int = 1024,
+        root: Optional[str] = None,
+        template: Optional[str] = None,
+        split_file: Optional[str] = None,
+        cache_dir: Optional[str] = None,
+        num_train: Optional[int] = None,
+        num_val: Optional[int] = None,
+        num_test: Optional[int] = None,
+        batch_size: int = 32,
+        num_workers: int = 0,
+        seed: int = 0,
+    ):
+        super().__init__(batch_size, num_workers, seed)
+        if source not in ("hand", "asiadragon"):
+            raise DataError(f"source must be 'hand' or 'asiadragon', got {source!r}")
+        if target_vertices < 4:
+            raise DataError(f"target_vertices must be at least 4, got {target_vertices}")
+        self.source, self.target_vertices = source, target_vertices
+        self.name = f"{source}_remeshed"
+        self.root, self.template, self.split_file = root, template, split_file
+        self.cache_dir = Path(cache_dir) if cache_dir else default_data_dir() / self.name
+        self.source_cache_dir = self.cache_dir / "source" if cache_dir else default_data_dir() / source
+        self.num_train, self.num_val, self.num_test = num_train, num_val, num_test
+
+    def source_datamodule(self) -> TemplateDataModule:
+        """The template DataModule whose shapes are remeshed."""
+        cls = HandDataModule if self.source == "hand" else AsiadragonDataModule
+        kwargs = {k: getattr(self, k) for k in ("num_train", "num_val", "num_test") if getattr(self, k) is not None}
+        return cls(root=self.root, template=self.template, split_file=self.split_file,
+                   cache_dir=str(self.source_cache_dir), seed=self.seed, **kwargs)
+
+    def build_splits(self) -> dict:
+        from lit_meshwm.data import remesh
+        from lit_meshwm.data.tet import boundary_faces, orient_tets
+
+        src = self.source_datamodule()
+        params = {"kind": "remeshed", "version": remesh.VERSION, "target": self.target_vertices, "format": 1}
+        source_splits = src.build_splits()  # (from its own cache) gives the key of the exact source frames
+        self.cache_info.extend(src.cache_info)
+        self.data_source, self.source_path = src.data_source, src.source_path
+        sizes = {k: len(source_splits[k]) for k in SPLITS}
+        params.update(source=src.source_key, source_name=src.name, sizes=sizes)
+        path = self.cache_dir / "processed" / f"remeshed-{cache_key(params)}.pt"
+
+        def build() -> dict:
+            frames = torch.cat([source_splits[k].frames * source_splits[k].scale[:, None, None]
+                                + source_splits[k].center[:, None] for k in SPLITS]).numpy()  # file units
+            faces = source_splits["train"].face.t().numpy()
+            if src.tets is not None:  # a tet mesh: remesh its boundary surface
+                faces = boundary_faces(orient_tets(frames[0], src.tets))
+            meshes = remesh.remesh_frames(frames, faces, self.target_vertices, label=self.name)
+            packed = pack_meshes(meshes)
+            packed["split"] = torch.repeat_interleave(torch.arange(3), torch.tensor([sizes[k] for k in SPLITS]))
+            return packed
+
+        obj = self._cached(path, build)
+        counts = obj["num_nodes"]
+        log.info("%s: %d %s shapes remeshed to %d..%d vertices (target %d), %d..%d faces", self.name,
+                 len(counts), src.data_source, int(counts.min()), int(counts.max()), self.target_vertices,
+                 int(obj["num_faces"].min()), int(obj["num_faces"].max()))
+        data = PackedMeshDataset(obj)
+        return {k: data.subset(torch.nonzero(obj["split"] == i).view(-1)) for i, k in enumerate(SPLITS)}
+
+
+__all__ = [
+    "AsiadragonDataModule", "HandDataModule", "MeshDataModule", "MeshListDataset", "PackedMeshDataset",
+    "RemeshedDataModule", "SyntheticMeshDataModule", "TemplateDataModule", "TemplateMeshDataset", "split_indices",
+]
