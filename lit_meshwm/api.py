@@ -1,0 +1,1356 @@
+"""Watermark your own meshes in three lines (audioseal / videoseal style).
+
+    import lit_meshwm
+    wm = lit_meshwm.load()                                    # shipped card, card name, .yaml or .ckpt
+    mesh_w = wm.embed(mesh, "ACME-0042", key="my secret")     # same type out as in
+    print(wm.extract(mesh_w, key="my secret").message)        # 'ACME-0042'
+    print(wm.detect(mesh_w, key="my secret", message="ACME-0042"))
+
+**Mesh types.** ``embed`` takes and returns:
+
+* a ``trimesh.Trimesh`` -> a new ``Trimesh`` (copy; ``visual``: UVs, colours, materials kept; only
+  ``vertices`` change);
+* ``(vertices (V, 3), faces (F, 3))`` numpy -> ``(vertices_w (V, 3), faces)`` (same dtype, faces untouched);
+* a ``trimesh.Scene`` -> a new ``Scene`` (every Trimesh geometry watermarked as one surface);
+* a PyG ``Data`` with ``pos (N, 3)`` and ``face (3, F)`` -> a shallow copy with new ``pos``;
+* a file path (OBJ, PLY, OFF, STL, GLB/GLTF) -> with ``out=`` the watermarked file is written there
+  (atomically, faithfully: see below) and ``Path(out)`` returned; without ``out`` the watermarked
+  ``trimesh.Trimesh`` is returned (a GLB scene is returned concatenated).
+
+**Faithful output.** Vertex order, faces and the input's scale and position are kept (the network
+runs in the unit cube; only the displacement is scaled back and added to the original float64
+coordinates). Same-format writes change only what the watermark changes: OBJ and ASCII OFF are
+rewritten line by line (``v`` coordinates replaced, ``vn`` normals recomputed, every other line,
+UVs, colours, groups and material references byte-identical); PLY whose vertex element comes first
+with scalar properties is rewritten in place (x/y/z and nx/ny/nz replaced, all other properties and
+elements byte-identical, ASCII or binary as given); STL keeps its encoding (face normals
+recomputed); GLB keeps the scene, materials and UVs. Other formats or format changes go through
+``trimesh`` export.
+
+**UV seams.** Files load with ``process=False``, so a vertex split along a UV seam appears several
+times. The network sees the surface merged by position (seams closed) and every copy of a vertex
+gets the same displacement, so seams never open.
+
+**Any size** (linear cost). Up to ``proxy_threshold`` (default 5000) distinct vertices the network
+runs on the mesh itself. Above it, it runs on a proxy of ``proxy_vertices`` (default 2000)
+vertices made by quadric decimation (``fast_simplification``); above ``CLUSTER_THRESHOLD`` (200k)
+vertices a uniform vertex clustering (grid cells chosen for ~12 x ``proxy_vertices`` clusters) runs
+first, so decimation stays cheap. The proxy's displacement field is carried to every vertex by
+Shepard interpolation over its ``k`` nearest proxy vertices (``scipy.spatial.cKDTree``; the
+neighbour sets are found per cluster on the clustered path). Extraction builds the proxy of the
+(attacked) mesh the same way and reads it.
+
+**Messages** go through :class:`lit_meshwm.messages.MessageCodec` (extended Reed-Solomon over
+GF(16); for 64 bits: 9 characters of ``A-Z 0-9 space - _ .`` or an integer below 2^48, 2 symbol
+errors corrected; raw bits for research use), whitened and permuted by ``key``.
+
+**Detection** (:meth:`MeshWatermarker.detect`). With the expected ``message``: a binomial test on
+matching bits, default ``fpr=1e-6`` (51 of 64 bits must match). Without it (blind): the extracted
+bits are decoded to the nearest code word and the p-value is the union bound over all code words
+(:meth:`MessageCodec.blind_pvalue`), which can never go below ``2^(D - L)`` (1.5e-5 with the
+default code: 48 data bits in 64). The blind test therefore runs at ``fpr = max(1e-6, floor)``
+unless told otherwise, i.e. **FPR <= 1.5e-5** with the default code, and then detects only an exact
+code word; an explicit ``fpr`` below the floor is an error. Pass the message for FPR <= 1e-6.
+"""
+from __future__ import annotations
+
+import gc
+import logging
+import math
+import os
+import sys
+import time
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator, Literal, Optional, Sequence, Union
+
+import numpy as np
+
+from lit_meshwm.errors import MeshWMError
+from lit_meshwm.messages import Key, MessageCodec, MessageError
+
+logger = logging.getLogger(__name__)
+
+__all__ = [
+    "CLUSTER_THRESHOLD",
+    "DEFAULT_FPR",
+    "DEFAULT_PROXY_THRESHOLD",
+    "DEFAULT_PROXY_VERTICES",
+    "Detection",
+    "Extraction",
+    "MeshInputError",
+    "MeshWatermarker",
+    "default_ecc_symbols",
+    "load",
+    "read_mesh_file",
+]
+
+DEFAULT_FPR = 1e-6
+DEFAULT_PROXY_THRESHOLD = 5000
+DEFAULT_PROXY_VERTICES = 2000
+CLUSTER_THRESHOLD = 200_000
+PROGRESS_THRESHOLD = 200_000
+SINGLE_THREAD_VERTICES = 20_000
+TRANSFER_NEIGHBOURS = 4
+_CHUNK = 1 << 16
+
+PathLike = Union[str, os.PathLike]
+Message = Union[str, int, np.ndarray, Sequence[int]]
+
+
+class MeshInputError(MeshWMError):
+    """A mesh object (arrays, Trimesh, Data) that cannot be watermarked; one line naming the problem."""
+
+
+# --------------------------------------------------------------------------------------------
+# Results
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Extraction:
+    """What :meth:`MeshWatermarker.extract` read.
+
+    Attributes:
+        message: The decoded text (``kind="text"``), integer (``"int"``) or payload bits (``"bits"``);
+            ``None`` when no code word decoded cleanly.
+        ok: A code word was found within the code's correction radius (see
+            :class:`lit_meshwm.messages.DecodeResult`: beyond the radius a wrong word can still be
+            found; use :meth:`MeshWatermarker.detect` to decide whether a mark is present).
+        bits: Hard payload bits after key removal, shape ``(L,)`` uint8 (raw, uncorrected).
+        confidence: Per-bit confidence ``|2 sigmoid(logit) - 1| = |tanh(logit / 2)|`` in ``[0, 1)``,
+            shape ``(L,)``: 0 = a coin flip, near 1 = the extractor is sure.
+        logits: Payload-domain logits (key removed: ``> 0`` means payload bit 1), shape ``(L,)``.
+        num_bit_errors: Bits the decoder corrected (0 when not ``ok``).
+        value: The packed integer of the code word (texts are packed integers too), or ``None``.
+    """
+
+    message: Union[str, int, np.ndarray, None]
+    ok: bool
+    bits: np.ndarray
+    confidence: np.ndarray
+    logits: np.ndarray
+    num_bit_errors: int = 0
+    value: Optional[int] = None
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (bits as a 0/1 string)."""
+        msg = self.message
+        if isinstance(msg, np.ndarray):
+            msg = "".join(map(str, msg.tolist()))
+        return {
+            "message": msg,
+            "ok": bool(self.ok),
+            "value": self.value,
+            "num_bit_errors": int(self.num_bit_errors),
+            "bits": "".join(map(str, self.bits.tolist())),
+            "mean_confidence": float(self.confidence.mean()),
+            "confidence": [round(float(c), 4) for c in self.confidence],
+        }
+
+
+@dataclass(frozen=True)
+class Detection:
+    """What :meth:`MeshWatermarker.detect` decided (``bool(detection)`` is ``detected``).
+
+    Attributes:
+        detected: ``pvalue <= fpr``.
+        pvalue: Probability under H0 (unmarked mesh or another key) of a match at least this good:
+            binomial tail with a message, union bound over all code words when blind.
+        num_matching: Bits agreeing with the expected (or decoded) code word.
+        threshold: Matching bits needed at ``fpr``.
+        num_bits: ``L``.
+        fpr: The false-positive rate the test ran at.
+        blind: No message was given.
+        message: The expected message, or (blind) the decoded text when a code word was found.
+    """
+
+    detected: bool
+    pvalue: float
+    num_matching: int
+    threshold: int
+    num_bits: int
+    fpr: float
+    blind: bool
+    message: Union[str, int, None] = None
+
+    def __bool__(self) -> bool:
+        return bool(self.detected)
+
+    def to_dict(self) -> dict:
+        return {
+            "detected": bool(self.detected), "pvalue": float(self.pvalue), "num_matching": int(self.num_matching),
+            "threshold": int(self.threshold), "num_bits": int(self.num_bits), "fpr": float(self.fpr),
+            "blind": bool(self.blind),
+            "message": self.message if not isinstance(self.message, np.ndarray) else "".join(map(str, self.message)),
+        }
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry helpers (numpy; linear or n log n in the number of vertices)
+# --------------------------------------------------------------------------------------------
+
+
+def merge_by_position(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Merge vertices with bit-identical coordinates (UV seams, STL triangle soups).
+
+    Args:
+        vertices: ``(V, 3)`` float.
+
+    Returns:
+        ``(unique (U, 3) float64, inverse (V,) int64)`` with ``unique[inverse] == vertices``;
+        unique vertices are in order of first occurrence.
+    """
+    v = np.ascontiguousarray(vertices, dtype=np.float64) + 0.0  # -0.0 -> 0.0
+    key = v.view(np.dtype((np.void, 24))).ravel()
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    return v[first[order]], rank[inverse.ravel()]
+
+
+def _drop_degenerate(faces: np.ndarray) -> np.ndarray:
+    """Faces with three distinct indices."""
+    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
+    return faces[keep]
+
+
+def _compact(pos: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Drop vertices no face references: ``(pos', faces', new_id (N,) with -1 for dropped)``."""
+    used = np.zeros(len(pos), dtype=bool)
+    used[faces.ravel()] = True
+    new_id = np.full(len(pos), -1, dtype=np.int64)
+    new_id[used] = np.arange(int(used.sum()))
+    return pos[used], new_id[faces], new_id
+
+
+def _count_problems(pos: np.ndarray, faces: np.ndarray) -> tuple[int, int]:
+    """``(zero-area faces, non-manifold edges)`` of a merged mesh."""
+    cross = np.cross(pos[faces[:, 1]] - pos[faces[:, 0]], pos[faces[:, 2]] - pos[faces[:, 0]])
+    scale = max(float(np.ptp(pos, axis=0).max()), 1e-300)
+    zero_area = int((np.linalg.norm(cross, axis=1) <= 1e-12 * scale**2).sum())
+    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    key = edges[:, 0] * (int(faces.max()) + 1) + edges[:, 1]
+    _, counts = np.unique(key, return_counts=True)
+    return zero_area, int((counts > 2).sum())
+
+
+def cluster_vertices(
+    pos: np.ndarray, faces: np.ndarray, target: int, seed: int = 0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Uniform vertex clustering: one vertex (the mean) per occupied grid cell.
+
+    The cell size is set from the surface area so that about ``target`` cells are occupied. Linear
+    in the mesh size; merges UV-seam duplicates on the way.
+
+    Args:
+        pos: ``(V, 3)`` float, faces ``(F, 3)`` int.
+        target: Wanted number of clusters.
+
+    Returns:
+        ``(cluster_pos (C, 3), cluster_faces (F', 3), inverse (V,))``; degenerate and duplicate faces removed.
+    """
+    rng = np.random.default_rng(seed)
+    sample = faces if len(faces) <= 20000 else faces[rng.integers(0, len(faces), 20000)]
+    a, b, c = pos[sample[:, 0]], pos[sample[:, 1]], pos[sample[:, 2]]
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).mean() * len(faces)  # estimate
+    h = math.sqrt(max(area, 1e-300) / max(target, 1))
+    cell = np.floor((pos - pos.min(0)) / h).astype(np.int64)  # (V, 3)
+    dims = cell.max(0) + 1
+    key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
+    _, inverse = np.unique(key, return_inverse=True)
+    inverse = inverse.ravel()
+    n = int(inverse.max()) + 1
+    counts = np.bincount(inverse, minlength=n).astype(np.float64)
+    cpos = np.stack([np.bincount(inverse, weights=pos[:, i], minlength=n) for i in range(3)], 1) / counts[:, None]
+    cf = _drop_degenerate(inverse[faces])
+    s = np.sort(cf, axis=1)
+    _, keep = np.unique((s[:, 0] * n + s[:, 1]) * n + s[:, 2], return_index=True)
+    return cpos, cf[np.sort(keep)], inverse
+
+
+def simplify_proxy(pos: np.ndarray, faces: np.ndarray, target_vertices: int) -> tuple[np.ndarray, np.ndarray]:
+    """Quadric decimation to about ``target_vertices`` vertices (``2 * target_vertices`` faces).
+
+    Returns ``(proxy_pos (n, 3) float64, proxy_faces (m, 3) int64)``, compacted, without degenerate faces.
+    """
+    import fast_simplification
+
+    target_faces = 2 * int(target_vertices)
+    if len(faces) > target_faces:
+        try:
+            pos, faces = fast_simplification.simplify(
+                np.ascontiguousarray(pos, dtype=np.float64), np.ascontiguousarray(faces, dtype=np.int64),
+                target_count=target_faces,
+            )
+        except Exception as exc:
+            raise MeshInputError(f"mesh simplification for the proxy failed ({type(exc).__name__}: {exc})") from None
+    faces = _drop_degenerate(np.asarray(faces, dtype=np.int64))
+    if len(faces) == 0:
+        raise MeshInputError("mesh simplification for the proxy left no faces")
+    pos, faces, _ = _compact(np.asarray(pos, dtype=np.float64), faces)
+    return pos, faces
+
+
+def shepard_weights(dist: np.ndarray) -> np.ndarray:
+    """Modified Shepard weights over ``K + 1`` neighbour distances ``(Q, K + 1) -> (Q, K + 1)``, rows summing to 1.
+
+    ``w_i = ((R - d_i)_+ / (R d_i))^2`` with ``R`` the largest of the ``K + 1`` distances (whose own
+    weight is 0): a weight fades to 0 as its neighbour leaves the set, so the interpolant is
+    continuous, and a query on a proxy vertex takes that vertex's value.
+    """
+    d = np.maximum(dist, 1e-12)  # (Q, K + 1)
+    r = d.max(axis=1, keepdims=True)  # (Q, 1)
+    w = np.square((r - d) / (r * d))  # (Q, K + 1)
+    total = w.sum(axis=1, keepdims=True)
+    flat = total[:, 0] <= 0
+    if flat.any():  # every candidate at the same distance: plain average
+        w[flat] = 1.0
+        total[flat] = w.shape[1]
+    w /= total
+    return w
+
+
+def transfer_displacement(
+    points: np.ndarray,
+    proxy_pos: np.ndarray,
+    proxy_disp: np.ndarray,
+    k: int = TRANSFER_NEIGHBOURS,
+    anchors: Optional[np.ndarray] = None,
+    anchor_of: Optional[np.ndarray] = None,
+) -> np.ndarray:
+    """Carry a per-proxy-vertex displacement field to arbitrary points (Shepard interpolation).
+
+    Args:
+        points: ``(Q, 3)`` where the field is wanted.
+        proxy_pos: ``(n, 3)`` proxy vertices; ``proxy_disp`` ``(n, 3)`` their displacements.
+        k: Neighbours interpolated (``k + 1`` are looked up).
+        anchors: Optional ``(C, 3)`` cluster centres: neighbour sets are looked up once per anchor
+            and shared by the points with ``anchor_of (Q,)`` (the weights still use each point's own
+            distances), so a million points cost one tree query per cluster.
+
+    Returns:
+        ``(Q, 3)`` float64 displacements (computed in float32).
+    """
+    from scipy.spatial import cKDTree
+
+    kk = min(k + 1, len(proxy_pos))
+    tree = cKDTree(proxy_pos)
+    proxy32 = np.asarray(proxy_pos, dtype=np.float32)
+    disp32 = np.asarray(proxy_disp, dtype=np.float32)
+    if anchors is None:
+        _, lookup = tree.query(points, k=kk, workers=-1)  # (Q, k + 1)
+        rows = None
+    else:
+        _, lookup = tree.query(anchors, k=kk, workers=-1)  # (C, k + 1), shared by each anchor's points
+        rows = np.asarray(anchor_of)
+    lookup = lookup.reshape(-1, kk).astype(np.int32)
+    out = np.empty((len(points), 3), dtype=np.float64)
+    for s in range(0, len(points), _CHUNK):  # chunks keep the temporaries in cache (2x faster at 1M)
+        e = min(s + _CHUNK, len(points))
+        idx = lookup[s:e] if rows is None else lookup[rows[s:e]]  # (q, k + 1)
+        if kk == 1:
+            out[s:e] = disp32[idx[:, 0]]
+            continue
+        diff = proxy32[idx] - np.asarray(points[s:e], dtype=np.float32)[:, None, :]  # (q, k + 1, 3)
+        dist = np.sqrt(np.einsum("qkc,qkc->qk", diff, diff))  # (q, k + 1)
+        out[s:e] = np.einsum("qk,qkc->qc", shepard_weights(dist), disp32[idx])  # (q, 3)
+    return out
+
+
+@dataclass
+class _NetMesh:
+    """The mesh the network sees, and how to carry its displacement back to the full mesh.
+
+    ``pos`` is in the full mesh's unit-cube frame (``(x - center) / scale``). ``mode == "direct"``:
+    full vertex ``i`` is network vertex ``inverse[i]`` (-1: referenced by no face). ``"proxy"``:
+    ``pos`` is a decimated proxy; the field is interpolated at ``points`` (merged vertices, or with
+    ``anchors`` the full vertices themselves) and ``inverse`` maps full vertices to ``points``.
+    """
+
+    pos: np.ndarray
+    faces: np.ndarray
+    center: np.ndarray
+    scale: float
+    mode: str
+    inverse: Optional[np.ndarray] = None
+    points: Optional[np.ndarray] = None
+    anchors: Optional[np.ndarray] = None
+    anchor_of: Optional[np.ndarray] = None
+    referenced: Optional[np.ndarray] = None
+
+
+class _Stages:
+    """A tqdm bar over named stages on stderr (only for long work), and stage timings."""
+
+    def __init__(self, total: int, enabled: bool, desc: str):
+        self.timings: dict[str, float] = {}
+        self._t = time.perf_counter()
+        self._bar = None
+        if enabled:
+            from tqdm.auto import tqdm
+
+            self._bar = tqdm(total=total, desc=desc, file=sys.stderr, leave=False,
+                             bar_format="{desc}: {n_fmt}/{total_fmt} {postfix} [{elapsed}]")
+
+    def step(self, name: str) -> None:
+        now = time.perf_counter()
+        self.timings[name] = now - self._t
+        self._t = now
+        if self._bar is not None:
+            self._bar.set_postfix_str(name, refresh=False)
+            self._bar.update(1)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+# --------------------------------------------------------------------------------------------
+# Mesh files
+# --------------------------------------------------------------------------------------------
+
+_FLOAT_TYPES = {"float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
+_PLY_TYPES = {"char": "i1", "uchar": "u1", "short": "i2", "ushort": "u2", "int": "i4", "uint": "u4",
+              "int8": "i1", "uint8": "u1", "int16": "i2", "uint16": "u2", "int32": "i4", "uint32": "u4",
+              **_FLOAT_TYPES}
+
+
+@dataclass
+class MeshFile:
+    """A mesh file read for watermarking, with what is needed to write it back faithfully.
+
+    Attributes:
+        path: The file.
+        mesh: The triangle mesh (``trimesh.load(path, process=False)``; a GLB scene concatenated
+            in world coordinates, first instance of each geometry).
+        scene: For GLB/GLTF: the scene; ``parts`` holds ``(geometry name, 4x4 transform, start, stop)``
+            vertex slices of ``mesh``.
+    """
+
+    path: Path
+    mesh: Any
+    scene: Any = None
+    parts: list = field(default_factory=list)
+    raw: Optional[bytes] = None
+    is_file: bool = True
+
+    @property
+    def suffix(self) -> str:
+        return self.path.suffix.lower()
+
+    def with_vertices(self, vertices_w: np.ndarray):
+        """A copy of :attr:`mesh` with new vertices (visual kept)."""
+        out = self.mesh.copy()
+        out.vertices = vertices_w
+        return out
+
+    def write(self, vertices_w: np.ndarray, out: PathLike) -> Path:
+        """Write the mesh with ``vertices_w (V, 3)`` (in :attr:`mesh` order) to ``out``, atomically."""
+        from lit_meshwm.data.io import MeshFileError, atomic_write
+        from lit_meshwm.hub import default_permissions
+
+        out = Path(out)
+        same = out.suffix.lower() == self.suffix
+        try:
+            if same and self.suffix == ".obj" and self.raw is not None:
+                data = _rewrite_obj(self.raw, self.mesh.vertices, vertices_w)
+                atomic_write(out, lambda tmp: Path(tmp).write_bytes(data))
+                _warn_missing_materials(self.raw, self.path, out)
+            elif same and self.suffix == ".off" and self.raw is not None and (
+                    data := _rewrite_off(self.raw, vertices_w)) is not None:
+                atomic_write(out, lambda tmp: Path(tmp).write_bytes(data))
+            elif same and self.suffix == ".ply" and self.raw is not None and (
+                    data := _rewrite_ply(self.raw, vertices_w, self.mesh.faces)) is not None:
+                atomic_write(out, lambda tmp: Path(tmp).write_bytes(data))
+            elif self.scene is not None and out.suffix.lower() in (".glb", ".gltf"):
+                data = _scene_bytes(self.scene_with(vertices_w), out.suffix.lower())
+                atomic_write(out, lambda tmp: Path(tmp).write_bytes(data))
+            elif same and self.suffix == ".stl":
+                mesh = self.with_vertices(vertices_w)
+                ascii_ = self.raw is not None and _stl_is_ascii(self.raw)
+                atomic_write(out, lambda tmp: mesh.export(tmp, file_type="stl_ascii" if ascii_ else "stl"))
+            else:
+                export_mesh(self.with_vertices(vertices_w), out)
+                return out
+        except MeshWMError:
+            raise
+        except Exception as exc:
+            raise MeshFileError(out, f"cannot write ({type(exc).__name__}: {str(exc)[:120]})") from None
+        default_permissions(out)
+        return out
+
+    def scene_with(self, vertices_w: np.ndarray):
+        """A copy of :attr:`scene` whose geometries carry ``vertices_w`` (world -> local per part)."""
+        scene = self.scene.copy()
+        for name, transform, start, stop in self.parts:
+            local = vertices_w[start:stop]
+            inv = np.linalg.inv(transform)
+            local = local @ inv[:3, :3].T + inv[:3, 3]
+            geom = scene.geometry[name]
+            geom.vertices = local
+        return scene
+
+
+def export_mesh(mesh, out: PathLike) -> Path:
+    """Write a ``trimesh.Trimesh`` to ``out`` through trimesh (atomic; format from the suffix)."""
+    from lit_meshwm.data.io import MeshFileError, atomic_write
+    from lit_meshwm.hub import default_permissions
+
+    out = Path(out)
+    suffix = out.suffix.lower()
+    if suffix not in (".obj", ".ply", ".off", ".stl", ".glb", ".gltf"):
+        raise MeshFileError(out, f"unsupported output format {out.suffix!r} (use .obj, .ply, .off, .stl or .glb)")
+    if suffix == ".obj":
+        from trimesh.exchange.obj import export_obj
+
+        text, extras = export_obj(mesh, include_texture=True, return_texture=True, mtl_name=f"{out.stem}.mtl")
+        for name, data in (extras or {}).items():  # material and texture files next to the OBJ
+            atomic_write(out.parent / name, lambda tmp, d=data: Path(tmp).write_bytes(d))
+        atomic_write(out, lambda tmp: Path(tmp).write_text(text))
+    elif suffix in (".glb", ".gltf"):
+        import trimesh
+
+        data = _scene_bytes(trimesh.Scene(mesh), suffix)
+        atomic_write(out, lambda tmp: Path(tmp).write_bytes(data))
+    else:
+        atomic_write(out, lambda tmp: mesh.export(tmp, file_type=suffix[1:]))
+    default_permissions(out)
+    return out
+
+
+def _scene_bytes(scene, suffix: str) -> bytes:
+    """A scene as one GLB, or as one self-contained glTF (buffers embedded as data URIs)."""
+    if suffix == ".glb":
+        return scene.export(file_type="glb")
+    from trimesh.exchange.gltf import export_gltf
+
+    files = export_gltf(scene, embed_buffers=True)
+    name = next(k for k in files if k.endswith(".gltf"))
+    return files[name]
+
+
+def _stl_is_ascii(raw: bytes) -> bool:
+    if len(raw) >= 84:
+        count = int.from_bytes(raw[80:84], "little")
+        if 84 + 50 * count == len(raw):
+            return False
+    return raw[:5].lower() == b"solid"
+
+
+def _check_declared_counts(path: Path, raw: bytes, mesh) -> None:
+    """Catch truncated files that trimesh reads silently (counts declared in the header)."""
+    from lit_meshwm.data.io import MeshFileError
+
+    suffix = path.suffix.lower()
+    nv, nf = len(mesh.vertices), len(mesh.faces)
+    if suffix == ".ply":
+        header = _ply_header(raw)
+        if header is not None:
+            declared = {name: count for name, count, _ in header["elements"]}
+            if "face" in declared and declared["face"] > nf:
+                raise MeshFileError(path, f"truncated file (header declares {declared['face']} faces, found {nf})")
+            if "vertex" in declared and declared["vertex"] != nv:
+                raise MeshFileError(path, f"truncated file (header declares {declared['vertex']} vertices, found {nv})")
+    elif suffix == ".off":
+        counts = _off_counts(raw)
+        if counts is not None and (counts[0] != nv or counts[1] > nf):
+            raise MeshFileError(path, f"truncated file (header declares {counts[0]} vertices and {counts[1]} faces, "
+                                      f"found {nv} and {nf})")
+    elif suffix == ".obj":
+        tail = raw.rstrip(b"\r\n").rsplit(b"\n", 1)[-1].split()
+        if tail and ((tail[0] == b"f" and len(tail) < 4) or (tail[0] == b"v" and len(tail) < 4)):
+            raise MeshFileError(path, "truncated file (the last line is an incomplete 'v' or 'f' statement)")
+
+
+def read_mesh_file(path: PathLike) -> MeshFile:
+    """Read and validate a mesh file (see :func:`lit_meshwm.data.io.load_trimesh`).
+
+    Raises:
+        MeshFileError: missing, empty, truncated or unreadable file, not a mesh, a point cloud, NaN or
+            infinite coordinates, fewer than 4 vertices, face indices out of range.
+    """
+    import trimesh
+
+    from lit_meshwm.data.io import MeshFileError, load_trimesh
+
+    path = Path(path)
+    if path.is_file() and path.stat().st_size > 50e6:
+        logger.info("reading %s (%.0f MB)", path, path.stat().st_size / 1e6)
+    if path.suffix.lower() == ".stl" and path.is_file() and path.stat().st_size >= 84:
+        with open(path, "rb") as f:
+            head = f.read(84)
+        count = int.from_bytes(head[80:84], "little")
+        if head[:5].lower() != b"solid" and 84 + 50 * count != path.stat().st_size:
+            raise MeshFileError(path, f"truncated or corrupt binary STL (header declares {count} triangles: "
+                                      f"{84 + 50 * count} bytes, file has {path.stat().st_size})")
+    mesh = load_trimesh(path)
+    raw = path.read_bytes() if path.suffix.lower() in (".obj", ".off", ".ply", ".stl") else None
+    if raw is not None:
+        _check_declared_counts(path, raw, mesh)
+    if path.suffix.lower() not in (".glb", ".gltf"):
+        return MeshFile(path, mesh, raw=raw)
+    try:
+        scene = trimesh.load(path, process=False, force="scene")
+    except Exception as exc:
+        raise MeshFileError(path, f"not a readable scene ({type(exc).__name__})") from None
+    parts = _scene_parts(scene)
+    if parts is None:
+        raise MeshFileError(path, "no triangle mesh in the scene")
+    return MeshFile(path, parts[0], scene=scene, parts=parts[1])
+
+
+def _scene_parts(scene) -> Optional[tuple[Any, list]]:
+    """``(world-space concatenated Trimesh, parts)`` of a scene; ``None`` without triangle meshes.
+
+    Only the first instance of each geometry takes part (a geometry's vertices can hold one
+    displacement); point clouds and paths are left as they are.
+    """
+    import trimesh
+
+    parts, pieces, start, seen = [], [], 0, set()
+    for node in scene.graph.nodes_geometry:
+        transform, name = scene.graph[node]
+        geom = scene.geometry.get(name)
+        if name in seen or not isinstance(geom, trimesh.Trimesh) or len(geom.faces) == 0:
+            continue
+        seen.add(name)
+        transform = np.asarray(transform, dtype=np.float64)
+        world = geom.copy()
+        world.apply_transform(transform)
+        pieces.append(world)
+        parts.append((name, transform, start, start + len(geom.vertices)))
+        start += len(geom.vertices)
+    if not pieces:
+        return None
+    return (pieces[0] if len(pieces) == 1 else trimesh.util.concatenate(pieces)), parts
+
+
+# ---- OBJ: rewrite v / vn lines only -------------------------------------------------------
+
+def _fmt(x: float) -> bytes:
+    return b"%.10g" % x
+
+
+@contextmanager
+def _no_gc() -> Iterator[None]:
+    """Pause the cyclic garbage collector while millions of small objects are made (line rewrites)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
+def _rewrite_obj(raw: bytes, mesh_vertices: np.ndarray, vertices_w: np.ndarray) -> bytes:
+    """The OBJ text with every ``v`` line moved by the displacement of the vertex at its position.
+
+    ``mesh_vertices``/``vertices_w`` are trimesh's (seam-split) vertices before/after; file ``v``
+    lines are matched to them by exact position, so UV seams and unreferenced vertices are handled.
+    ``vn`` lines are recomputed as the area-weighted mean normal of the faces that use them.
+    """
+    with _no_gc():
+        return _rewrite_obj_lines(raw, mesh_vertices, vertices_w)
+
+
+def _rewrite_obj_lines(raw: bytes, mesh_vertices: np.ndarray, vertices_w: np.ndarray) -> bytes:
+    lines = raw.splitlines(keepends=True)
+    v_rows = [i for i, line in enumerate(lines) if line.startswith((b"v ", b"v\t"))]
+    flat = b" ".join([lines[i][2:] for i in v_rows]).split()
+    simple = len(flat) == 3 * len(v_rows)  # every v line is "v x y z": parse and write in bulk
+    if simple:
+        file_pos = np.array(flat, dtype=np.float64).reshape(-1, 3)
+        tails = None
+    else:  # w or colour columns: keep them
+        tokens = [lines[i].split() for i in v_rows]
+        file_pos = np.array([[float(t) for t in tok[1:4]] for tok in tokens], dtype=np.float64).reshape(-1, 3)
+        tails = [tok[4:] for tok in tokens]
+    mesh_vertices = np.asarray(mesh_vertices, dtype=np.float64)
+    disp = np.asarray(vertices_w, dtype=np.float64) - mesh_vertices
+    if file_pos.shape == mesh_vertices.shape and np.array_equal(file_pos, mesh_vertices):
+        new_pos = file_pos + disp  # no seams, nothing dropped: same order
+    else:
+        both, inverse = merge_by_position(np.concatenate([mesh_vertices, file_pos]))
+        by_position = np.zeros((len(both), 3))
+        by_position[inverse[: len(mesh_vertices)]] = disp
+        new_pos = file_pos + by_position[inverse[len(mesh_vertices):]]
+    for j, (row, p) in enumerate(zip(v_rows, new_pos.tolist())):
+        line = lines[row]
+        ending = b"\n" if line.endswith(b"\n") and not line.endswith(b"\r\n") else line[len(line.rstrip(b"\r\n")):]
+        if tails is None or not tails[j]:
+            lines[row] = b"v %.10g %.10g %.10g%s" % (p[0], p[1], p[2], ending)
+        else:
+            lines[row] = b"v %.10g %.10g %.10g %s%s" % (p[0], p[1], p[2], b" ".join(tails[j]), ending)
+    vn_rows = [i for i, line in enumerate(lines) if line[:3] == b"vn " or line[:3] == b"vn\t"]
+    if vn_rows:
+        normals = _obj_vn_normals(lines, new_pos, len(vn_rows))
+        for j, row in enumerate(vn_rows):
+            n = normals[j]
+            norm = float(np.linalg.norm(n))
+            if norm > 0:
+                line = lines[row]
+                ending = line[len(line.rstrip(b"\r\n")):]
+                lines[row] = b"vn " + b" ".join(b"%.6f" % c for c in n / norm) + ending
+    return b"".join(lines)
+
+
+def _obj_vn_normals(lines: list, pos: np.ndarray, num_vn: int) -> np.ndarray:
+    """Sum of (area-weighted, Newell) normals of the faces referencing each ``vn`` index."""
+    acc = np.zeros((num_vn, 3))
+    nv = nvn = 0
+    for line in lines:
+        head = line[:3]
+        if head[:2] in (b"v ", b"v\t"):
+            nv += 1
+        elif head in (b"vn ", b"vn\t"):
+            nvn += 1
+        elif head[:2] in (b"f ", b"f\t"):
+            vi, ni = [], []
+            for corner in line.split()[1:]:
+                parts = corner.split(b"/")
+                a = int(parts[0])
+                vi.append(a - 1 if a > 0 else nv + a)
+                if len(parts) > 2 and parts[2]:
+                    b = int(parts[2])
+                    ni.append(b - 1 if b > 0 else nvn + b)
+            if len(vi) < 3 or not ni:
+                continue
+            p = pos[vi]
+            normal = 0.5 * np.cross(p, np.roll(p, -1, axis=0)).sum(0)  # Newell: area-weighted
+            for b in ni:
+                if 0 <= b < num_vn:
+                    acc[b] += normal
+    return acc
+
+
+def _warn_missing_materials(raw: bytes, src: Path, out: Path) -> None:
+    if src.resolve().parent == out.resolve().parent:
+        return
+    for line in raw.splitlines():
+        if line.startswith(b"mtllib"):
+            for name in line.split()[1:]:
+                target = out.parent / name.decode("utf-8", "replace")
+                if not target.exists():
+                    logger.warning("%s references material file %s, which is not next to the output: copy it "
+                                   "from %s", out, target.name, src.parent)
+
+
+# ---- OFF: rewrite vertex lines -------------------------------------------------------------
+
+def _off_content_lines(raw: bytes) -> Iterator[tuple[int, list]]:
+    """``(line index, tokens)`` of the non-empty, non-comment lines."""
+    for i, line in enumerate(raw.splitlines(keepends=True)):
+        toks = line.split(b"#", 1)[0].split()
+        if toks:
+            yield i, toks
+
+
+def _off_layout(raw: bytes):
+    """``(header tokens, counts, first vertex line index)`` of an ASCII OFF, or ``None``."""
+    it = _off_content_lines(raw)
+    try:
+        i, toks = next(it)
+    except StopIteration:
+        return None
+    head = toks[0].upper()
+    if not head.endswith(b"OFF") or b"BINARY" in b" ".join(toks).upper() or head[:-3].strip(b"CNST") != b"":
+        return None
+    rest = toks[1:]
+    if len(rest) < 2:
+        try:
+            i, rest = next(it)
+        except StopIteration:
+            return None
+    try:
+        counts = (int(rest[0]), int(rest[1]))
+    except (ValueError, IndexError):
+        return None
+    return head, counts, it
+
+
+def _off_counts(raw: bytes) -> Optional[tuple[int, int]]:
+    layout = _off_layout(raw)
+    return None if layout is None else layout[1]
+
+
+def _rewrite_off(raw: bytes, vertices_w: np.ndarray) -> Optional[bytes]:
+    """ASCII OFF with the vertex lines' coordinates replaced (normals for NOFF recomputed from nothing: kept)."""
+    layout = _off_layout(raw)
+    if layout is None or layout[1][0] != len(vertices_w):
+        return None
+    _, (nv, _), it = layout
+    lines = raw.splitlines(keepends=True)
+    for j in range(nv):
+        try:
+            i, toks = next(it)
+        except StopIteration:
+            return None
+        line = lines[i]
+        ending = line[len(line.rstrip(b"\r\n")):]
+        comment = b"#" + line.split(b"#", 1)[1].rstrip(b"\r\n") if b"#" in line else b""
+        p = vertices_w[j]
+        lines[i] = b" ".join([_fmt(p[0]), _fmt(p[1]), _fmt(p[2])] + toks[3:]) + (b" " + comment if comment else b"") + ending
+    return b"".join(lines)
+
+
+# ---- PLY: rewrite the vertex element in place ----------------------------------------------
+
+def _ply_header(raw: bytes) -> Optional[dict]:
+    end = raw.find(b"end_header")
+    if not raw.startswith(b"ply") or end < 0:
+        return None
+    nl = raw.find(b"\n", end)
+    if nl < 0:
+        return None
+    fmt, elements = None, []
+    for line in raw[:end].splitlines():
+        toks = line.split()
+        if not toks:
+            continue
+        if toks[0] == b"format" and len(toks) > 1:
+            fmt = toks[1].decode()
+        elif toks[0] == b"element" and len(toks) >= 3:
+            elements.append((toks[1].decode(), int(toks[2]), []))
+        elif toks[0] == b"property" and elements:
+            elements[-1][2].append([t.decode() for t in toks[1:]])
+    return {"format": fmt, "elements": elements, "data_start": nl + 1}
+
+
+def _rewrite_ply(raw: bytes, vertices_w: np.ndarray, faces: np.ndarray) -> Optional[bytes]:
+    """PLY with x/y/z (and nx/ny/nz) of the first element ``vertex`` replaced; ``None`` if unsupported."""
+    header = _ply_header(raw)
+    if header is None or not header["elements"] or header["elements"][0][0] != "vertex":
+        return None
+    _, count, props = header["elements"][0]
+    if count != len(vertices_w) or any(p[0] == "list" for p in props):
+        return None
+    names = [p[1] for p in props]
+    if not {"x", "y", "z"} <= set(names) or any(_PLY_TYPES.get(p[0]) not in ("f4", "f8")
+                                                for p in props if p[1] in ("x", "y", "z")):
+        return None
+    has_normals = {"nx", "ny", "nz"} <= set(names)
+    normals = _vertex_normals(vertices_w, faces) if has_normals else None
+    fmt, start = header["format"], header["data_start"]
+    if fmt in ("binary_little_endian", "binary_big_endian"):
+        order = "<" if fmt == "binary_little_endian" else ">"
+        try:
+            dtype = np.dtype([(n, order + _PLY_TYPES[p[0]]) for n, p in zip(names, props)])
+        except KeyError:
+            return None
+        block = np.frombuffer(raw, dtype=dtype, count=count, offset=start).copy()
+        for c, axis in enumerate("xyz"):
+            block[axis] = vertices_w[:, c]
+            if normals is not None:
+                block["n" + axis] = normals[:, c]
+        return raw[:start] + block.tobytes() + raw[start + count * dtype.itemsize:]
+    if fmt != "ascii":
+        return None
+    body = raw[start:].splitlines(keepends=True)
+    col = {n: i for i, n in enumerate(names)}
+    out, j = [], 0
+    for line in body:
+        if j < count and line.strip():
+            toks = line.split()
+            if len(toks) < len(names):
+                return None
+            for c, axis in enumerate("xyz"):
+                toks[col[axis]] = _fmt(vertices_w[j, c])
+                if normals is not None:
+                    toks[col["n" + axis]] = b"%.6f" % normals[j, c]
+            ending = line[len(line.rstrip(b"\r\n")):]
+            out.append(b" ".join(toks) + ending)
+            j += 1
+        else:
+            out.append(line)
+    return raw[:start] + b"".join(out) if j == count else None
+
+
+def _vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted unit vertex normals ``(V, 3)`` (0 for vertices without faces)."""
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])  # (F, 3), twice the area
+    n = np.zeros_like(v)
+    for k in range(3):
+        np.add.at(n, f[:, k], fn)
+    norm = np.linalg.norm(n, axis=1, keepdims=True)
+    return np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
+
+
+# --------------------------------------------------------------------------------------------
+# The watermarker
+# --------------------------------------------------------------------------------------------
+
+
+def default_ecc_symbols(num_bits: int) -> int:
+    """The codec's parity symbols for ``num_bits``: 4 (the 64-bit default) or fewer for short payloads."""
+    from lit_meshwm.messages import _symbol_layout
+
+    _, n, _ = _symbol_layout(int(num_bits))
+    return max(0, min(4, n - 2))
+
+
+def _is_path(x: Any) -> bool:
+    return isinstance(x, (str, os.PathLike))
+
+
+class MeshWatermarker:
+    """A trained embedder/extractor pair behind a mesh-level API (see the module docstring).
+
+    Args:
+        embedder: :class:`lit_meshwm.models.MeshEmbedder` (eval mode is set here).
+        extractor: :class:`lit_meshwm.models.MeshExtractor`.
+        name: Model name (the card's).
+        ecc_symbols: RS parity symbols of the codec (default: the card's, else
+            :func:`default_ecc_symbols`).
+        alphabet: Text alphabet (default: the codec's 40 characters).
+        proxy_threshold: Above this many distinct vertices the network runs on a proxy.
+        proxy_vertices: Proxy size (vertices).
+        device: Torch device of the networks (``"cpu"``, ``"cuda"``).
+
+    Attributes:
+        embedder, extractor: The networks, for tensor-level use (``pos (N, 3)``, ``edge_index (2, E)``).
+        num_bits: Payload length ``L``.
+        last_timings: Seconds per stage of the last embed / extract call.
+    """
+
+    def __init__(
+        self,
+        embedder,
+        extractor,
+        name: str = "model",
+        ecc_symbols: Optional[int] = None,
+        alphabet: Optional[str] = None,
+        proxy_threshold: int = DEFAULT_PROXY_THRESHOLD,
+        proxy_vertices: int = DEFAULT_PROXY_VERTICES,
+        device: Any = "cpu",
+    ):
+        import torch
+
+        if int(embedder.num_bits) != int(extractor.num_bits):
+            raise MeshWMError(f"embedder has {embedder.num_bits} bits, extractor {extractor.num_bits}")
+        self.device = torch.device(device)
+        self.embedder = embedder.to(self.device).eval()
+        self.extractor = extractor.to(self.device).eval()
+        self.name = name
+        self.num_bits = int(embedder.num_bits)
+        self.ecc_symbols = default_ecc_symbols(self.num_bits) if ecc_symbols is None else int(ecc_symbols)
+        self.alphabet = alphabet
+        if int(proxy_vertices) < 4 or int(proxy_threshold) < int(proxy_vertices):
+            raise MeshWMError(f"need 4 <= proxy_vertices <= proxy_threshold, got {proxy_vertices}, {proxy_threshold}")
+        self.proxy_threshold, self.proxy_vertices = int(proxy_threshold), int(proxy_vertices)
+        self.last_timings: dict[str, float] = {}
+        self.codec()  # validate the codec settings now
+
+    def __repr__(self) -> str:
+        return (f"MeshWatermarker(name={self.name!r}, num_bits={self.num_bits}, ecc_symbols={self.ecc_symbols}, "
+                f"proxy_threshold={self.proxy_threshold}, proxy_vertices={self.proxy_vertices}, device={self.device})")
+
+    # ---- messages -------------------------------------------------------------------------
+
+    def codec(self, key: Key = None) -> MessageCodec:
+        """The :class:`MessageCodec` for this model's payload and ``key``."""
+        kwargs = {} if self.alphabet is None else {"alphabet": self.alphabet}
+        return MessageCodec(num_bits=self.num_bits, ecc_symbols=self.ecc_symbols, key=key, **kwargs)
+
+    def encode_message(self, message: Message, key: Key = None) -> np.ndarray:
+        """Channel bits ``(L,)`` uint8 for a text, an integer or raw payload bits.
+
+        Raises:
+            MessageTooLongError: the text or integer does not fit (the message names the capacity).
+            MessageError: characters outside the alphabet, bits of the wrong length, other types.
+        """
+        codec = self.codec(key)
+        if isinstance(message, (bool, np.bool_)):
+            raise MessageError("message: expected a text, an integer or 0/1 bits, got bool")
+        if isinstance(message, (str, int, np.integer)):
+            return codec.encode(message)
+        if hasattr(message, "detach"):  # a torch tensor
+            message = message.detach().cpu().numpy()
+        if isinstance(message, (list, tuple, np.ndarray)):
+            return codec.encode_bits(np.asarray(message).reshape(-1))
+        raise MessageError(f"message: expected a text, an integer or 0/1 bits, got {type(message).__name__}")
+
+    # ---- mesh normalisation -----------------------------------------------------------------
+
+    @staticmethod
+    def _check_arrays(vertices: Any, faces: Any, what: str = "mesh") -> tuple[np.ndarray, np.ndarray]:
+        try:
+            v = np.asarray(vertices, dtype=np.float64)
+            f = np.asarray(faces)
+        except (TypeError, ValueError):
+            raise MeshInputError(f"{what}: vertices and faces must be numeric arrays") from None
+        if v.ndim != 2 or v.shape[1] != 3:
+            raise MeshInputError(f"{what}: vertices must have shape (V, 3), got {v.shape}")
+        if f.size == 0:
+            raise MeshInputError(f"{what}: no faces (a point cloud cannot be watermarked as a mesh)")
+        if f.ndim != 2 or f.shape[1] != 3:
+            raise MeshInputError(f"{what}: faces must be triangles of shape (F, 3), got {f.shape}")
+        if not np.issubdtype(f.dtype, np.integer):
+            if not np.all(np.mod(f, 1) == 0):
+                raise MeshInputError(f"{what}: faces must be integer vertex indices")
+        f = f.astype(np.int64)
+        if len(v) < 4:
+            raise MeshInputError(f"{what}: only {len(v)} vertices (need at least 4)")
+        if not np.isfinite(v).all():
+            raise MeshInputError(f"{what}: NaN or infinite vertex coordinates")
+        if f.min() < 0 or f.max() >= len(v):
+            raise MeshInputError(f"{what}: face indices out of range 0..{len(v) - 1}")
+        return v, f
+
+    def _net_mesh(self, vertices: np.ndarray, faces: np.ndarray, stages: _Stages) -> _NetMesh:
+        lo, hi = vertices.min(0), vertices.max(0)
+        center = (lo + hi) / 2
+        scale = float((hi - lo).max())
+        if not scale > 0 or not math.isfinite(scale):
+            raise MeshInputError("mesh: all vertices coincide (zero-size bounding box)")
+        x = (vertices - center) / scale  # (V, 3) unit cube
+        referenced = np.zeros(len(x), dtype=bool)
+        referenced[faces.ravel()] = True
+        if len(x) <= CLUSTER_THRESHOLD:
+            merged, inverse = merge_by_position(x)
+            mfaces = inverse[faces]
+            good = _drop_degenerate(mfaces)
+            zero_area, non_manifold = _count_problems(merged, good) if len(good) else (0, 0)
+            num_bad = len(mfaces) - len(good) + zero_area
+            if len(good) == 0:
+                raise MeshInputError("mesh: every face is degenerate (repeated vertices)")
+            if num_bad or non_manifold:
+                logger.warning("mesh has %d degenerate faces and %d non-manifold edges: watermarking anyway "
+                               "(degenerate faces are ignored; robustness may suffer)", num_bad, non_manifold)
+            pos, mfaces, new_id = _compact(merged, good)
+            if len(pos) < 4:
+                raise MeshInputError(f"mesh: only {len(pos)} distinct vertices in faces (need at least 4)")
+            inverse = new_id[inverse]  # full vertex -> compacted merged vertex (-1: in no face)
+            stages.step("merge")
+            if len(pos) <= self.proxy_threshold:
+                return _NetMesh(pos, mfaces, center, scale, "direct", inverse=inverse, referenced=referenced)
+            proxy, pfaces = simplify_proxy(pos, mfaces, self.proxy_vertices)
+            stages.step("proxy")
+            return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=inverse, points=pos, referenced=referenced)
+        bad = len(faces) - len(_drop_degenerate(faces))
+        if bad:
+            logger.warning("mesh has %d degenerate faces (repeated vertices): watermarking anyway", bad)
+        target = min(12 * self.proxy_vertices, max(len(x) // 4, self.proxy_vertices))
+        cpos, cfaces, cluster_of = cluster_vertices(x, faces, target)
+        stages.step("cluster")
+        proxy, pfaces = simplify_proxy(cpos, cfaces, self.proxy_vertices)
+        stages.step("proxy")
+        return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=np.arange(len(x)), points=x,
+                        anchors=cpos, anchor_of=cluster_of, referenced=referenced)
+
+    @contextmanager
+    def _threads_for(self, num_vertices: int) -> Iterator[None]:
+        """One intra-op thread for small CPU networks (the proxy): on a shared CPU, OpenMP threads of
+        a 2000-vertex forward pass spin against other processes (measured 0.5-2.8 s instead of 30 ms
+        on 2 busy cores); the previous setting is restored."""
+        import torch
+
+        if self.device.type != "cpu" or num_vertices > SINGLE_THREAD_VERTICES or torch.get_num_threads() == 1:
+            yield
+            return
+        previous = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            yield
+        finally:
+            torch.set_num_threads(previous)
+
+    def _tensors(self, net: _NetMesh):
+        import torch
+
+        from lit_meshwm.geometry import edges_from_faces
+
+        pos = torch.as_tensor(net.pos, dtype=torch.float32, device=self.device)  # (n, 3)
+        face = torch.as_tensor(net.faces.T.copy(), dtype=torch.long, device=self.device)  # (3, m)
+        return pos, edges_from_faces(face, pos.size(0))  # (2, E)
+
+    def _stages(self, num_vertices: int, progress: Optional[bool], total: int, desc: str) -> _Stages:
+        enabled = progress if progress is not None else num_vertices >= PROGRESS_THRESHOLD
+        return _Stages(total, bool(enabled), desc)
+
+    # ---- low level: arrays and channel bits -------------------------------------------------
+
+    def embed_bits(self, vertices: Any, faces: Any, bits: Any, progress: Optional[bool] = None) -> np.ndarray:
+        """Embed channel bits (no codec, no key) into ``(V, 3)`` vertices; returns ``(V, 3)`` float64.
+
+        Args:
+            vertices: ``(V, 3)``, any scale and position; faces ``(F, 3)``.
+            bits: ``(L,)`` 0/1 channel bits (e.g. from :meth:`encode_message`).
+            progress: tqdm on stderr (default: for meshes of 200k+ vertices).
+        """
+        import torch
+
+        v, f = self._check_arrays(vertices, faces)
+        bits = np.asarray(bits).reshape(-1)
+        if bits.shape != (self.num_bits,) or not np.isin(bits, (0, 1)).all():
+            raise MessageError(f"bits: expected {self.num_bits} values in {{0, 1}}, got shape {bits.shape}")
+        stages = self._stages(len(v), progress, 5, f"embed {len(v)} vertices")
+        try:
+            net = self._net_mesh(v, f, stages)
+            msg = torch.as_tensor(bits, dtype=torch.float32, device=self.device).view(1, -1)  # (1, L)
+            with self._threads_for(len(net.pos)), torch.inference_mode():
+                pos, edge_index = self._tensors(net)
+                pos_w = self.embedder(pos, edge_index, msg)  # (n, 3)
+            disp = (pos_w - pos).double().cpu().numpy()  # (n, 3) unit-cube units
+            stages.step("network")
+            if net.mode == "direct":
+                full = np.where((net.inverse >= 0)[:, None], disp[np.maximum(net.inverse, 0)], 0.0)  # (V, 3)
+            elif net.anchors is None:
+                full = transfer_displacement(net.points, net.pos, disp)[np.maximum(net.inverse, 0)]
+                full[net.inverse < 0] = 0.0
+            else:
+                full = transfer_displacement(net.points, net.pos, disp, anchors=net.anchors, anchor_of=net.anchor_of)
+            full[~net.referenced] = 0.0
+            out = v + full * net.scale  # (V, 3) in the input's units
+            stages.step("transfer")
+        finally:
+            stages.close()
+        self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos)}
+        return out
+
+    def extract_logits(self, vertices: Any, faces: Any, progress: Optional[bool] = None) -> np.ndarray:
+        """Channel logits ``(L,)`` float64 (``> 0`` = bit 1; no codec, no key) of a mesh."""
+        import torch
+
+        v, f = self._check_arrays(vertices, faces)
+        stages = self._stages(len(v), progress, 4, f"extract {len(v)} vertices")
+        try:
+            net = self._net_mesh(v, f, stages)
+            with self._threads_for(len(net.pos)), torch.inference_mode():
+                pos, edge_index = self._tensors(net)
+                logits = self.extractor(pos, edge_index)  # (1, L)
+            stages.step("network")
+        finally:
+            stages.close()
+        self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos)}
+        return logits.double().cpu().numpy().reshape(-1)
+
+    # ---- mesh objects -------------------------------------------------------------------------
+
+    def _arrays_of(self, mesh: Any) -> tuple[np.ndarray, np.ndarray, Any]:
+        """``(vertices, faces, source)`` for any supported mesh object (files are read here)."""
+        import trimesh
+
+        if _is_path(mesh):
+            src = read_mesh_file(mesh)
+            return np.asarray(src.mesh.vertices), np.asarray(src.mesh.faces), src
+        if isinstance(mesh, trimesh.Trimesh):
+            return np.asarray(mesh.vertices), np.asarray(mesh.faces), mesh
+        if isinstance(mesh, trimesh.Scene):
+            parts = _scene_parts(mesh)
+            if parts is None:
+                raise MeshInputError("scene: no triangle mesh in the scene")
+            src = MeshFile(Path("<scene>"), parts[0], scene=mesh, parts=parts[1], is_file=False)
+            return np.asarray(src.mesh.vertices), np.asarray(src.mesh.faces), src
+        if isinstance(mesh, tuple) and len(mesh) == 2:
+            return mesh[0], mesh[1], mesh
+        if hasattr(mesh, "pos") and hasattr(mesh, "face"):
+            pos = mesh.pos.detach().cpu().double().numpy()
+            return pos, mesh.face.detach().cpu().numpy().T, mesh
+        raise MeshInputError(
+            f"mesh: expected a file path, trimesh.Trimesh/Scene, (vertices, faces) or Data, got {type(mesh).__name__}"
+        )
+
+    def embed(
+        self,
+        mesh: Any,
+        message: Message,
+        key: Key = None,
+        *,
+        out: Optional[PathLike] = None,
+        overwrite: bool = False,
+        progress: Optional[bool] = None,
+    ):
+        """Watermark ``mesh`` with ``message``.
+
+        Args:
+            mesh: A file path, ``trimesh.Trimesh``, ``trimesh.Scene``, ``(vertices (V, 3), faces (F, 3))``
+                or PyG ``Data``; meshes of any scale, position and size.
+            message: A text (up to ``codec().text_capacity`` characters of the alphabet, error
+                corrected), an integer (``0 .. codec().max_int``, error corrected) or ``L`` raw 0/1 bits.
+            key: Secret key (str, int or bytes); ``None`` uses a public whitening.
+            out: For a path input: write the watermarked file here (same format: faithful rewrite;
+                other suffix: converted) and return ``Path(out)``.
+            overwrite: Allow ``out`` to be the input file itself.
+            progress: tqdm on stderr (default: for meshes of 200k+ vertices).
+
+        Returns:
+            The watermarked mesh, same type as ``mesh`` (a path without ``out`` gives a ``trimesh.Trimesh``).
+
+        Raises:
+            MeshWMError: unusable mesh or file (one line); MessageError: message too long or invalid.
+        """
+        bits = self.encode_message(message, key)  # fail on the message before reading a large file
+        if out is not None and not _is_path(mesh):
+            raise MeshInputError("out= is only for file inputs (write the returned mesh yourself)")
+        if out is not None and Path(out).suffix.lower() not in (".obj", ".ply", ".off", ".stl", ".glb", ".gltf"):
+            from lit_meshwm.data.io import MeshFileError
+
+            raise MeshFileError(out, f"unsupported output format {Path(out).suffix!r} (use .obj, .ply, .off, .stl or .glb)")
+        if out is not None and not overwrite and Path(out).exists() and Path(out).resolve() == Path(mesh).resolve():
+            raise MeshInputError(f"{out}: refusing to overwrite the input file (pass overwrite=True; CLI: --force)")
+        t0 = time.perf_counter()
+        vertices, faces, src = self._arrays_of(mesh)
+        t_read = time.perf_counter() - t0
+        what = str(src.path) if isinstance(src, MeshFile) and src.is_file else "mesh"
+        try:
+            vertices_w = self.embed_bits(vertices, faces, bits, progress=progress)
+        except MeshInputError as exc:
+            raise MeshInputError(f"{what}: {str(exc).removeprefix('mesh: ')}") from None
+        self.last_timings["read"] = t_read
+        import trimesh
+
+        if isinstance(src, MeshFile) and not src.is_file:
+            return src.scene_with(vertices_w)
+        if isinstance(src, MeshFile):
+            if out is None:
+                return src.with_vertices(vertices_w)
+            t0 = time.perf_counter()
+            path = src.write(vertices_w, out)
+            self.last_timings["write"] = time.perf_counter() - t0
+            return path
+        if isinstance(src, trimesh.Trimesh):
+            copy = src.copy()
+            copy.vertices = vertices_w
+            return copy
+        import torch
+
+        if isinstance(src, tuple):
+            v_in = src[0]
+            if isinstance(v_in, torch.Tensor):
+                dtype = v_in.dtype if v_in.is_floating_point() else torch.float64
+                return torch.as_tensor(vertices_w, dtype=dtype, device=v_in.device), src[1]
+            dtype = np.asarray(v_in).dtype
+            return vertices_w.astype(dtype if np.issubdtype(dtype, np.floating) else np.float64), src[1]
+        from lit_meshwm.attacks import replace
+
+        return replace(src, pos=torch.as_tensor(vertices_w, dtype=src.pos.dtype, device=src.pos.device))
+
+    def _logits_of(self, mesh: Any, progress: Optional[bool]) -> np.ndarray:
+        vertices, faces, src = self._arrays_of(mesh)
+        what = str(src.path) if isinstance(src, MeshFile) and src.is_file else "mesh"
+        try:
+            return self.extract_logits(vertices, faces, progress=progress)
+        except MeshInputError as exc:
+            raise MeshInputError(f"{what}: {str(exc).removeprefix('mesh: ')}") from None
+
+    def extract(
+        self,
+        mesh: Any,
+        key: Key = None,
+        *,
+        kind: Literal["text", "int", "bits"] = "text",
+        progress: Optional[bool] = None,
+    ) -> Extraction:
+        """Read the message of a (possibly attacked) mesh, blind.
+
+        Args:
+            mesh: Any type :meth:`embed` takes.
+            key: The key used at embedding.
+            kind: How to decode: ``"text"`` (default), ``"int"`` or ``"bits"`` (raw payload, no correction).
+
+        Returns:
+            An :class:`Extraction` (``message``, ``ok``, ``bits``, ``confidence``, ``logits``).
+        """
+        if kind not in ("text", "int", "bits"):
+            raise MessageError(f"kind: expected 'text', 'int' or 'bits', got {kind!r}")
+        from lit_meshwm.messages import remove_key
+
+        logits = self._logits_of(mesh, progress)  # (L,) channel domain
+        codec = self.codec(key)
+        payload = remove_key(logits, key)  # (L,) payload domain
+        confidence = np.abs(np.tanh(payload / 2.0))  # |2 sigmoid(z) - 1|
+        if kind == "bits":
+            res = codec.decode_bits(logits)
+            return Extraction(res.bits.copy(), True, res.bits, confidence, payload)
+        res = codec.decode_text(logits) if kind == "text" else codec.decode_int(logits)
+        message = (res.text if kind == "text" else res.value) if res.ok else None
+        return Extraction(message, bool(res.ok), res.bits, confidence, payload,
+                          num_bit_errors=res.num_bit_errors if res.ok else 0, value=res.value if res.ok else None)
+
+    def detect(
+        self,
+        mesh: Any,
+        key: Key = None,
+        message: Optional[Message] = None,
+        fpr: Optional[float] = None,
+        *,
+        progress: Optional[bool] = None,
+    ) -> Detection:
+        """Is ``mesh`` watermarked by this model with ``key``?
+
+        Args:
+            mesh: Any type :meth:`embed` takes.
+            key: The key used at embedding.
+            message: The expected message: binomial test on the ``L`` bits (FPR ``fpr``, default 1e-6:
+                51 of 64 bits). ``None``: blind test (decode, then the union bound over all code
+                words), whose p-value cannot go below ``2^(D - L)`` (1.5e-5 with the default code).
+            fpr: Target false-positive rate; default 1e-6 with a message and ``max(1e-6, floor)``
+                blind. A blind ``fpr`` below the floor raises :class:`MessageError`.
+
+        Returns:
+            A :class:`Detection` (truthy when detected).
+        """
+        codec = self.codec(key)
+        if message is not None:
+            expected = self.encode_message(message, key)
+            fpr = DEFAULT_FPR if fpr is None else float(fpr)
+            logits = self._logits_of(mesh, progress)
+            from lit_meshwm.messages import detect as binomial_detect
+
+            res = binomial_detect(logits, expected, fpr)
+            shown = message if isinstance(message, (str, int)) else None
+            return Detection(res.detected, res.pvalue, res.num_matching, res.threshold, self.num_bits, fpr, False, shown)
+        floor = codec.blind_pvalue(0)
+        fpr = max(DEFAULT_FPR, floor) if fpr is None else float(fpr)
+        codec.blind_threshold(fpr)  # raises (before any work) when fpr is below the floor
+        logits = self._logits_of(mesh, progress)
+        hard = (logits > 0).astype(np.uint8)  # blind detection decodes hard bits
+        res = codec.detect(hard, None, fpr)
+        decoded = None
+        if res.detected:  # the exact (or nearly exact) code word: show what it says
+            text = codec.decode_text(hard)
+            decoded = text.text if text.ok else codec.decode_int(hard).value
+        return Detection(res.detected, res.pvalue, res.num_matching, res.threshold, self.num_bits, fpr, True, decoded)
+
+
+def load(
+    name_or_path: Optional[PathLike] = None,
+    device: Any = "cpu",
+    **kwargs: Any,
+) -> MeshWatermarker:
+    """Load a watermarking model.
+
+    Args:
+        name_or_path: A card name (default :data:`lit_meshwm.hub.DEFAULT_MODEL`), a card ``.yaml``,
+            or a Lightning ``.ckpt`` written by ``python -m lit_meshwm fit``.
+        device: Torch device.
+        **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``,
+            ``proxy_vertices``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and
+            ``inference`` sections are the defaults.
+
+    Raises:
+        ModelLoadError: unknown name (the message lists the available cards), missing, corrupt or
+            foreign file, sha256 mismatch.
+    """
+    from lit_meshwm.hub import load_card
+
+    card = load_card(name_or_path)
+    embedder, extractor = card.build(device)
+    settings = {}
+    for key_ in ("ecc_symbols", "alphabet"):
+        if key_ in card.message:
+            settings[key_] = card.message[key_]
+    for key_ in ("proxy_threshold", "proxy_vertices"):
+        if key_ in card.inference:
+            settings[key_] = card.inference[key_]
+    settings.update(kwargs)
+    try:
+        return MeshWatermarker(embedder, extractor, name=card.name, device=device, **settings)
+    except TypeError as exc:
+        raise MeshWMError(f"load: {exc}") from None

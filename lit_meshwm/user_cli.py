@@ -1,0 +1,450 @@
+"""The user commands ``meshwm embed | extract | detect | attack`` (``python -m lit_meshwm ...``).
+
+Each ``*_main(argv) -> int`` parses its own arguments (argparse) and returns the exit code:
+0 success (``detect``: watermark detected; ``extract``: a code word decoded cleanly), 1 not
+detected / not decoded, 2 bad input (one line on stderr, no output file).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable, Optional, Sequence
+
+from lit_meshwm.errors import MeshWMError
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["attack_main", "detect_main", "embed_main", "extract_main"]
+
+EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
+_FORMATS = "OBJ, PLY, OFF, STL, GLB"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (``meshwm embed: error: ... (see --help)``) and no sys.exit."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise _UsageError(f"{self.prog}: error: {message} (see --help)")
+
+
+class _UsageError(Exception):
+    pass
+
+
+def _fail(prog: str, exc: BaseException) -> int:
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    print(f"{prog}: error: {text}", file=sys.stderr)
+    return EXIT_BAD_INPUT
+
+
+def _run(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str], body: Callable[[argparse.Namespace], int]) -> int:
+    """Parse, run, and turn every expected failure into one stderr line and exit code 2."""
+    from lit_meshwm.messages import MessageError
+
+    try:
+        args = parser.parse_args(list(argv))
+    except _UsageError as exc:
+        print(str(exc), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
+    try:
+        return body(args)
+    except (MeshWMError, MessageError) as exc:
+        return _fail(prog, exc)
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+
+
+def _add_model(p: argparse.ArgumentParser) -> None:
+    from lit_meshwm.hub import DEFAULT_MODEL
+
+    p.add_argument("--model", default=None, metavar="NAME|PATH",
+                   help=f"model card name, card .yaml or Lightning .ckpt (default: {DEFAULT_MODEL})")
+
+
+def _add_key(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--key", default=None, help="secret key (a string); without it a public whitening is used")
+    g.add_argument("--key-file", default=None, metavar="FILE",
+                   help="read the key from the first line of FILE (keeps it out of shell history)")
+
+
+def _add_message(p: argparse.ArgumentParser, required: bool) -> None:
+    g = p.add_mutually_exclusive_group(required=required)
+    g.add_argument("--message", "-m", default=None, metavar="TEXT",
+                   help="text of up to 9 characters of A-Z 0-9 space - _ . (64-bit model), error corrected")
+    g.add_argument("--int", dest="int_message", default=None, type=int, metavar="N",
+                   help="integer ID 0 .. 2^48-1 (64-bit model), error corrected")
+    g.add_argument("--bits", default=None, metavar="0101...",
+                   help="raw payload bits, exactly num_bits of them (no error correction; research use)")
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar and no log lines")
+
+
+def _key(args: argparse.Namespace) -> Optional[str]:
+    if getattr(args, "key_file", None):
+        path = Path(args.key_file)
+        try:
+            text = path.read_text(encoding="utf-8").splitlines()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise MeshWMError(f"{path}: cannot read the key file ({type(exc).__name__})") from None
+        if not text or not text[0].strip():
+            raise MeshWMError(f"{path}: the key file is empty")
+        return text[0].strip()
+    return args.key
+
+
+def _message(args: argparse.Namespace) -> Any:
+    import numpy as np
+
+    from lit_meshwm.messages import MessageError
+
+    if args.message is not None:
+        return args.message
+    if args.int_message is not None:
+        return int(args.int_message)
+    if args.bits is not None:
+        text = args.bits.replace(" ", "").replace("_", "")
+        if not text or set(text) - {"0", "1"}:
+            raise MessageError(f"--bits: expected a string of 0 and 1, got {args.bits!r}")
+        return np.array([int(c) for c in text], dtype=np.uint8)
+    return None
+
+
+def _load(args: argparse.Namespace):
+    from lit_meshwm.api import load
+
+    return load(args.model)
+
+
+def _quiet(args: argparse.Namespace) -> Optional[bool]:
+    if args.quiet:
+        logging.getLogger("lit_meshwm").setLevel(logging.WARNING)
+        return False
+    return None  # auto: a progress bar for meshes of 200k+ vertices
+
+
+def _check_input(path: str) -> Path:
+    from lit_meshwm.data.io import MeshFileError
+
+    p = Path(path)
+    if not p.exists():
+        raise MeshFileError(p, "no such file")
+    if p.is_dir():
+        raise MeshFileError(p, "is a directory, not a mesh file")
+    return p
+
+
+def _check_output(inp: Path, out: str, force: bool) -> Path:
+    from lit_meshwm.data.io import MESH_SUFFIXES, MeshFileError
+
+    o = Path(out)
+    if o.suffix.lower() not in MESH_SUFFIXES:
+        raise MeshFileError(o, f"unsupported output format {o.suffix!r} (use .obj, .ply, .off, .stl or .glb)")
+    if o.exists() and o.resolve() == inp.resolve() and not force:
+        raise MeshFileError(o, "refusing to overwrite the input file (pass --force)")
+    if o.is_dir():
+        raise MeshFileError(o, "is a directory")
+    return o
+
+
+def _short(message: Any) -> str:
+    if hasattr(message, "tolist"):
+        return "bits " + "".join(map(str, message.tolist()))
+    return repr(message)
+
+
+# --------------------------------------------------------------------------------------------
+# embed
+# --------------------------------------------------------------------------------------------
+
+EMBED_HELP = f"""\
+Watermark a mesh file ({_FORMATS}) with a short text, an integer ID or raw bits.
+
+The output keeps the input's vertex order, faces, scale and position, UVs and colours; only vertex
+positions move (by a fraction of a percent of the mesh size). Same-format output is a faithful
+rewrite of the input file; another suffix converts. The input is never overwritten unless --force.
+
+examples:
+  meshwm embed bunny.obj bunny_wm.obj --message "ACME-0042"
+  meshwm embed scan.ply scan_wm.ply --int 1234567 --key-file secret.txt
+  meshwm embed part.stl part_wm.stl --message "LOT 7" --key "my secret" --model meshwm_general_64
+"""
+
+
+def embed_main(argv: list[str]) -> int:
+    """``meshwm embed IN OUT --message TEXT | --int N | --bits B [--key K] [--model M] [--force]``."""
+    p = _Parser(prog="meshwm embed", description=EMBED_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("input", metavar="IN", help=f"mesh file to watermark ({_FORMATS})")
+    p.add_argument("output", metavar="OUT", help="where to write the watermarked mesh (format from the suffix)")
+    _add_message(p, required=True)
+    _add_key(p)
+    _add_model(p)
+    p.add_argument("--force", action="store_true", help="allow OUT to be IN (overwrite the input)")
+    p.add_argument("--json", action="store_true", help="print a JSON summary instead of a sentence")
+    _add_common(p)
+
+    def body(args: argparse.Namespace) -> int:
+        progress = _quiet(args)
+        inp = _check_input(args.input)
+        out = _check_output(inp, args.output, args.force)
+        message, key = _message(args), _key(args)
+        wm = _load(args)
+        wm.encode_message(message, key)  # a message that does not fit fails before any mesh work
+        t0 = time.perf_counter()
+        wm.embed(inp, message, key, out=out, overwrite=args.force, progress=progress)
+        seconds = time.perf_counter() - t0
+        info = {"input": str(inp), "output": str(out), "model": wm.name, "num_bits": wm.num_bits,
+                "message": message if not hasattr(message, "tolist") else "".join(map(str, message.tolist())),
+                "key": key is not None, "mode": wm.last_timings.get("mode"),
+                "network_vertices": wm.last_timings.get("network_vertices"), "seconds": round(seconds, 3)}
+        if args.json:
+            print(json.dumps(info))
+        else:
+            print(f"wrote {out} (message {_short(message)}, {'with' if key is not None else 'without'} key, "
+                  f"model {wm.name}, {seconds:.2f} s)")
+        return EXIT_OK
+
+    return _run("meshwm embed", p, argv, body)
+
+
+# --------------------------------------------------------------------------------------------
+# extract
+# --------------------------------------------------------------------------------------------
+
+EXTRACT_HELP = """\
+Read the watermark message of a mesh file (blind: the original is not needed).
+
+Exit code 0 when a code word decoded cleanly, 1 when not (no watermark, wrong key or model, or too
+much damage; `meshwm detect` gives a p-value), 2 on bad input.
+
+examples:
+  meshwm extract bunny_wm.obj
+  meshwm extract scan_wm.ply --key-file secret.txt --int --json
+"""
+
+
+def extract_main(argv: list[str]) -> int:
+    """``meshwm extract IN [--key K] [--model M] [--int | --raw] [--json]``."""
+    p = _Parser(prog="meshwm extract", description=EXTRACT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("input", metavar="IN", help=f"mesh file ({_FORMATS})")
+    _add_key(p)
+    _add_model(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--int", dest="as_int", action="store_true", help="decode the payload as an integer ID")
+    g.add_argument("--raw", action="store_true", help="print the raw payload bits (no error correction)")
+    p.add_argument("--json", action="store_true", help="print JSON (message, ok, bits, per-bit confidence)")
+    _add_common(p)
+
+    def body(args: argparse.Namespace) -> int:
+        progress = _quiet(args)
+        inp = _check_input(args.input)
+        key = _key(args)
+        wm = _load(args)
+        kind = "bits" if args.raw else "int" if args.as_int else "text"
+        res = wm.extract(inp, key, kind=kind, progress=progress)
+        if args.json:
+            print(json.dumps({"input": str(inp), "model": wm.name, "kind": kind, **res.to_dict()}))
+        elif kind == "bits":
+            print("".join(map(str, res.bits.tolist())))
+        elif res.ok:
+            print(f"message: {res.message!r} (decoded cleanly, {res.num_bit_errors} bit(s) corrected, "
+                  f"mean confidence {res.confidence.mean():.2f})")
+        else:
+            print(f"no message: the extracted bits are not a code word (mean confidence "
+                  f"{res.confidence.mean():.2f}); not watermarked, another key or model, or too damaged")
+        return EXIT_OK if res.ok else EXIT_NEGATIVE
+
+    return _run("meshwm extract", p, argv, body)
+
+
+# --------------------------------------------------------------------------------------------
+# detect
+# --------------------------------------------------------------------------------------------
+
+DETECT_HELP = """\
+Is a mesh watermarked? Prints a p-value; exit code 0 = detected, 1 = not detected, 2 = bad input.
+
+With the expected message (--message/--int/--bits) the test is binomial on all bits: at the default
+--fpr 1e-6 a 64-bit model needs 51 matching bits. Without it the test is blind: the bits are decoded
+to the nearest code word and the p-value bounds the chance that any of the 2^48 code words comes
+that close; it cannot go below 2^-16 = 1.5e-5 (default 64-bit code), so blind detection runs at
+FPR 1.5e-5 and needs an exact code word. Pass the message for FPR 1e-6.
+
+examples:
+  meshwm detect suspect.obj --key-file secret.txt --message "ACME-0042"
+  meshwm detect suspect.obj --key "my secret"
+  meshwm detect suspect.ply --int 1234567 --fpr 1e-9 --json
+"""
+
+
+def detect_main(argv: list[str]) -> int:
+    """``meshwm detect IN [--key K] [--message M | --int N | --bits B] [--fpr F] [--json]``."""
+    p = _Parser(prog="meshwm detect", description=DETECT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("input", metavar="IN", help=f"mesh file ({_FORMATS})")
+    _add_key(p)
+    _add_message(p, required=False)
+    p.add_argument("--fpr", type=float, default=None,
+                   help="false-positive rate (default 1e-6 with a message; blind: the code's floor, 1.5e-5)")
+    _add_model(p)
+    p.add_argument("--json", action="store_true", help="print JSON")
+    _add_common(p)
+
+    def body(args: argparse.Namespace) -> int:
+        progress = _quiet(args)
+        inp = _check_input(args.input)
+        message, key = _message(args), _key(args)
+        if args.fpr is not None and not 0 < args.fpr <= 1:
+            raise MeshWMError(f"--fpr: expected 0 < fpr <= 1, got {args.fpr}")
+        wm = _load(args)
+        det = wm.detect(inp, key, message=message, fpr=args.fpr, progress=progress)
+        if args.json:
+            print(json.dumps({"input": str(inp), "model": wm.name, **det.to_dict()}))
+        else:
+            how = (f"blind test, FPR {det.fpr:.2g}; pass --message for FPR 1e-6" if det.blind
+                   else f"threshold {det.threshold} at FPR {det.fpr:.2g}")
+            found = f", message {det.message!r}" if det.blind and det.detected and det.message is not None else ""
+            print(f"detected: {'yes' if det.detected else 'no'}  p-value {det.pvalue:.3g} "
+                  f"({det.num_matching}/{det.num_bits} bits match; {how}){found}")
+        return EXIT_OK if det.detected else EXIT_NEGATIVE
+
+    return _run("meshwm detect", p, argv, body)
+
+
+# --------------------------------------------------------------------------------------------
+# attack
+# --------------------------------------------------------------------------------------------
+
+ATTACK_HELP = """\
+Apply one of the evaluation attacks to a mesh file, to try robustness by hand.
+
+Strengths are in the evaluation's units, on the mesh normalised to the unit cube (e.g. Gaussian
+noise sigma 0.01 = 1 % of the bounding box); `--list` shows every attack, its unit, the evaluation
+grid and the training strength (the default). Attacks that keep the connectivity write a faithful
+copy of the input (UVs and colours kept); cropping, simplification, subdivision and reordering write
+a plain mesh.
+
+examples:
+  meshwm attack --list
+  meshwm attack bunny_wm.obj noisy.obj --attack gaussian_noise --strength 0.01
+  meshwm attack bunny_wm.obj simple.obj --attack simplification --strength 0.5 --seed 3
+"""
+
+
+def _attack_table() -> str:
+    from lit_meshwm.attacks import default_grid
+
+    lines = [f"{'attack':<22s} {'strength (unit)':<58s} {'grid':<30s} default"]
+    for e in default_grid():
+        grid = ", ".join(f"{s:g}" for s in e.strengths)
+        lines.append(f"{e.family:<22s} {e.label:<58s} {grid:<30s} {_default_strength(e):g}")
+    return "\n".join(lines)
+
+
+def _default_strength(entry) -> float:
+    if entry.training_strength is not None:
+        return float(entry.training_strength)
+    return float(entry.strengths[len(entry.strengths) // 2])
+
+
+def attack_main(argv: list[str]) -> int:
+    """``meshwm attack IN OUT --attack NAME [--strength S] [--seed N] [--force]`` (``--list`` lists them)."""
+    p = _Parser(prog="meshwm attack", description=ATTACK_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("input", metavar="IN", nargs="?", help=f"mesh file ({_FORMATS})")
+    p.add_argument("output", metavar="OUT", nargs="?", help="where to write the attacked mesh")
+    p.add_argument("--attack", "-a", default=None, metavar="NAME", help="attack family (see --list)")
+    p.add_argument("--strength", "-s", type=float, default=None,
+                   help="strength in the attack's unit (default: its training strength or mid-grid value)")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the attack (default 0)")
+    p.add_argument("--force", action="store_true", help="allow OUT to be IN")
+    p.add_argument("--list", action="store_true", help="list the attacks and exit")
+    p.add_argument("--json", action="store_true", help="print a JSON summary")
+    _add_common(p)
+
+    def body(args: argparse.Namespace) -> int:
+        if args.list:
+            print(_attack_table())
+            return EXIT_OK
+        if not args.input or not args.output or not args.attack:
+            raise _UsageError("meshwm attack: error: IN, OUT and --attack are required (see --help or --list)")
+        _quiet(args)
+        inp = _check_input(args.input)
+        out = _check_output(inp, args.output, args.force)
+        info = apply_attack_file(inp, out, args.attack, args.strength, args.seed)
+        if args.json:
+            print(json.dumps(info))
+        else:
+            print(f"wrote {out} ({info['attack']} at strength {info['strength']:g}, "
+                  f"{info['vertices_in']} -> {info['vertices_out']} vertices)")
+        return EXIT_OK
+
+    def guarded(args: argparse.Namespace) -> int:
+        try:
+            return body(args)
+        except _UsageError as exc:
+            print(str(exc), file=sys.stderr)
+            return EXIT_BAD_INPUT
+
+    return _run("meshwm attack", p, argv, guarded)
+
+
+def apply_attack_file(inp: Path, out: Path, name: str, strength: Optional[float] = None, seed: int = 0) -> dict:
+    """Read ``inp``, apply the evaluation attack ``name`` at ``strength`` in the unit cube, write ``out``.
+
+    The attack sees the mesh merged by position (UV seams closed). When it keeps the vertices and
+    faces, the file is rewritten faithfully (every seam copy moves with its vertex); otherwise a
+    plain mesh is written.
+
+    Returns:
+        A summary dict (attack, strength, vertex counts).
+    """
+    import numpy as np
+    import torch
+    import trimesh
+
+    from lit_meshwm.api import export_mesh, merge_by_position, read_mesh_file
+    from lit_meshwm.attacks import build_grid
+    from lit_meshwm.data.io import mesh_to_data, normalization_of
+
+    try:
+        entry = build_grid([name])[0]
+    except ValueError as exc:
+        raise MeshWMError(str(exc).replace("build_grid: unknown attack family", "unknown attack")) from None
+    s = _default_strength(entry) if strength is None else float(strength)
+    src = read_mesh_file(inp)
+    vertices = np.asarray(src.mesh.vertices, dtype=np.float64)
+    faces = np.asarray(src.mesh.faces, dtype=np.int64)
+    merged, inverse = merge_by_position(vertices)
+    mfaces = inverse[faces]
+    keep = (mfaces[:, 0] != mfaces[:, 1]) & (mfaces[:, 1] != mfaces[:, 2]) & (mfaces[:, 0] != mfaces[:, 2])
+    try:
+        data = mesh_to_data(merged, mfaces[keep])
+    except ValueError as exc:
+        raise MeshWMError(f"{inp}: {exc}") from None
+    gen = torch.Generator().manual_seed(int(seed))
+    try:
+        attacked = entry.attack(data, strength=s, generator=gen)
+    except (ValueError, RuntimeError) as exc:
+        raise MeshWMError(f"attack {entry.family} at strength {s:g}: {exc}") from None
+    norm = normalization_of(data)
+    pos = norm.denormalize(attacked.pos.detach().double()).numpy()  # (N', 3) in the file's units
+    face = attacked.face.t().cpu().numpy()
+    same_topology = (pos.shape[0] == merged.shape[0] and face.shape == data.face.t().shape
+                     and bool(torch.equal(attacked.face, data.face)))
+    if same_topology and not getattr(entry.attack, "changes_topology", False):
+        vertices_w = vertices + (pos - merged)[inverse]  # seam copies move together
+        src.write(vertices_w, out)
+        n_out = len(vertices_w)
+    else:
+        export_mesh(trimesh.Trimesh(pos, face, process=False), out)
+        n_out = len(pos)
+    return {"input": str(inp), "output": str(out), "attack": entry.family, "strength": s, "seed": int(seed),
+            "vertices_in": int(len(vertices)), "vertices_out": int(n_out)}

@@ -1,0 +1,489 @@
+"""The user API: mesh types in and out, faithful files, keys and detection, proxies for large meshes.
+
+A tiny debug model (a few optimizer steps) exercises the plumbing; the message / key / detection
+logic is checked exactly with an "oracle" extractor that returns chosen logits.
+"""
+import json
+import logging
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import trimesh
+from torch import nn
+from torch_geometric.data import Data
+
+from lit_meshwm import api
+from lit_meshwm.api import Detection, Extraction, MeshInputError, MeshWatermarker
+from lit_meshwm.data.io import MeshFileError
+from lit_meshwm.hub import export_card
+from lit_meshwm.messages import MessageError, MessageTooLongError
+
+from test_hub import fit_tiny_checkpoint
+
+ROOT = Path(__file__).resolve().parents[1]
+MESHES = Path(os.environ.get("MESHWM_SHARED_MESHES", ROOT.parent / "shared" / "meshes"))
+
+
+@pytest.fixture(scope="module")
+def card(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("api_model")
+    return export_card(fit_tiny_checkpoint(tmp / "fit"), "tiny_api", tmp / "cards")
+
+
+@pytest.fixture(scope="module")
+def wm(card):
+    return api.load(card)
+
+
+class OracleExtractor(nn.Module):
+    """Returns fixed logits whatever the mesh (to test the message layer through the API)."""
+
+    def __init__(self, logits):
+        super().__init__()
+        self.num_bits = len(logits)
+        self.register_buffer("logits", torch.as_tensor(np.asarray(logits), dtype=torch.float32).view(1, -1))
+
+    def forward(self, pos, edge_index, batch=None, num_graphs=None, adj=None):
+        return self.logits
+
+
+def oracle(wm, channel_bits, margin=4.0):
+    """A watermarker whose extractor 'reads' ``channel_bits`` (logits +-margin, a few weak bits)."""
+    logits = np.where(np.asarray(channel_bits) > 0, margin, -margin).astype(np.float64)
+    logits[::7] *= 0.25
+    return MeshWatermarker(wm.embedder, OracleExtractor(logits), name="oracle")
+
+
+def ico(subdivisions=2):
+    return trimesh.creation.icosphere(subdivisions=subdivisions)
+
+
+# ---- types ----------------------------------------------------------------------------------
+
+
+def test_trimesh_in_gives_a_new_trimesh_with_the_same_faces_and_visual(wm):
+    m = ico()
+    uv = np.random.default_rng(0).random((len(m.vertices), 2))
+    m.visual = trimesh.visual.TextureVisuals(uv=uv)
+    before = m.vertices.copy()
+    out = wm.embed(m, "ACME-0042", key="k")
+    assert isinstance(out, trimesh.Trimesh) and out is not m
+    assert np.array_equal(out.faces, m.faces) and out.vertices.shape == m.vertices.shape
+    assert np.array_equal(out.visual.uv, uv)
+    assert np.array_equal(m.vertices, before)  # input untouched
+    assert 0 < np.abs(out.vertices - before).max() < 0.1
+
+
+def test_vertex_colours_survive_embedding(wm):
+    m = ico()
+    colours = np.random.default_rng(1).integers(0, 255, (len(m.vertices), 4), dtype=np.uint8)
+    m.visual = trimesh.visual.ColorVisuals(m, vertex_colors=colours)
+    out = wm.embed(m, 7)
+    assert np.array_equal(out.visual.vertex_colors, colours)
+
+
+def test_arrays_in_give_arrays_out_with_the_input_dtype(wm):
+    m = ico()
+    v32 = m.vertices.astype(np.float32)
+    v_w, f_w = wm.embed((v32, m.faces), 12345)
+    assert v_w.dtype == np.float32 and v_w.shape == v32.shape and f_w is m.faces
+    v_w64, _ = wm.embed((m.vertices, m.faces), 12345)
+    assert v_w64.dtype == np.float64
+
+
+def test_data_in_gives_data_out(wm):
+    m = ico()
+    data = Data(pos=torch.tensor(m.vertices, dtype=torch.float32), face=torch.tensor(m.faces.T.copy()))
+    out = wm.embed(data, "HI")
+    assert isinstance(out, Data) and out.pos.shape == data.pos.shape and out.pos.dtype == torch.float32
+    assert torch.equal(out.face, data.face) and not torch.equal(out.pos, data.pos)
+
+
+def test_scene_in_gives_scene_out(wm):
+    a, b = ico(), trimesh.creation.box()
+    scene = trimesh.Scene()
+    scene.add_geometry(a, geom_name="a")
+    scene.add_geometry(b, geom_name="b", transform=trimesh.transformations.translation_matrix([3, 0, 0]))
+    out = wm.embed(scene, "HI")
+    assert isinstance(out, trimesh.Scene)
+    assert out.geometry["a"].vertices.shape == a.vertices.shape
+    assert np.array_equal(out.geometry["b"].faces, b.faces)
+    assert np.abs(out.geometry["b"].vertices - b.vertices).max() < 0.5  # back in local coordinates
+
+
+def test_path_in_gives_a_trimesh_or_writes_out(wm, tmp_path):
+    src = tmp_path / "in.ply"
+    ico().export(src)
+    assert isinstance(wm.embed(src, "HI"), trimesh.Trimesh)
+    out = wm.embed(src, "HI", out=tmp_path / "out.ply")
+    assert out == tmp_path / "out.ply" and out.is_file()
+
+
+def test_extract_returns_message_bits_confidence_and_logits(wm):
+    res = wm.extract(wm.embed(ico(), "ACME-0042", key="k"), key="k")
+    assert isinstance(res, Extraction) and isinstance(res.ok, bool)
+    assert res.bits.shape == (64,) and res.bits.dtype == np.uint8 and set(np.unique(res.bits)) <= {0, 1}
+    assert res.logits.shape == (64,) and res.confidence.shape == (64,)
+    assert np.all((res.confidence >= 0) & (res.confidence < 1))
+    assert np.allclose(res.confidence, np.abs(2 / (1 + np.exp(-res.logits)) - 1))
+    assert np.array_equal(res.bits, (res.logits > 0).astype(np.uint8))
+    assert res.message is None or isinstance(res.message, str)
+    json.dumps(res.to_dict())
+
+
+def test_detect_returns_a_detection_with_a_pvalue(wm):
+    det = wm.detect(ico(), message="ACME-0042")
+    assert isinstance(det, Detection) and 0 <= det.pvalue <= 1 and det.threshold == 51 and det.fpr == 1e-6
+    assert not det.detected  # an unmarked mesh
+    json.dumps(det.to_dict())
+
+
+def test_embedding_is_deterministic(wm):
+    m = ico()
+    assert np.array_equal(wm.embed(m, "HI", key=3).vertices, wm.embed(m, "HI", key=3).vertices)
+
+
+def test_embedding_follows_the_input_scale_and_position(wm):
+    m = ico()
+    moved = m.copy()
+    moved.vertices = m.vertices * 250.0 + np.array([1000.0, -20.0, 3.0])
+    d = wm.embed(m, "HI").vertices - m.vertices
+    d_moved = wm.embed(moved, "HI").vertices - moved.vertices
+    assert np.allclose(d_moved, 250.0 * d, atol=1e-4 * 250)
+
+
+# ---- messages, keys, detection (oracle extractor) -------------------------------------------
+
+
+def test_text_int_and_raw_bits_come_back_through_the_codec(wm):
+    for message, kind in (("ACME-0042", "text"), (2**40 + 5, "int")):
+        bits = wm.encode_message(message, key="secret")
+        res = oracle(wm, bits).extract(ico(), key="secret", kind=kind)
+        assert res.ok and res.message == message
+    raw = np.random.default_rng(0).integers(0, 2, 64)
+    res = oracle(wm, wm.encode_message(raw, key=5)).extract(ico(), key=5, kind="bits")
+    assert np.array_equal(res.message, raw) and np.array_equal(res.bits, raw)
+
+
+def test_a_few_flipped_low_confidence_bits_are_corrected(wm):
+    bits = wm.encode_message("ACME-0042", key="k")
+    logits = np.where(bits > 0, 4.0, -4.0)
+    logits[[3, 40]] = -0.3 * logits[[3, 40]]  # two wrong bits, read with little confidence
+    res = MeshWatermarker(wm.embedder, OracleExtractor(logits)).extract(ico(), key="k")
+    assert res.ok and res.message == "ACME-0042" and res.num_bit_errors == 2
+
+
+def test_the_right_key_is_detected_and_a_wrong_key_is_not(wm):
+    marked = oracle(wm, wm.encode_message("ACME-0042", key="right"))
+    det = marked.detect(ico(), key="right", message="ACME-0042")
+    assert det.detected and det.pvalue < 1e-6 and det.num_matching == 64
+    wrong = marked.detect(ico(), key="wrong", message="ACME-0042")
+    assert not wrong.detected and wrong.num_matching < 51
+    assert not marked.extract(ico(), key="wrong").message == "ACME-0042"
+
+
+def test_blind_detection_runs_at_the_code_floor_and_reports_the_message(wm):
+    marked = oracle(wm, wm.encode_message("ACME-0042", key="k"))
+    det = marked.detect(ico(), key="k")
+    floor = wm.codec().blind_pvalue(0)
+    assert det.blind and det.detected and det.fpr == floor and det.message == "ACME-0042"
+    assert abs(floor - 2.0**-16) < 1e-12
+    assert not marked.detect(ico(), key="other").detected
+    with pytest.raises(MessageError, match="blind detection cannot reach fpr=1e-06"):
+        marked.detect(ico(), key="k", fpr=1e-6)
+
+
+def test_messages_that_do_not_fit_are_refused_before_any_mesh_work(wm):
+    with pytest.raises(MessageTooLongError, match="capacity is 9"):
+        wm.embed("/nonexistent/file.obj", "ACME-00420")
+    with pytest.raises(MessageTooLongError):
+        wm.embed(ico(), 2**48)
+    with pytest.raises(MessageError, match="upper case"):
+        wm.embed(ico(), "acme")
+    with pytest.raises(MessageError, match="shape"):
+        wm.embed(ico(), np.zeros(10, dtype=int))
+    with pytest.raises(MessageError):
+        wm.embed(ico(), 1.5)
+
+
+# ---- bad meshes -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("vertices, faces, problem", [
+    (np.zeros((3, 3)), np.array([[0, 1, 2]]), "only 3 vertices"),
+    (np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [np.nan, 0, 1]]), np.array([[0, 1, 2], [0, 2, 3]]), "NaN"),
+    (np.random.default_rng(0).random((10, 3)), np.zeros((0, 3), dtype=int), "no faces"),
+    (np.random.default_rng(0).random((10, 2)), np.array([[0, 1, 2]]), r"shape \(V, 3\)"),
+    (np.random.default_rng(0).random((10, 3)), np.array([[0, 1, 2, 3]]), "triangles"),
+    (np.random.default_rng(0).random((10, 3)), np.array([[0, 1, 20]]), "out of range"),
+    (np.ones((10, 3)), np.array([[0, 1, 2], [2, 3, 4]]), "coincide|degenerate"),
+])
+def test_unusable_arrays_raise_one_line_errors(wm, vertices, faces, problem):
+    with pytest.raises(MeshInputError, match=problem) as info:
+        wm.embed((vertices, faces), "HI")
+    assert "\n" not in str(info.value)
+
+
+def test_unsupported_objects_are_refused(wm):
+    with pytest.raises(MeshInputError, match="expected a file path"):
+        wm.embed(42, "HI")
+
+
+def test_degenerate_and_non_manifold_faces_warn_and_continue(wm, caplog):
+    m = ico()
+    faces = np.concatenate([m.faces, [[0, 0, 1], m.faces[0], [m.faces[0][0], m.faces[0][1], 5]]])
+    with caplog.at_level(logging.WARNING, logger="lit_meshwm"):
+        v_w, _ = wm.embed((m.vertices, faces), "HI")
+    assert "degenerate faces" in caplog.text and "non-manifold" in caplog.text
+    assert np.isfinite(v_w).all() and v_w.shape == m.vertices.shape
+
+
+def test_output_may_not_overwrite_the_input_unless_asked(wm, tmp_path):
+    src = tmp_path / "in.obj"
+    ico().export(src)
+    before = src.read_bytes()
+    with pytest.raises(MeshInputError, match="refusing to overwrite the input"):
+        wm.embed(src, "HI", out=src)
+    assert src.read_bytes() == before
+    wm.embed(src, "HI", out=src, overwrite=True)
+    assert src.read_bytes() != before
+
+
+# ---- seams, proxies, large meshes -----------------------------------------------------------
+
+
+def test_merge_by_position_keeps_first_occurrence_order():
+    v = np.array([[1.0, 0, 0], [0, 0, 0], [1.0, 0, 0], [-0.0, 0, 0], [2, 2, 2]])
+    unique, inverse = api.merge_by_position(v)
+    assert np.array_equal(unique, [[1, 0, 0], [0, 0, 0], [2, 2, 2]]) and np.array_equal(inverse, [0, 1, 0, 1, 2])
+
+
+def _split_seam(m):
+    """Split the vertices shared by two halves of the faces (a UV seam), as OBJ loading with process=False does."""
+    v, f = m.vertices.copy(), m.faces.copy()
+    half = len(f) // 2
+    seam = np.intersect1d(f[:half], f[half:])
+    new_id = np.arange(len(v))
+    new_id[seam] = len(v) + np.arange(len(seam))
+    f[:half] = new_id[f[:half]]
+    return np.concatenate([v, v[seam]]), f, seam
+
+
+def test_uv_seam_copies_move_together(wm):
+    v, f, seam = _split_seam(ico(3))
+    v_w, _ = wm.embed((v, f), "HI")
+    n = len(v) - len(seam)
+    assert np.array_equal(v_w[seam], v_w[n:])  # every copy of a seam vertex got the same displacement
+    assert wm.last_timings["network_vertices"] == n  # the network saw the closed surface
+
+
+def test_meshes_above_the_threshold_go_through_a_proxy(card):
+    wm_small = api.load(card, proxy_threshold=300, proxy_vertices=120)
+    m = ico(3)  # 642 vertices
+    v_w, _ = wm_small.embed((m.vertices, m.faces), "HI")
+    assert wm_small.last_timings["mode"] == "proxy" and 100 <= wm_small.last_timings["network_vertices"] <= 140
+    disp = np.linalg.norm(v_w - m.vertices, axis=1)
+    assert np.isfinite(v_w).all() and (disp > 0).mean() > 0.99
+    res = wm_small.extract((v_w, m.faces))
+    assert wm_small.last_timings["mode"] == "proxy" and res.bits.shape == (64,)
+
+
+def test_very_large_meshes_are_clustered_before_simplification(card, monkeypatch):
+    monkeypatch.setattr(api, "CLUSTER_THRESHOLD", 1000)
+    wm_small = api.load(card, proxy_threshold=300, proxy_vertices=100)
+    m = ico(4)  # 2562 vertices
+    v_w, _ = wm_small.embed((m.vertices, m.faces), "HI")
+    assert "cluster" in wm_small.last_timings and wm_small.last_timings["mode"] == "proxy"
+    assert np.isfinite(v_w).all() and np.linalg.norm(v_w - m.vertices, axis=1).max() < 0.2
+    wm_small.extract((v_w, m.faces))
+    assert "cluster" in wm_small.last_timings
+
+
+def test_transferred_displacement_is_exact_at_proxy_vertices_and_bounded_between():
+    rng = np.random.default_rng(0)
+    proxy = rng.random((50, 3))
+    disp = rng.normal(size=(50, 3))
+    assert np.allclose(api.transfer_displacement(proxy, proxy, disp), disp, atol=1e-5)
+    points = rng.random((500, 3))
+    out = api.transfer_displacement(points, proxy, disp)
+    assert np.all(out.min(0) >= disp.min(0) - 1e-6) and np.all(out.max(0) <= disp.max(0) + 1e-6)
+    # neighbour sets looked up per anchor: with every point its own anchor, the same field
+    out2 = api.transfer_displacement(points, proxy, disp, anchors=points, anchor_of=np.arange(500))
+    assert np.allclose(out, out2, atol=1e-5)
+
+
+def test_unreferenced_vertices_do_not_move(wm):
+    m = ico()
+    v = np.concatenate([m.vertices, [[5.0, 5.0, 5.0]]])
+    v_w, _ = wm.embed((v, m.faces), "HI")
+    assert np.array_equal(v_w[-1], v[-1])
+
+
+# ---- files ----------------------------------------------------------------------------------
+
+
+def _textured_obj_text(m, uv):
+    from trimesh.exchange.obj import export_obj
+
+    textured = m.copy()
+    textured.visual = trimesh.visual.TextureVisuals(uv=uv)
+    text = export_obj(textured, include_normals=True, include_texture=False)
+    lines = text.splitlines()
+    vt = [f"vt {a:.6f} {b:.6f}" for a, b in uv]
+    faces = [f"f {a + 1}/{a + 1}/{a + 1} {b + 1}/{b + 1}/{b + 1} {c + 1}/{c + 1}/{c + 1}" for a, b, c in m.faces]
+    body = [ln for ln in lines if ln.startswith(("v ", "vn "))]
+    return "\n".join(["# made by a test", "mtllib shapes.mtl", "o ball", *body, *vt, "g shell", "usemtl skin",
+                      "s 1", *faces]) + "\n"
+
+
+def test_obj_rewrite_changes_only_v_and_vn_lines(wm, tmp_path):
+    m = ico()
+    src = tmp_path / "ball.obj"
+    src.write_text(_textured_obj_text(m, np.random.default_rng(0).random((len(m.vertices), 2))))
+    out = wm.embed(src, "HI", out=tmp_path / "ball_w.obj")
+    a, b = src.read_text().splitlines(), out.read_text().splitlines()
+    assert len(a) == len(b)
+    changed = {x.split()[0] for x, y in zip(a, b) if x != y}
+    assert changed == {"v", "vn"}
+    back = trimesh.load(out, process=False)
+    assert np.array_equal(back.faces, m.faces) and len(back.vertices) == len(m.vertices)
+    normals = np.array([[float(t) for t in ln.split()[1:]] for ln in b if ln.startswith("vn ")])
+    assert np.allclose(np.linalg.norm(normals, axis=1), 1, atol=1e-5)
+    assert np.all((normals * trimesh.Trimesh(back.vertices, back.faces).vertex_normals).sum(1) > 0.9)
+
+
+@pytest.mark.parametrize("encoding", ["binary", "ascii"])
+def test_ply_keeps_colours_extra_properties_and_encoding(wm, tmp_path, encoding):
+    m = ico()
+    n = len(m.vertices)
+    header = (f"ply\nformat {encoding}{'_little_endian' if encoding == 'binary' else ''} 1.0\n"
+              f"element vertex {n}\nproperty float x\nproperty float y\nproperty float z\n"
+              "property uchar red\nproperty uchar green\nproperty uchar blue\nproperty float quality\n"
+              f"element face {len(m.faces)}\nproperty list uchar int vertex_indices\nend_header\n")
+    rng = np.random.default_rng(0)
+    colours = rng.integers(0, 255, (n, 3))
+    quality = rng.random(n).astype(np.float32)
+    if encoding == "ascii":
+        rows = [f"{x} {y} {z} {r} {g} {b} {q}" for (x, y, z), (r, g, b), q in zip(m.vertices, colours, quality)]
+        faces = [f"3 {a} {b} {c}" for a, b, c in m.faces]
+        data = header.encode() + ("\n".join(rows + faces) + "\n").encode()
+    else:
+        vt = np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("red", "u1"), ("green", "u1"), ("blue", "u1"),
+                       ("quality", "<f4")])
+        block = np.zeros(n, vt)
+        for i, k in enumerate("xyz"):
+            block[k] = m.vertices[:, i]
+        block["red"], block["green"], block["blue"], block["quality"] = *colours.T, quality
+        ft = np.dtype([("n", "u1"), ("i", "<i4", (3,))])
+        fblock = np.zeros(len(m.faces), ft)
+        fblock["n"], fblock["i"] = 3, m.faces
+        data = header.encode() + block.tobytes() + fblock.tobytes()
+    src = tmp_path / "in.ply"
+    src.write_bytes(data)
+    out = wm.embed(src, "HI", out=tmp_path / "out.ply")
+    raw = out.read_bytes()
+    assert raw.startswith(header.encode())
+    back = trimesh.load(out, process=False)
+    assert np.array_equal(back.faces, m.faces)
+    assert np.array_equal(back.visual.vertex_colors[:, :3], colours)
+    assert 0 < np.abs(back.vertices - m.vertices).max() < 0.1
+    if encoding == "binary":
+        assert len(raw) == len(data)
+        assert np.array_equal(np.frombuffer(raw, vt, n, len(header))["quality"], quality)
+    else:
+        assert [ln.split()[3:] for ln in raw.decode().splitlines()[13:13 + n]] == \
+               [ln.split()[3:] for ln in data.decode().splitlines()[13:13 + n]]
+
+
+def test_off_keeps_vertex_colour_columns(wm, tmp_path):
+    m = ico()
+    rows = [f"{x} {y} {z} 0.5 0.25 1.0 1.0" for x, y, z in m.vertices]
+    src = tmp_path / "in.off"
+    src.write_text("COFF\n# comment\n" + f"{len(m.vertices)} {len(m.faces)} 0\n" + "\n".join(rows) + "\n" +
+                   "\n".join(f"3 {a} {b} {c}" for a, b, c in m.faces) + "\n")
+    out = wm.embed(src, "HI", out=tmp_path / "out.off")
+    lines = out.read_text().splitlines()
+    assert lines[:3] == ["COFF", "# comment", f"{len(m.vertices)} {len(m.faces)} 0"]
+    assert all(ln.split()[3:] == ["0.5", "0.25", "1.0", "1.0"] for ln in lines[3:3 + len(m.vertices)])
+    assert lines[3 + len(m.vertices):] == src.read_text().splitlines()[3 + len(m.vertices):]
+
+
+@pytest.mark.parametrize("file_type", ["stl", "stl_ascii"])
+def test_stl_keeps_its_encoding_and_triangle_order(wm, tmp_path, file_type):
+    m = ico()
+    src = tmp_path / "in.stl"
+    m.export(src, file_type=file_type)
+    out = wm.embed(src, "HI", out=tmp_path / "out.stl")
+    assert out.read_bytes()[:5].lower().startswith(b"solid") == (file_type == "stl_ascii")
+    a, b = trimesh.load(src, process=False), trimesh.load(out, process=False)
+    assert a.vertices.shape == b.vertices.shape and 0 < np.abs(a.vertices - b.vertices).max() < 0.1
+    # every triangle soup corner of the same vertex moved the same way (merged for the network)
+    merged, inverse = api.merge_by_position(a.vertices)
+    moved = b.vertices - a.vertices
+    assert np.allclose(moved, (np.zeros_like(merged) + moved[np.unique(inverse, return_index=True)[1]])[inverse],
+                       atol=1e-6)
+
+
+def test_glb_keeps_uvs_and_scene_transforms(wm, tmp_path):
+    m = ico()
+    uv = np.random.default_rng(0).random((len(m.vertices), 2))
+    m.visual = trimesh.visual.TextureVisuals(uv=uv)
+    scene = trimesh.Scene()
+    scene.add_geometry(m, geom_name="ball", transform=trimesh.transformations.translation_matrix([10, 0, 0]))
+    src = tmp_path / "in.glb"
+    scene.export(src)
+    out = wm.embed(src, "HI", out=tmp_path / "out.glb")
+    back = trimesh.load(out, process=False, force="scene")
+    geom = back.geometry["ball"]
+    assert np.array_equal(geom.faces, m.faces) and np.allclose(geom.visual.uv, uv, atol=1e-6)
+    assert 0 < np.abs(geom.vertices - m.vertices).max() < 0.1  # local coordinates, not world
+    assert np.allclose(back.graph["ball"][0], scene.graph["ball"][0])
+
+
+def test_other_suffix_converts(wm, tmp_path):
+    src = tmp_path / "in.obj"
+    ico().export(src)
+    out = wm.embed(src, "HI", out=tmp_path / "out.ply")
+    assert trimesh.load(out, process=False).vertices.shape == (162, 3)
+    with pytest.raises(MeshFileError, match="unsupported output format"):
+        wm.embed(src, "HI", out=tmp_path / "out.xyz")
+
+
+@pytest.mark.real_data
+@pytest.mark.skipif(not (MESHES / "spot.obj").is_file(), reason="../shared/meshes is absent")
+def test_spot_round_trip_keeps_faces_uvs_and_vertex_order(wm, tmp_path):
+    src = MESHES / "spot.obj"
+    out = wm.embed(src, "ACME-0042", key="k", out=tmp_path / "spot_w.obj")
+    a_lines, b_lines = src.read_bytes().splitlines(), out.read_bytes().splitlines()
+    assert len(a_lines) == len(b_lines)
+    assert [x for x in a_lines if not x.startswith(b"v ")] == [y for y in b_lines if not y.startswith(b"v ")]
+    a, b = trimesh.load(src, process=False), trimesh.load(out, process=False)
+    assert len(a.vertices) == len(b.vertices) == 3225  # UV seams split 2930 positions
+    assert np.array_equal(a.faces, b.faces) and np.array_equal(a.visual.uv, b.visual.uv)
+    disp = b.vertices - a.vertices
+    assert 0 < np.abs(disp).max() < 0.05 * np.ptp(a.vertices, axis=0).max()
+    _, inverse = api.merge_by_position(a.vertices)
+    first = np.unique(inverse, return_index=True)[1]
+    assert np.allclose(disp, disp[first][inverse], atol=1e-8)  # seams stay closed
+    assert wm.last_timings["network_vertices"] == 2930
+    res = wm.extract(out, key="k")
+    assert res.bits.shape == (64,)
+
+
+@pytest.mark.real_data
+@pytest.mark.skipif(not (MESHES / "armadillo_remeshed.obj").is_file(), reason="../shared/meshes is absent")
+def test_a_real_mesh_above_the_threshold_uses_the_proxy(wm, tmp_path):
+    out = wm.embed(MESHES / "armadillo_remeshed.obj", "HI", out=tmp_path / "arma.obj")
+    assert wm.last_timings["mode"] == "proxy" and wm.last_timings["network_vertices"] <= 2100
+    assert trimesh.load(out, process=False).vertices.shape == (14587, 3)
+
+
+def test_importing_the_api_does_not_import_lightning():
+    code = "import sys, lit_meshwm.api, lit_meshwm.hub; print('lightning' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert out.stdout.strip() == "False"

@@ -1,0 +1,236 @@
+"""``meshwm embed | extract | detect | attack``: exit codes, one-line errors, no output on bad input."""
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+from lit_meshwm import cli
+from lit_meshwm.hub import export_card
+from lit_meshwm.user_cli import attack_main, detect_main, embed_main, extract_main
+
+from test_hub import fit_tiny_checkpoint
+
+ROOT = Path(__file__).resolve().parents[1]
+MESHES = Path(os.environ.get("MESHWM_SHARED_MESHES", ROOT.parent / "shared" / "meshes"))
+
+
+@pytest.fixture(scope="module")
+def model(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("cli_model")
+    ckpt = fit_tiny_checkpoint(tmp / "fit")
+    card = export_card(ckpt, "tiny_cli", tmp / "cards")
+    return {"card": str(card), "ckpt": ckpt}
+
+
+@pytest.fixture
+def ball(tmp_path):
+    path = tmp_path / "ball.obj"
+    trimesh.creation.icosphere(subdivisions=2).export(path)
+    return path
+
+
+def one_line_error(capsys, code: int, expected: str) -> str:
+    err = capsys.readouterr().err.strip()
+    assert code == 2, err
+    assert len(err.splitlines()) == 1 and expected in err, err
+    return err
+
+
+def test_embed_extract_detect_round_trip_exit_codes(model, ball, tmp_path, capsys):
+    out = tmp_path / "ball_w.obj"
+    assert embed_main([str(ball), str(out), "--message", "ACME-0042", "--key", "k", "--model", model["card"]]) == 0
+    assert out.is_file() and "wrote" in capsys.readouterr().out
+    code = extract_main([str(out), "--key", "k", "--model", model["card"], "--json"])
+    res = json.loads(capsys.readouterr().out)
+    assert code == (0 if res["ok"] else 1) and len(res["bits"]) == 64 and len(res["confidence"]) == 64
+    code = detect_main([str(ball), "--key", "k", "--message", "ACME-0042", "--model", model["card"], "--json"])
+    det = json.loads(capsys.readouterr().out)
+    assert code == 1 and not det["detected"] and det["threshold"] == 51 and det["fpr"] == 1e-6  # unmarked
+    code = detect_main([str(ball), "--key", "k", "--model", model["card"]])
+    text = capsys.readouterr().out
+    assert code == 1 and text.startswith("detected: no") and "blind" in text and "1.5e-05" in text
+
+
+def test_int_and_bits_messages_and_a_key_file(model, ball, tmp_path, capsys):
+    keyfile = tmp_path / "key.txt"
+    keyfile.write_text("my secret\n")
+    assert embed_main([str(ball), str(tmp_path / "a.ply"), "--int", "123456", "--key-file", str(keyfile),
+                       "--model", model["card"], "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["message"] == 123456 and info["key"] is True
+    bits = "01" * 32
+    assert embed_main([str(ball), str(tmp_path / "b.off"), "--bits", bits, "--model", model["card"]]) == 0
+    capsys.readouterr()
+    assert extract_main([str(tmp_path / "b.off"), "--raw", "--model", model["card"]]) == 0
+    assert len(capsys.readouterr().out.strip()) == 64
+
+
+def test_the_subcommands_are_dispatched_by_the_main_cli(model, ball, tmp_path, capsys):
+    out = tmp_path / "w.stl"
+    assert cli.main(["embed", str(ball), str(out), "-m", "HI", "--model", model["ckpt"], "-q"]) == 0
+    assert out.is_file()
+
+
+@pytest.mark.parametrize("main", [embed_main, extract_main, detect_main, attack_main])
+def test_help_texts_explain_with_examples(main, capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    assert "examples:" in out and "meshwm" in out
+
+
+# ---- bad input: exit 2, one line on stderr, no output file -----------------------------------
+
+TETRA_NAN = "v 0 0 0\nv 1 0 0\nv nan 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n"
+TRIANGLE = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+POINT_CLOUD = ("ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+               "end_header\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n")
+
+
+def _truncated_ply(tmp_path):
+    full = tmp_path / "full.ply"
+    trimesh.creation.icosphere(subdivisions=2).export(full, encoding="ascii")
+    data = full.read_bytes()
+    return data[: int(len(data) * 0.97)]
+
+
+@pytest.mark.parametrize("name, content, expected", [
+    ("empty.obj", b"", "empty file"),
+    ("text.obj", b"hello, this is not a mesh\n", "no faces"),
+    ("cloud.ply", POINT_CLOUD.encode(), "no faces"),
+    ("nan.obj", TETRA_NAN.encode(), "NaN"),
+    ("tri.obj", TRIANGLE.encode(), "only 3 vertices"),
+    ("garbage.glb", bytes(range(256)) * 4, "not a readable mesh"),
+    ("garbage.stl", b"\x00" * 80 + (1000).to_bytes(4, "little") + b"\x01" * 300, "truncated or corrupt binary STL"),
+    ("cut.ply", None, "truncated file"),
+    ("mesh.xyz", b"0 0 0\n", "unsupported format"),
+])
+def test_bad_mesh_files_exit_2_with_one_line_and_no_output(model, tmp_path, capsys, name, content, expected):
+    bad = tmp_path / name
+    bad.write_bytes(_truncated_ply(tmp_path) if content is None else content)
+    out = tmp_path / "out.obj"
+    code = embed_main([str(bad), str(out), "--message", "HI", "--model", model["card"]])
+    one_line_error(capsys, code, expected)
+    assert not out.exists() and not list(tmp_path.glob(".out.obj*"))
+    assert extract_main([str(bad), "--model", model["card"]]) == 2
+    one_line_error(capsys, 2, expected)
+
+
+def test_missing_input_is_reported(model, tmp_path, capsys):
+    code = detect_main([str(tmp_path / "nope.obj"), "--model", model["card"]])
+    one_line_error(capsys, code, "no such file")
+
+
+def test_a_message_too_long_for_the_payload_exits_2_before_writing(model, ball, tmp_path, capsys):
+    out = tmp_path / "out.obj"
+    one_line_error(capsys, embed_main([str(ball), str(out), "-m", "ACME-00420", "--model", model["card"]]),
+                   "capacity is 9")
+    one_line_error(capsys, embed_main([str(ball), str(out), "--int", str(2**48), "--model", model["card"]]),
+                   "out of range")
+    one_line_error(capsys, embed_main([str(ball), str(out), "--bits", "0101", "--model", model["card"]]),
+                   "shape (64,)")
+    one_line_error(capsys, embed_main([str(ball), str(out), "-m", "lower", "--model", model["card"]]), "upper case")
+    assert not out.exists()
+
+
+def test_unknown_model_names_exit_2_and_list_what_exists(ball, tmp_path, capsys):
+    code = embed_main([str(ball), str(tmp_path / "o.obj"), "-m", "HI", "--model", "no_such_model"])
+    one_line_error(capsys, code, "'no_such_model'")
+    assert not (tmp_path / "o.obj").exists()
+
+
+@pytest.mark.parametrize("kind", ["corrupt", "foreign", "not_torch"])
+def test_corrupt_or_foreign_checkpoints_exit_2(model, ball, tmp_path, capsys, kind):
+    bad = tmp_path / "bad.ckpt"
+    if kind == "corrupt":
+        bad.write_bytes(Path(model["ckpt"]).read_bytes()[:5000])
+    elif kind == "foreign":
+        torch.save({"state_dict": {}, "module": torch.nn.Linear(1, 1)}, bad)
+    else:
+        bad.write_bytes(b"GIF89a" + bytes(100))
+    out = tmp_path / "o.obj"
+    one_line_error(capsys, embed_main([str(ball), str(out), "-m", "HI", "--model", str(bad)]), str(bad))
+    assert not out.exists()
+
+
+def test_the_input_is_never_overwritten_without_force(model, ball, capsys):
+    before = ball.read_bytes()
+    one_line_error(capsys, embed_main([str(ball), str(ball), "-m", "HI", "--model", model["card"]]), "--force")
+    assert ball.read_bytes() == before
+    assert embed_main([str(ball), str(ball), "-m", "HI", "--model", model["card"], "--force"]) == 0
+    assert ball.read_bytes() != before
+
+
+def test_usage_errors_are_one_line_too(capsys):
+    one_line_error(capsys, embed_main(["only_one_arg.obj"]), "see --help")
+    one_line_error(capsys, detect_main(["x.obj", "--fpr", "abc"]), "--fpr")
+
+
+def test_blind_fpr_below_the_floor_is_refused(model, ball, capsys):
+    one_line_error(capsys, detect_main([str(ball), "--fpr", "1e-9", "--model", model["card"]]),
+                   "blind detection cannot reach")
+
+
+def test_degenerate_faces_warn_and_still_embed(model, tmp_path, caplog):
+    m = trimesh.creation.icosphere(subdivisions=2)
+    faces = np.concatenate([m.faces, [[0, 0, 1], [2, 3, 3]]])
+    src = tmp_path / "degenerate.obj"
+    trimesh.Trimesh(m.vertices, faces, process=False).export(src)
+    out = tmp_path / "out.obj"
+    assert embed_main([str(src), str(out), "-m", "HI", "--model", model["card"]]) == 0
+    assert out.is_file() and "degenerate faces" in caplog.text
+
+
+# ---- attack ---------------------------------------------------------------------------------
+
+
+def test_attack_list_names_every_evaluation_attack(capsys):
+    assert attack_main(["--list"]) == 0
+    out = capsys.readouterr().out
+    for family in ("rotation", "gaussian_noise", "smoothing", "crop", "quantization", "simplification",
+                   "subdivision_loop", "similarity", "reordering"):
+        assert family in out
+
+
+def test_geometric_attacks_keep_faces_and_uvs(tmp_path, capsys):
+    m = trimesh.creation.icosphere(subdivisions=2)
+    uv = np.random.default_rng(0).random((len(m.vertices), 2))
+    src = tmp_path / "in.obj"
+    src.write_text("\n".join([*(f"v {x} {y} {z}" for x, y, z in m.vertices), *(f"vt {a} {b}" for a, b in uv),
+                              *(f"f {a + 1}/{a + 1} {b + 1}/{b + 1} {c + 1}/{c + 1}" for a, b, c in m.faces)]) + "\n")
+    out = tmp_path / "noisy.obj"
+    assert attack_main([str(src), str(out), "--attack", "gaussian_noise", "--strength", "0.01", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["strength"] == 0.01 and info["vertices_out"] == info["vertices_in"]
+    a, b = trimesh.load(src, process=False), trimesh.load(out, process=False)
+    assert np.array_equal(a.faces, b.faces) and np.array_equal(a.visual.uv, b.visual.uv)
+    assert 0 < np.abs(a.vertices - b.vertices).max() < 0.2
+
+
+def test_topology_attacks_write_a_plain_mesh(ball, tmp_path):
+    out = tmp_path / "simple.ply"
+    assert attack_main([str(ball), str(out), "-a", "simplification", "-s", "0.5", "-q"]) == 0
+    assert len(trimesh.load(out, process=False).faces) < 320
+    assert attack_main([str(ball), str(tmp_path / "sub.obj"), "-a", "subdivision_loop"]) == 0
+
+
+def test_attack_bad_input_exits_2(ball, tmp_path, capsys):
+    out = tmp_path / "o.obj"
+    one_line_error(capsys, attack_main([str(ball), str(out), "-a", "nope"]), "unknown attack 'nope'")
+    one_line_error(capsys, attack_main([str(ball), str(out)]), "--attack")
+    one_line_error(capsys, attack_main([str(ball), str(out), "-a", "quantization", "-s", "2.5"]), "quantization")
+    assert not out.exists()
+
+
+@pytest.mark.real_data
+@pytest.mark.skipif(not (MESHES / "spot.obj").is_file(), reason="../shared/meshes is absent")
+def test_spot_through_the_cli_keeps_its_file_structure(model, tmp_path, capsys):
+    src, out = MESHES / "spot.obj", tmp_path / "spot_w.obj"
+    assert embed_main([str(src), str(out), "-m", "ACME-0042", "--key", "k", "--model", model["card"]]) == 0
+    a, b = src.read_bytes().splitlines(), out.read_bytes().splitlines()
+    assert [x for x in a if not x.startswith(b"v ")] == [y for y in b if not y.startswith(b"v ")]
+    assert sum(x.startswith(b"v ") for x in b) == 2930
+    assert detect_main([str(out), "--key", "k", "-m", "ACME-0042", "--model", model["card"]]) in (0, 1)
