@@ -5,6 +5,7 @@ base: [conf/debug.yaml]
 overrides: [data.init_args.num_train=24]
 seeds: [0]
 budget: {max_steps: 3}
+trainer: {num_sanity_val_steps: 0}
 evaluate:
   config: conf/debug.yaml
   attacks: [rotation, gaussian_noise]

@@ -1,0 +1,913 @@
+"""``python -m lit_meshwm sweep``: ablation and transfer sweeps, resumable, with one comparison table.
+
+    python -m lit_meshwm sweep conf/sweeps/ablations.yaml                 # run (or resume) every cell
+    python -m lit_meshwm sweep conf/sweeps/ablations.yaml --dry_run       # print the commands only
+    python -m lit_meshwm sweep conf/sweeps/ablations.yaml --export_wandb sweep_wandb.yaml
+
+A sweep file is YAML::
+
+    name: ablations                       # optional (default: the file's stem)
+    out: runs/sweeps/ablations            # optional (default: runs/sweeps/<name>; --out wins)
+    base: [conf/hand.yaml]                # LightningCLI configs, in order
+    overrides: [data.init_args.batch_size=32]   # key=value for every variant (after base)
+    seeds: [0, 1]                         # seed_everything of each run (default [0])
+    budget: {max_time: "00:00:10:00"}     # and/or max_steps / max_epochs: the same for every variant;
+                                          # the fields left out are unlimited
+    trainer: {accelerator: gpu, devices: 2, strategy: ddp}   # extra --trainer.* keys (optional)
+    evaluate: {config: conf/hand.yaml, attacks: [paper], limit: null, num_samples: 20000, seed: 0,
+               points: {rotation: [30], smoothing: [0.8]}, data: [data.init_args.root=DIR]}
+                                          # (config default: the first base config; training overrides
+                                          # are not applied to evaluation: 'data' is one override for it)
+    variants:
+      paper: {}
+      no_curvature:
+        overlays: [conf/ablations/no_curvature.yaml]   # more --config files, after base
+        overrides: [model.init_args.warmup_steps=0]    # key=value, after the overlays
+        base: [conf/other.yaml]            # optional: replaces the top-level base
+        evaluate: {config: conf/other.yaml}   # optional: merged over the top-level evaluate
+        label: "no l_cur"                  # optional display name; group: optional table section
+        expect: "visible artifacts"        # optional: the paper's direction, shown in the table
+        paper: {HD: 0.112, acc: 91.78}     # optional: the paper's numbers for this row, shown as given
+        reuse: runs/sweeps/other/paper     # optional: evaluate that sweep's finished run (same recipe)
+                                           # instead of training again
+    grid:                                  # optional: cartesian product, crossed with the variants
+      model.init_args.optimizer.init_args.lr: [1.0e-4, 1.0e-3]
+
+Each variant x seed is one run in ``<out>/<variant>/seed<k>``: ``fit`` in a subprocess (a CSVLogger
+in ``<run>/logs``, checkpoints in ``<run>/logs/checkpoints``, its output in ``<run>/fit.log``), then
+``evaluate`` of the best checkpoint into ``<run>/eval/``, then ``<run>/done.json``. A run with
+``done.json`` is skipped; a run with a ``last.ckpt`` but no ``done.json`` resumes from it. At the end:
+``table.md``, ``results.csv`` (one row per variant, mean and std over seeds), ``curve_<family>.png``
+(robustness curves, one line per variant) and ``loss_curves.png``; progress lines go to the log and
+to ``<out>/sweep.log``.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime as _dt
+import itertools
+import json
+import logging
+import math
+import os
+import re
+import shlex
+import signal
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Optional, Sequence
+
+from lit_meshwm.errors import MeshWMError
+
+log = logging.getLogger(__name__)
+
+SWEEP_KEYS = {"name", "out", "base", "overrides", "seeds", "budget", "trainer", "evaluate", "variants", "grid",
+              "description"}
+VARIANT_KEYS = {"base", "overlays", "overrides", "evaluate", "label", "group", "expect", "paper", "reuse"}
+BUDGET_KEYS = ("max_time", "max_steps", "max_epochs")
+EVALUATE_KEYS = {"config", "attacks", "limit", "num_samples", "seed", "points", "data", "threads"}
+# Keys the sweep sets itself (equal budget, isolated runs): a variant may not override them.
+MANAGED = ("trainer.max_time", "trainer.max_steps", "trainer.max_epochs", "trainer.default_root_dir",
+           "trainer.logger", "seed_everything", "ckpt_path")
+_NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+=-]*$")
+_TIME_RE = re.compile(r"^\d{2}:\d{2}:\d{2}:\d{2}$")
+LOSS_KEYS = ("train/loss_step", "train/loss_epoch", "train/loss")
+DEFAULT_EVALUATE = {"attacks": ["paper"], "limit": None, "num_samples": 20000, "seed": 0, "points": {}, "data": []}
+
+
+class SweepFileError(MeshWMError):
+    """A sweep file that cannot be used: ``path: problem`` on one line."""
+
+    def __init__(self, path: Any, problem: str):
+        super().__init__(f"{path}: {problem}")
+        self.path, self.problem = str(path), problem
+
+
+@dataclass
+class Variant:
+    """One row of the comparison: which configs and overrides train it, how it is evaluated.
+
+    Attributes:
+        name (str): folder name of its runs (letters, digits, ``._+=-``).
+        base (list[str]): the dataset / model configs, resolved paths.
+        overlays (list[str]): more configs after ``base`` (e.g. ``conf/ablations/*.yaml``).
+        common (list[str]): the sweep-wide ``--key=value`` overrides (after ``base``, before the overlays).
+        overrides (list[str]): the variant's own ``--key=value`` overrides (after the overlays).
+        evaluate (dict): evaluation settings (config, attacks, limit, num_samples, seed, points, data).
+        label, group, expect (str): display name, table section, the paper's expected direction.
+        paper (dict): the paper's numbers for this row, if it reports them (shown as given).
+        reuse (str): a variant folder of another sweep (e.g. ``runs/sweeps/ablations/paper``) trained with
+            the same recipe: where its ``seed<k>/done.json`` exists, its checkpoint is evaluated instead of
+            training again; otherwise this variant trains as usual.
+    """
+
+    name: str
+    base: list[str]
+    overlays: list[str] = field(default_factory=list)
+    overrides: list[str] = field(default_factory=list)
+    common: list[str] = field(default_factory=list)
+    evaluate: dict = field(default_factory=dict)
+    label: str = ""
+    group: str = ""
+    expect: str = ""
+    paper: dict = field(default_factory=dict)
+    reuse: str = ""
+
+
+@dataclass
+class Sweep:
+    """A parsed sweep file (see the module docstring for the format)."""
+
+    path: Path
+    name: str
+    out: Path
+    variants: list[Variant]
+    seeds: list[int]
+    budget: dict
+    trainer: dict
+    description: str = ""
+
+    def run_dir(self, variant: Variant, seed: int) -> Path:
+        return self.out / variant.name / f"seed{seed}"
+
+
+# -- parsing ------------------------------------------------------------------------------------------
+def _as_list(value: Any, path: Path, what: str) -> list:
+    if value is None:
+        return []
+    if isinstance(value, (str, int, float)):
+        return [value]
+    if not isinstance(value, list):
+        raise SweepFileError(path, f"{what} must be a list, got {type(value).__name__}")
+    return value
+
+
+def _resolve(config: str, sweep_path: Path, check: bool) -> str:
+    """A config path as given (relative to the working directory), else relative to the sweep file or
+    one of its parent folders (so ``conf/hand.yaml`` works from ``conf/sweeps/x.yaml`` anywhere)."""
+    p = Path(config)
+    if p.is_absolute():
+        candidates = [p]
+    else:
+        candidates = [Path.cwd() / p, sweep_path.parent / p, *(d / p for d in sweep_path.resolve().parents)]
+    for c in candidates:
+        if c.is_file():
+            return str(c.resolve())
+    if check:
+        raise SweepFileError(sweep_path, f"config {config!r} not found (relative to {Path.cwd()} or the sweep file)")
+    return str(candidates[0])
+
+
+def _override(item: Any, path: Path, where: str) -> str:
+    """``key=value`` -> ``--key=value`` (a leading ``--`` is accepted)."""
+    if not isinstance(item, str) or "=" not in item:
+        raise SweepFileError(path, f"{where}: override {item!r} is not key=value")
+    key = item.lstrip("-").split("=", 1)[0]
+    if key in MANAGED:
+        raise SweepFileError(path, f"{where}: {key} is set by the sweep (budget, run folder, logger, seed); "
+                                   "put the budget under 'budget:'")
+    return "--" + item.lstrip("-")
+
+
+def _value_str(value: Any) -> str:
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, (list, dict)):
+        return json.dumps(value)
+    if value is None:
+        return "null"
+    return str(value)
+
+
+def expand_grid(grid: dict, path: Path = Path("<grid>")) -> list[tuple[str, list[str]]]:
+    """The cartesian product of ``{key: [values]}`` as ``(name, ["key=value", ...])``.
+
+    Names use the last component of each key (two when two keys share it), e.g. ``lr=0.001+batch_size=16``.
+    """
+    if not isinstance(grid, dict) or not grid:
+        raise SweepFileError(path, "grid must be a mapping of key -> list of values")
+    keys = list(grid)
+    for k in keys:
+        if not isinstance(grid[k], list) or not grid[k]:
+            raise SweepFileError(path, f"grid: {k} must have a non-empty list of values")
+    short = [k.split(".")[-1] for k in keys]
+    short = [".".join(k.split(".")[-2:]) if short.count(s) > 1 else s for k, s in zip(keys, short)]
+    points = []
+    for values in itertools.product(*(grid[k] for k in keys)):
+        name = "+".join(f"{s}={_value_str(v)}" for s, v in zip(short, values))
+        name = re.sub(r"[^A-Za-z0-9._+=-]", "_", name)
+        points.append((name, [f"{k}={_value_str(v)}" for k, v in zip(keys, values)]))
+    return points
+
+
+def load_sweep(path: str | os.PathLike, out: Optional[str] = None, check_paths: bool = True) -> Sweep:
+    """Parse and validate a sweep file.
+
+    Args:
+        path: the YAML file.
+        out: output folder (default: the file's ``out`` key, else ``runs/sweeps/<name>``).
+        check_paths: fail on a config file that does not exist (off for ``--dry_run``).
+
+    Raises:
+        SweepFileError: unreadable file, unknown key, bad value (one line naming the file).
+    """
+    import yaml
+
+    path = Path(path)
+    try:
+        spec = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise SweepFileError(path, "no such sweep file") from None
+    except yaml.YAMLError as exc:
+        raise SweepFileError(path, f"not valid YAML ({str(exc).splitlines()[0]})") from None
+    if not isinstance(spec, dict):
+        raise SweepFileError(path, "a sweep file is a mapping (base, variants, seeds, budget, evaluate, ...)")
+    unknown = set(spec) - SWEEP_KEYS
+    if unknown:
+        raise SweepFileError(path, f"unknown key(s) {sorted(unknown)} (known: {sorted(SWEEP_KEYS)})")
+    name = str(spec.get("name") or path.stem)
+    base = [_resolve(c, path, check_paths) for c in _as_list(spec.get("base"), path, "base")]
+    common = [_override(o, path, "overrides") for o in _as_list(spec.get("overrides"), path, "overrides")]
+    seeds = _as_list(spec.get("seeds", [0]), path, "seeds")
+    if not seeds or not all(isinstance(s, int) and not isinstance(s, bool) for s in seeds):
+        raise SweepFileError(path, f"seeds must be a non-empty list of integers, got {seeds!r}")
+    budget = spec.get("budget") or {}
+    if not isinstance(budget, dict) or not budget or set(budget) - set(BUDGET_KEYS):
+        raise SweepFileError(path, f"budget must set some of {list(BUDGET_KEYS)} (the same for every variant)")
+    if "max_time" in budget and not _TIME_RE.match(str(budget["max_time"])):
+        raise SweepFileError(path, f"budget.max_time {budget['max_time']!r} is not DD:HH:MM:SS")
+    for k in ("max_steps", "max_epochs"):
+        if k in budget and (not isinstance(budget[k], int) or budget[k] <= 0):
+            raise SweepFileError(path, f"budget.{k} must be a positive integer, got {budget[k]!r}")
+    trainer = spec.get("trainer") or {}
+    if not isinstance(trainer, dict):
+        raise SweepFileError(path, "trainer must be a mapping of trainer keys (accelerator, devices, ...)")
+    for k in trainer:
+        if f"trainer.{k}" in MANAGED:
+            raise SweepFileError(path, f"trainer.{k} is set by the sweep; put the budget under 'budget:'")
+    evaluate = _evaluate_spec(spec.get("evaluate"), path, "evaluate", check_paths)
+
+    raw = spec.get("variants")
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise SweepFileError(path, "variants must be a mapping name -> {overlays, overrides, ...}")
+    variants: list[Variant] = []
+    for vname, v in raw.items():
+        v = v or {}
+        where = f"variants.{vname}"
+        if not isinstance(v, dict):
+            raise SweepFileError(path, f"{where} must be a mapping (overlays, overrides, base, evaluate, ...)")
+        if set(v) - VARIANT_KEYS:
+            raise SweepFileError(path, f"{where}: unknown key(s) {sorted(set(v) - VARIANT_KEYS)} "
+                                       f"(known: {sorted(VARIANT_KEYS)})")
+        vbase = [_resolve(c, path, check_paths) for c in _as_list(v.get("base"), path, f"{where}.base")] or base
+        variants.append(Variant(
+            name=str(vname),
+            base=vbase,
+            overlays=[_resolve(c, path, check_paths) for c in _as_list(v.get("overlays"), path, f"{where}.overlays")],
+            overrides=[_override(o, path, where) for o in _as_list(v.get("overrides"), path, where)], common=common,
+            evaluate={**evaluate, **_evaluate_spec(v.get("evaluate"), path, f"{where}.evaluate", check_paths,
+                                                   defaults=False)},
+            label=str(v.get("label") or vname), group=str(v.get("group") or ""), expect=str(v.get("expect") or ""),
+            paper=dict(v.get("paper") or {}), reuse=str(Path(v["reuse"]).resolve()) if v.get("reuse") else "",
+        ))
+    if spec.get("grid") is not None:
+        points = expand_grid(spec["grid"], path)
+        parents = variants or [Variant(name="", base=base, common=common, evaluate=dict(evaluate))]
+        variants = [
+            Variant(name=f"{p.name}+{g}" if p.name else g, base=p.base, overlays=p.overlays,
+                    overrides=p.overrides + [_override(o, path, "grid") for o in g_over], common=p.common,
+                    evaluate=dict(p.evaluate),
+                    label=f"{p.label} {g}" if p.name else g, group=p.group, expect=p.expect, paper=p.paper,
+                    reuse="")
+            for p in parents for g, g_over in points
+        ]
+    if not variants:
+        variants = [Variant(name="base", base=base, common=common, evaluate=dict(evaluate), label="base")]
+    seen = set()
+    for v in variants:
+        if not _NAME_RE.match(v.name):
+            raise SweepFileError(path, f"variant name {v.name!r}: use letters, digits and ._+=- only")
+        if v.name in seen:
+            raise SweepFileError(path, f"variant {v.name!r} is listed twice")
+        seen.add(v.name)
+        if not v.base:
+            raise SweepFileError(path, f"variant {v.name!r} has no base config (set 'base:')")
+        if "config" not in v.evaluate:
+            v.evaluate["config"] = v.base[0]
+    out_dir = Path(out or spec.get("out") or Path("runs/sweeps") / name)
+    return Sweep(path=path, name=name, out=out_dir.resolve(), variants=variants, seeds=[int(s) for s in seeds],
+                 budget=dict(budget), trainer=dict(trainer), description=str(spec.get("description") or ""))
+
+
+def _evaluate_spec(raw: Any, path: Path, where: str, check_paths: bool, defaults: bool = True) -> dict:
+    raw = raw or {}
+    if not isinstance(raw, dict):
+        raise SweepFileError(path, f"{where} must be a mapping ({sorted(EVALUATE_KEYS)})")
+    if set(raw) - EVALUATE_KEYS:
+        raise SweepFileError(path, f"{where}: unknown key(s) {sorted(set(raw) - EVALUATE_KEYS)} "
+                                   f"(known: {sorted(EVALUATE_KEYS)})")
+    out = dict(DEFAULT_EVALUATE) if defaults else {}
+    out.update(raw)
+    if "config" in raw:
+        out["config"] = _resolve(raw["config"], path, check_paths)
+    if "attacks" in raw:
+        out["attacks"] = [str(a) for a in _as_list(raw["attacks"], path, f"{where}.attacks")]
+        from lit_meshwm.attacks import build_grid
+
+        try:
+            build_grid(out["attacks"])
+        except ValueError as exc:
+            raise SweepFileError(path, f"{where}.attacks: {exc}") from None
+    if "data" in raw:
+        out["data"] = [str(d) for d in _as_list(raw["data"], path, f"{where}.data")]
+        if len(out["data"]) > 1:
+            raise SweepFileError(path, f"{where}.data: evaluate takes one data override (got {len(out['data'])})")
+    if "points" in raw:
+        points = raw["points"] or {}
+        if not isinstance(points, dict) or not all(
+                isinstance(x, (int, float)) and not isinstance(x, bool)
+                for values in points.values() for x in _as_list(values, path, f"{where}.points")):
+            raise SweepFileError(path, f"{where}.points must map an attack family to a list of strengths")
+        out["points"] = {str(k): [float(x) for x in _as_list(v, path, where)] for k, v in points.items()}
+    return out
+
+
+# -- one run --------------------------------------------------------------------------------------------
+def fit_command(sweep: Sweep, variant: Variant, seed: int, resume: Optional[Path] = None) -> list[str]:
+    """The ``python -m lit_meshwm fit ...`` command of one run (sweep-managed keys last, so they win)."""
+    run = sweep.run_dir(variant, seed)
+    cmd = [sys.executable, "-m", "lit_meshwm", "fit"]
+    for c in variant.base:
+        cmd += ["--config", c]
+    cmd += variant.common  # sweep-wide overrides first, so an overlay or the variant's own override wins
+    for c in variant.overlays:
+        cmd += ["--config", c]
+    cmd += variant.overrides
+    cmd += [f"--trainer.{k}={_value_str(v)}" for k, v in sweep.trainer.items()]
+    budget = sweep.budget
+    cmd += [f"--trainer.max_time={budget['max_time']}"] if "max_time" in budget else []
+    cmd += [f"--trainer.max_steps={budget.get('max_steps', -1)}",
+            f"--trainer.max_epochs={budget.get('max_epochs', -1)}"]
+    logger = {"class_path": "lightning.pytorch.loggers.CSVLogger",
+              "init_args": {"save_dir": str(run), "name": "", "version": "logs"}}
+    cmd += [f"--seed_everything={seed}", f"--trainer.default_root_dir={run}", f"--trainer.logger={json.dumps(logger)}",
+            "--trainer.enable_progress_bar=false"]
+    if resume is not None:
+        cmd += ["--ckpt_path", str(resume)]
+    return cmd
+
+
+def _last_checkpoint(run: Path) -> Optional[Path]:
+    found = sorted((p for p in run.rglob("last*.ckpt") if p.is_file()), key=lambda p: p.stat().st_mtime)
+    return found[-1] if found else None
+
+
+def checkpoint_info(last: Path) -> dict:
+    """Best checkpoint path, steps and training time from a ``last.ckpt`` written by ``fit``.
+
+    ``best`` is the ``ModelCheckpoint``'s best model (monitor ``val/bit_acc``) when it exists, else
+    ``last`` itself (e.g. no validation ran); ``train_time_s`` is the Timer's (``max_time``) elapsed time.
+    """
+    import torch
+
+    ckpt = torch.load(last, map_location="cpu", weights_only=False)
+    best, score, train_time = None, None, None
+    for key, state in (ckpt.get("callbacks") or {}).items():
+        if key.startswith("ModelCheckpoint") and isinstance(state, dict) and state.get("best_model_path"):
+            p = Path(state["best_model_path"])
+            if not p.is_file():  # the sweep folder was moved: same file name next to last.ckpt
+                p = last.parent / p.name
+            monitored = "'monitor': None" not in key
+            if p.is_file() and (best is None or monitored):
+                best = p
+                s = state.get("best_model_score")
+                score = float(s) if s is not None else None
+        if key == "Timer" and isinstance(state, dict):
+            train_time = float((state.get("time_elapsed") or {}).get("train", 0.0)) or None
+    return {"best": str(best or last), "best_model_score": score, "last": str(last),
+            "steps": int(ckpt.get("global_step", 0)), "epochs": int(ckpt.get("epoch", 0)) + 1,
+            "train_time_s": train_time}
+
+
+def _rotate_metrics(run: Path) -> None:
+    """Keep the metrics of earlier fit segments: Lightning's CSVLogger deletes an existing metrics.csv."""
+    current = run / "logs" / "metrics.csv"
+    if current.is_file():
+        k = len(list(current.parent.glob("metrics.seg*.csv")))
+        current.rename(current.parent / f"metrics.seg{k:03d}.csv")
+
+
+def _is_main_node() -> bool:
+    """Node 0 (or a single node): only it evaluates and writes results; other nodes only join the fits."""
+    return os.environ.get("NODE_RANK", "0") in ("", "0")
+
+
+def evaluate_argv(variant: Variant, ckpt: str, out: Path) -> list[str]:
+    """Arguments of ``lit_meshwm.evaluate.main`` for one run."""
+    e = variant.evaluate
+    argv = ["--config", e["config"], "--ckpt_path", ckpt, "--out", str(out), "--attacks", ",".join(e["attacks"]),
+            "--seed", str(e.get("seed", 0)), "--num_samples", str(e.get("num_samples", 20000)), "--no_progress"]
+    if e.get("limit"):
+        argv += ["--limit", str(e["limit"])]
+    if e.get("threads"):
+        argv += ["--threads", str(e["threads"])]
+    argv += [f"--data=--{d.lstrip('-')}" for d in e.get("data") or []]
+    return argv
+
+
+def run_one(sweep: Sweep, variant: Variant, seed: int, tag: str = "") -> Optional[dict]:
+    """Fit (new or resumed), evaluate and mark one run done; ``None`` if it failed (logged)."""
+    run = sweep.run_dir(variant, seed)
+    done = run / "done.json"
+    if done.is_file():
+        log.info("%s %s seed %d: done, skipped (%s)", tag, variant.name, seed, done)
+        return json.loads(done.read_text())
+    run.mkdir(parents=True, exist_ok=True)
+    (run / "failed.json").unlink(missing_ok=True)  # a retry
+    source = Path(variant.reuse) / f"seed{seed}" if variant.reuse else None
+    if source is not None and (source / "done.json").is_file():
+        return _evaluate_run(sweep, variant, seed, tag, reused=source)
+    if source is not None:
+        log.info("%s %s seed %d: %s is not finished; training here instead", tag, variant.name, seed, source)
+    last = _last_checkpoint(run)
+    if last is not None:
+        _rotate_metrics(run)
+    cmd = fit_command(sweep, variant, seed, resume=last)
+    log.info("%s %s seed %d: fit (%s) -> %s", tag, variant.name, seed,
+             f"resuming from {last}" if last else "new run", run / "fit.log")
+    t0 = time.perf_counter()
+    with open(run / "fit.log", "a") as f:
+        f.write(f"\n### {_dt.datetime.now().isoformat(timespec='seconds')}\n### {shlex.join(cmd)}\n")
+        f.flush()
+        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+        proc = subprocess.Popen(cmd, stdout=f, stderr=subprocess.STDOUT, env=env, cwd=os.getcwd())
+        try:
+            rc = proc.wait()
+        except BaseException:  # Ctrl-C / SIGTERM of the sweep: stop the fit too (it resumes next time)
+            proc.terminate()
+            try:
+                proc.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+            raise
+    wall = time.perf_counter() - t0
+    segments = json.loads((run / "segments.json").read_text()) if (run / "segments.json").is_file() else []
+    segments.append({"wall_s": wall, "returncode": rc, "resumed_from": str(last) if last else None})
+    (run / "segments.json").write_text(json.dumps(segments, indent=2) + "\n")
+    if rc != 0:
+        tail = (run / "fit.log").read_text().splitlines()[-15:]
+        log.error("%s %s seed %d: fit failed (exit %d) after %.0f s; last lines of %s:\n%s", tag, variant.name, seed,
+                  rc, wall, run / "fit.log", "\n".join(tail))
+        _mark_failed(run, "fit", f"exit code {rc}, see fit.log")
+        return None
+    if not _is_main_node():
+        log.info("%s %s seed %d: fit finished on node %s (node 0 evaluates)", tag, variant.name, seed,
+                 os.environ.get("NODE_RANK"))
+        return None
+    log.info("%s %s seed %d: fit finished in %.0f s", tag, variant.name, seed, wall)
+    return _evaluate_run(sweep, variant, seed, tag)
+
+
+def _mark_failed(run: Path, stage: str, reason: str) -> None:
+    """``failed.json``: shown in the table's status; removed when the run is retried."""
+    first = reason.splitlines()[0] if reason else ""
+    (run / "failed.json").write_text(json.dumps({"stage": stage, "reason": first[:300]}, indent=2) + "\n")
+
+
+def _evaluate_run(sweep: Sweep, variant: Variant, seed: int, tag: str, reused: Optional[Path] = None) -> Optional[dict]:
+    """Evaluate a run's best checkpoint (its own, or the ``reused`` run's) and write ``done.json``."""
+    run = sweep.run_dir(variant, seed)
+    done = run / "done.json"
+    if reused is not None:
+        src = json.loads((reused / "done.json").read_text())
+        info = {k: src.get(k) for k in ("best", "best_model_score", "last", "steps", "epochs", "train_time_s")}
+        extra = {"reused_from": str(reused.resolve()), "fit_wall_s": src.get("fit_wall_s"), "segments": 0,
+                 "fit_command": src.get("fit_command")}
+        log.info("%s %s seed %d: reusing the finished run %s", tag, variant.name, seed, reused)
+    else:
+        last = _last_checkpoint(run)
+        if last is None:
+            log.error("%s %s seed %d: fit wrote no last.ckpt under %s (does the config's ModelCheckpoint set "
+                      "save_last: true?)", tag, variant.name, seed, run)
+            _mark_failed(run, "fit", "no last.ckpt (ModelCheckpoint save_last: true is needed)")
+            return None
+        info = checkpoint_info(last)
+        segments = json.loads((run / "segments.json").read_text())
+        fit_wall = sum(s["wall_s"] for s in segments if s["returncode"] == 0)
+        if info["train_time_s"] is None:
+            info["train_time_s"] = fit_wall
+        extra = {"fit_wall_s": fit_wall, "segments": len(segments),
+                 "fit_command": shlex.join(fit_command(sweep, variant, seed))}
+    log.info("%s %s seed %d: %d steps; evaluating %s", tag, variant.name, seed, info["steps"], info["best"])
+    from lit_meshwm import evaluate
+
+    argv = evaluate_argv(variant, info["best"], run / "eval")
+    try:
+        evaluate.main(argv)
+    except Exception as exc:  # noqa: BLE001 - one broken model (e.g. NaN weights) must not stop the sweep
+        log.exception("%s %s seed %d: evaluate failed: %s", tag, variant.name, seed, exc)
+        _mark_failed(run, "evaluate", f"{type(exc).__name__}: {exc}")
+        return None
+    metrics = json.loads((run / "eval" / "metrics.json").read_text())
+    record = {
+        "variant": variant.name, "seed": seed, **info, **extra, "evaluate_argv": argv,
+        "finished": _dt.datetime.now().isoformat(timespec="seconds"),
+        "bit_acc_attack_layers": metrics["bit_acc"]["attack_layers"],
+    }
+    tmp = done.with_suffix(".tmp")
+    tmp.write_text(json.dumps(record, indent=2) + "\n")
+    os.replace(tmp, done)
+    log.info("%s %s seed %d: attack-layer accuracy %.2f %%, identity %.2f %%, MRMS %.4f -> %s", tag, variant.name,
+             seed, 100 * metrics["bit_acc"]["attack_layers"], 100 * metrics["bit_acc"]["identity"], metrics["mrms"],
+             done)
+    return record
+
+
+# -- results --------------------------------------------------------------------------------------------
+def _point(curve: list, strength: float) -> float:
+    for s, a in curve:
+        if math.isclose(float(s), float(strength), rel_tol=1e-6, abs_tol=1e-9):
+            return float(a)
+    return math.nan
+
+
+def run_metrics(sweep: Sweep, variant: Variant, seed: int) -> Optional[dict]:
+    """The flat metrics of one finished run (``None`` if it has no ``done.json``)."""
+    run = sweep.run_dir(variant, seed)
+    if not (run / "done.json").is_file() or not (run / "eval" / "metrics.json").is_file():
+        return None
+    done = json.loads((run / "done.json").read_text())
+    m = json.loads((run / "eval" / "metrics.json").read_text())
+    row = {f"bit_acc_{k}": float(v) for k, v in m["bit_acc"].items()}
+    for family, strengths in (variant.evaluate.get("points") or {}).items():
+        for s in _as_list(strengths, sweep.path, "points"):
+            row[f"bit_acc_{family}@{s:g}"] = _point(m["curves"].get(family, []), s)
+    row.update({k: float(m[k]) for k in ("hd", "mrms", "l_cur")})
+    row.update(train_time_s=float(done["train_time_s"]), steps=float(done["steps"]))
+    row["_curves"] = m["curves"]
+    row["_eval"] = {k: m.get(k) for k in ("dataset", "data_source", "num_meshes", "num_bits", "config")}
+    return row
+
+
+def _mean_std(values: list[float]) -> tuple[float, float]:
+    values = [v for v in values if not math.isnan(v)]
+    if not values:
+        return math.nan, math.nan
+    return statistics.fmean(values), (statistics.stdev(values) if len(values) > 1 else math.nan)
+
+
+def collect(sweep: Sweep) -> list[dict]:
+    """One summary per variant: ``metrics`` (name -> (mean, std) over seeds), ``curves`` (mean), status."""
+    rows = []
+    for v in sweep.variants:
+        runs = [r for r in (run_metrics(sweep, v, s) for s in sweep.seeds) if r is not None]
+        keys = [k for k in (runs[0] if runs else {}) if not k.startswith("_")]
+        metrics = {k: _mean_std([r.get(k, math.nan) for r in runs]) for k in keys}
+        curves: dict[str, list[list[float]]] = {}
+        for family in (runs[0]["_curves"] if runs else {}):
+            pts = runs[0]["_curves"][family]
+            curves[family] = [[s, _mean_std([_point(r["_curves"].get(family, []), s) for r in runs])[0]]
+                              for s, _ in pts]
+        status = "ok" if len(runs) == len(sweep.seeds) else ("missing" if not runs else
+                                                              f"{len(runs)}/{len(sweep.seeds)} seeds")
+        failures = []
+        for s in sweep.seeds:
+            f = sweep.run_dir(v, s) / "failed.json"
+            if f.is_file():
+                err = json.loads(f.read_text())
+                failures.append(f"seed {s}: {err['stage']} failed ({err['reason']})")
+        if failures:
+            status = "; ".join(failures)
+        rows.append({"variant": v, "n": len(runs), "status": status, "metrics": metrics, "curves": curves,
+                     "eval": runs[0]["_eval"] if runs else {}})
+    return rows
+
+
+def _fmt(mean: float, std: float, pct: bool, digits: int) -> str:
+    if math.isnan(mean):
+        return "n/a"
+    scale = 100.0 if pct else 1.0
+    s = f"{scale * mean:.{digits}f}"
+    return s if math.isnan(std) else f"{s} ± {scale * std:.{digits}f}"
+
+
+def write_results_csv(path: Path, rows: list[dict]) -> None:
+    """``results.csv``: one row per variant, each metric's mean and std over seeds (fractions, not %)."""
+    keys: list[str] = []
+    for r in rows:
+        keys += [k for k in r["metrics"] if k not in keys]
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["variant", "label", "group", "n_seeds", "status", *keys, *(f"{k}_std" for k in keys)])
+        for r in rows:
+            m = r["metrics"]
+            vals = [m.get(k, (math.nan, math.nan)) for k in keys]
+            w.writerow([r["variant"].name, r["variant"].label, r["variant"].group, r["n"], r["status"],
+                        *("" if math.isnan(a) else f"{a:.6g}" for a, _ in vals),
+                        *("" if math.isnan(b) else f"{b:.6g}" for _, b in vals)])
+
+
+def table_md(sweep: Sweep, rows: list[dict], images: Sequence[str]) -> str:
+    """The comparison table (accuracy in %, mean ± std over seeds) with the sweep's settings."""
+    acc_keys: list[str] = []
+    for r in rows:
+        acc_keys += [k for k in r["metrics"] if k.startswith("bit_acc_") and k not in acc_keys]
+    ev = next((r["eval"] for r in rows if r["eval"]), {})
+    budget = ", ".join(f"{k} {v}" for k, v in sweep.budget.items())
+    lines = [f"# Sweep `{sweep.name}` ({sweep.path})", ""]
+    if sweep.description:
+        lines += [sweep.description.strip(), ""]
+    lines += [
+        f"- Budget per run (the same for every variant): {budget}; seeds: {sweep.seeds}.",
+        f"- Evaluated on: {', '.join(sorted({Path(v.evaluate['config']).name for v in sweep.variants}))} "
+        f"({ev.get('data_source', '?')} data, {ev.get('num_meshes', '?')} test meshes, L = {ev.get('num_bits', '?')}); "
+        "accuracy = bit accuracy (%), `attack_layers` = mean over the five training attack layers at strengths "
+        "drawn from their ranges, a family name = that attack at its training strength, `family@s` = at strength s.",
+        "- HD: symmetric surface Hausdorff; MRMS: max one-sided RMS surface distance (unit cube); l_cur: curvature "
+        "consistency; train time: the Timer's training time (max_time budgets) or the fit's wall time.",
+        "",
+    ]
+    with_group = any(r["variant"].group for r in rows)
+    with_expect = any(r["variant"].expect for r in rows)
+    with_paper = any(r["variant"].paper for r in rows)
+    head = (["group"] if with_group else []) + ["variant"] + [k[len("bit_acc_"):] for k in acc_keys] + \
+        ["HD", "MRMS", "l_cur", "train time (s)", "steps", "seeds"] + (["paper"] if with_paper else []) + \
+        (["paper's direction"] if with_expect else [])
+    lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        v, m = r["variant"], r["metrics"]
+        nan2 = (math.nan, math.nan)
+        cells = ([v.group] if with_group else []) + [v.label if v.label == v.name else f"{v.label} (`{v.name}`)"]
+        cells += [_fmt(*m.get(k, nan2), pct=True, digits=2) for k in acc_keys]
+        cells += [_fmt(*m.get("hd", nan2), pct=False, digits=4), _fmt(*m.get("mrms", nan2), pct=False, digits=4),
+                  _fmt(*m.get("l_cur", nan2), pct=False, digits=5), _fmt(*m.get("train_time_s", nan2), False, 0),
+                  _fmt(*m.get("steps", nan2), pct=False, digits=0), f"{r['n']}/{len(sweep.seeds)}"]
+        if with_paper:
+            cells.append(", ".join(f"{k} {val}" for k, val in v.paper.items()))
+        if with_expect:
+            cells.append(v.expect)
+        lines.append("| " + " | ".join(cells) + " |")
+    problems = [r for r in rows if r["status"] != "ok"]
+    if problems:
+        lines += ["", "Not (fully) finished: " + "; ".join(f"`{r['variant'].name}`: {r['status']}" for r in problems)]
+    lines += ["", "Variants:", ""]
+    for v in sweep.variants:
+        parts = [f"configs {' + '.join(Path(c).name for c in v.base + v.overlays)}"]
+        own = v.common + v.overrides
+        if own:
+            parts.append("overrides " + " ".join(f"`{o}`" for o in own))
+        parts.append(f"evaluated on {Path(v.evaluate['config']).name}")
+        lines.append(f"- `{v.name}`: " + "; ".join(parts))
+    if images:
+        lines += ["", "Plots: " + ", ".join(f"[{i}]({i})" for i in images)]
+    lines += ["", f"Command: `python -m lit_meshwm sweep {sweep.path}`", ""]
+    return "\n".join(lines)
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_curves(out: Path, rows: list[dict]) -> list[str]:
+    """One PNG per attack family (per group when variants have groups), one line per variant."""
+    from lit_meshwm.attacks import default_grid
+
+    plt = _plt()
+    grid = {e.family: e for e in default_grid()}
+    families: list[str] = []
+    for r in rows:
+        families += [f for f in r["curves"] if f not in families]
+    groups = sorted({r["variant"].group for r in rows})
+    names = []
+    for group in groups:
+        for family in families:
+            fig, ax = plt.subplots(figsize=(5.5, 3.8))
+            for r in rows:
+                if r["variant"].group != group or family not in r["curves"]:
+                    continue
+                pts = r["curves"][family]
+                xs = list(range(len(pts))) if len(pts) == 1 else [p[0] for p in pts]
+                ax.plot(xs, [100 * p[1] for p in pts], marker="o", ms=3, label=r["variant"].label)
+            entry = grid.get(family)
+            if entry is not None and entry.training_strength is not None:
+                ax.axvline(entry.training_strength, color="grey", ls=":", lw=1, label="training strength")
+            ax.axhline(50, color="k", ls="--", lw=0.8, label="chance")
+            ax.set_xlabel(entry.label if entry is not None else family)
+            ax.set_ylabel("bit accuracy (%)")
+            ax.set_ylim(30, 102)
+            ax.set_title(f"{group + ': ' if group else ''}{family}")
+            ax.legend(fontsize=7)
+            fig.tight_layout()
+            name = f"curve_{group + '_' if group else ''}{family}.png"
+            fig.savefig(out / re.sub(r"[^A-Za-z0-9._-]", "_", name), dpi=110)
+            plt.close(fig)
+            names.append(re.sub(r"[^A-Za-z0-9._-]", "_", name))
+    return names
+
+
+def read_loss_curve(run: Path) -> tuple[str, list[tuple[int, float]]]:
+    """``(key, [(step, loss)])`` from every CSV segment of a run (later segments win on repeated steps)."""
+    logs = run / "logs"
+    files = sorted(logs.glob("metrics.seg*.csv")) + ([logs / "metrics.csv"] if (logs / "metrics.csv").is_file() else [])
+    rows: list[dict] = []
+    for f in files:
+        with open(f, newline="") as fh:
+            rows += list(csv.DictReader(fh))
+    for key in LOSS_KEYS:
+        points: dict[int, float] = {}
+        for r in rows:
+            if r.get(key) not in (None, "") and r.get("step") not in (None, ""):
+                points[int(float(r["step"]))] = float(r[key])
+        if points:
+            return key, sorted(points.items())
+    return "", []
+
+
+def _train_dir(run: Path) -> Path:
+    """Where a run's training logs are (another sweep's run when it was reused)."""
+    done = run / "done.json"
+    if done.is_file():
+        reused = json.loads(done.read_text()).get("reused_from")
+        if reused:
+            return Path(reused)
+    return run
+
+
+def plot_loss_curves(out: Path, sweep: Sweep, rows: list[dict]) -> Optional[str]:
+    """``loss_curves.png``: training loss vs step and vs (approximate) training time, one line per variant."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    used_key, drawn = "", 0
+    for i, r in enumerate(rows):
+        v = r["variant"]
+        per_seed = [read_loss_curve(_train_dir(sweep.run_dir(v, s))) for s in sweep.seeds]
+        per_seed = [(k, c) for k, c in per_seed if c]
+        if not per_seed:
+            continue
+        used_key = per_seed[0][0]
+        common = set.intersection(*(set(s for s, _ in c) for _, c in per_seed))
+        steps = sorted(common)
+        if not steps:
+            continue
+        by_seed = [dict(c) for _, c in per_seed]
+        loss = [statistics.fmean(d[s] for d in by_seed) for s in steps]
+        win = max(1, len(loss) // 25)
+        smooth = [statistics.fmean(loss[max(0, j - win + 1): j + 1]) for j in range(len(loss))]
+        color = f"C{i % 10}"
+        t_step = r["metrics"].get("train_time_s", (math.nan,))[0] / max(1.0, r["metrics"].get("steps", (1.0,))[0])
+        for ax, xs in ((axes[0], steps), (axes[1], [s * t_step for s in steps])):
+            ax.plot(xs, loss, color=color, alpha=0.25, lw=0.8)
+            ax.plot(xs, smooth, color=color, lw=1.6, label=v.label)
+        drawn += 1
+    if not drawn:
+        plt.close(fig)
+        return None
+    for ax in axes:
+        ax.set_ylabel(f"{used_key} (mean over seeds)")
+        if all(line.get_ydata().min() > 0 for line in ax.get_lines()):
+            ax.set_yscale("log")
+        ax.legend(fontsize=7)
+    axes[0].set_xlabel("optimizer step")
+    axes[1].set_xlabel("training time (s, steps x mean step time)")
+    fig.suptitle(f"{sweep.name}: training loss (faint: per step; bold: moving average)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / "loss_curves.png", dpi=110)
+    plt.close(fig)
+    return "loss_curves.png"
+
+
+def write_report(sweep: Sweep) -> list[dict]:
+    """``table.md``, ``results.csv`` and the plots from whatever runs have finished."""
+    rows = collect(sweep)
+    sweep.out.mkdir(parents=True, exist_ok=True)
+    write_results_csv(sweep.out / "results.csv", rows)
+    images = plot_curves(sweep.out, rows)
+    loss = plot_loss_curves(sweep.out, sweep, rows)
+    images = ([loss] if loss else []) + images
+    (sweep.out / "table.md").write_text(table_md(sweep, rows, images))
+    return rows
+
+
+# -- W&B -------------------------------------------------------------------------------------------------
+def wandb_config(sweep: Sweep, out: Optional[Path] = None) -> dict:
+    """An equivalent W&B sweep (``method: grid`` over ``variant`` x ``seed``): each agent run calls this
+    command for one cell (``--variant=NAME --seed=K``) and logs its metrics to W&B."""
+    return {
+        "name": sweep.name,
+        "program": "lit_meshwm/__main__.py",
+        "method": "grid",
+        "metric": {"name": "bit_acc_attack_layers", "goal": "maximize"},
+        "parameters": {"variant": {"values": [v.name for v in sweep.variants]},
+                       "seed": {"values": list(sweep.seeds)}},
+        "command": ["${env}", "${interpreter}", "-m", "lit_meshwm", "sweep", str(sweep.path),
+                    "--out", str(out or sweep.out), "--wandb_log", "${args}"],
+        "description": (f"lit_meshwm sweep {sweep.path}: " + "; ".join(
+            f"{v.name} = {' + '.join(Path(c).name for c in v.base + v.overlays)}"
+            + (f" {' '.join(v.common + v.overrides)}" if v.common + v.overrides else "") for v in sweep.variants))[:2000],
+    }
+
+
+def _wandb_log(sweep: Sweep, variant: Variant, seed: int) -> None:
+    import wandb
+
+    row = run_metrics(sweep, variant, seed)
+    if row is None:
+        return
+    run = wandb.init(name=f"{sweep.name}-{variant.name}-seed{seed}", group=sweep.name,
+                     config={"variant": variant.name, "seed": seed, "budget": sweep.budget,
+                             "configs": variant.base + variant.overlays, "overrides": variant.common + variant.overrides})
+    run.log({k: v for k, v in row.items() if not k.startswith("_")})
+    run.finish()
+
+
+# -- command -----------------------------------------------------------------------------------------------
+def main(argv: Optional[list[str]] = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m lit_meshwm sweep", description=__doc__.split("\n\n")[0])
+    p.add_argument("sweep_file", help="sweep YAML (e.g. conf/sweeps/ablations.yaml)")
+    p.add_argument("--out", default=None, help="output folder (default: the file's 'out', else runs/sweeps/<name>)")
+    p.add_argument("--dry_run", action="store_true", help="print each run's state and fit command, run nothing")
+    p.add_argument("--export_wandb", metavar="FILE", help="write an equivalent W&B sweep config and exit")
+    p.add_argument("--variant", default=None, help="run only these variants (comma-separated)")
+    p.add_argument("--seed", type=int, default=None, help="run only this seed")
+    p.add_argument("--report_only", action="store_true", help="rewrite table.md / results.csv / plots, run nothing")
+    p.add_argument("--wandb_log", action="store_true", help="log each finished run's metrics to W&B (for agents)")
+    args = p.parse_args(argv)
+    sweep = load_sweep(args.sweep_file, out=args.out, check_paths=not (args.dry_run or args.export_wandb))
+    if args.export_wandb:
+        import yaml
+
+        Path(args.export_wandb).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.export_wandb).write_text(yaml.safe_dump(wandb_config(sweep), sort_keys=False))
+        log.info("W&B sweep config -> %s (wandb sweep %s; then wandb agent <id>)", args.export_wandb,
+                 args.export_wandb)
+        return 0
+    variants = sweep.variants
+    if args.variant:
+        wanted = args.variant.split(",")
+        unknown = [w for w in wanted if w not in {v.name for v in variants}]
+        if unknown:
+            raise SweepFileError(sweep.path, f"--variant {unknown}: not in the sweep "
+                                             f"(variants: {[v.name for v in variants]})")
+        variants = [v for v in variants if v.name in wanted]
+    seeds = [args.seed] if args.seed is not None else sweep.seeds
+    cells = [(v, s) for v in variants for s in seeds]
+    if args.dry_run:
+        for i, (v, s) in enumerate(cells, 1):
+            run = sweep.run_dir(v, s)
+            last = _last_checkpoint(run) if run.is_dir() else None
+            state = "done" if (run / "done.json").is_file() else (f"resume {last}" if last else "new")
+            missing = [c for c in v.base + v.overlays + [v.evaluate["config"]] if not Path(c).is_file()]
+            print(f"[{i}/{len(cells)}] {v.name} seed {s}: {state}" + (f"  MISSING {missing}" if missing else ""))
+            print("  " + shlex.join(fit_command(sweep, v, s, resume=last)))
+            print("  evaluate " + shlex.join(evaluate_argv(v, "<best checkpoint>", run / "eval")))
+        return 0
+    if args.report_only:
+        write_report(sweep)
+        log.info("report -> %s", sweep.out / "table.md")
+        return 0
+    sweep.out.mkdir(parents=True, exist_ok=True)
+    previous_sigterm = None
+    if threading.current_thread() is threading.main_thread():
+        previous_sigterm = signal.signal(signal.SIGTERM, _raise_on_sigterm)
+    handler = logging.FileHandler(sweep.out / "sweep.log")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(message)s"))
+    logging.getLogger("lit_meshwm").addHandler(handler)
+    if logging.getLogger("lit_meshwm").getEffectiveLevel() > logging.INFO:
+        logging.getLogger("lit_meshwm").setLevel(logging.INFO)
+    try:
+        log.info("sweep %s: %d variants x %d seeds = %d runs -> %s", sweep.name, len(variants), len(seeds),
+                 len(cells), sweep.out)
+        failed = []
+        for i, (v, s) in enumerate(cells, 1):
+            record = run_one(sweep, v, s, tag=f"[{i}/{len(cells)}]")
+            if record is None and _is_main_node():
+                failed.append(f"{v.name}/seed{s}")
+            elif record is not None and args.wandb_log:
+                _wandb_log(sweep, v, s)
+        if _is_main_node():
+            write_report(sweep)
+            log.info("sweep %s: table -> %s%s", sweep.name, sweep.out / "table.md",
+                     f"; failed: {', '.join(failed)} (rerun the same command to retry)" if failed else "")
+        return 1 if failed else 0
+    finally:
+        logging.getLogger("lit_meshwm").removeHandler(handler)
+        handler.close()
+        if previous_sigterm is not None:
+            signal.signal(signal.SIGTERM, previous_sigterm)
+
+
+def _raise_on_sigterm(signum, frame) -> None:
+    raise SystemExit(128 + signum)
