@@ -30,6 +30,9 @@ def main() -> None:
     p.add_argument("--w-vertex", type=float, default=5.0)
     p.add_argument("--w-curvature", type=float, default=1.0)
     p.add_argument("--hidden", type=int, default=64)
+    p.add_argument("--message-mode", default="concat", choices=["concat", "carrier"])
+    p.add_argument("--input-features", default="xyz", choices=["xyz", "xyz+laplacian"])
+    p.add_argument("--threads", type=int, default=None)
     p.add_argument("--warmup", type=int, default=0, help="steps without attacks")
     p.add_argument("--no-attacks", action="store_true")
     p.add_argument("--seed", type=int, default=0)
@@ -40,8 +43,11 @@ def main() -> None:
     dm.setup()
     train = DataLoader(dm.splits["train"], batch_size=args.batch, shuffle=True, drop_last=True)
     val = DataLoader(dm.splits["val"], batch_size=50)
-    emb = MeshEmbedder(hidden_channels=args.hidden, residual=args.residual, offset_scale=args.offset_scale)
-    ext = MeshExtractor(hidden_channels=args.hidden)
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    emb = MeshEmbedder(hidden_channels=args.hidden, residual=args.residual, offset_scale=args.offset_scale,
+                       message_mode=args.message_mode, input_features=args.input_features)
+    ext = MeshExtractor(hidden_channels=args.hidden, input_features=args.input_features)
     attacks = RandomAttack(paper_attacks())
     wm = Watermarker(emb, ext, None if args.no_attacks else attacks)
     loss_fn = WatermarkLoss(w_vertex=args.w_vertex, w_curvature=args.w_curvature, msg_loss=args.msg_loss)
@@ -57,7 +63,8 @@ def main() -> None:
             opt.step()
             step += 1
             if step % 50 == 0:
-                print(f"step {step} loss {float(losses['loss']):.4f} acc {float(bit_accuracy(out['msg_logits'], msg)):.3f}"
+                acc = float(bit_accuracy(out["msg_logits"].detach(), msg))
+                print(f"step {step} loss {float(losses['loss']):.4f} acc {acc:.3f}"
                       f" l_m {float(losses['loss_vertex']):.5f} {time.time() - t0:.0f}s", flush=True)
             if step >= args.steps:
                 break
