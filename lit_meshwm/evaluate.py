@@ -226,13 +226,15 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num_samples", type=int, default=20000, help="surface samples for HD / MRMS")
     p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
-    p.add_argument("--data", nargs="*", default=[], help="extra config overrides, e.g. --data --data.init_args.root=DIR")
+    p.add_argument("--data", action="append", default=[], metavar="KEY=VALUE",
+                   help="a config override, repeatable, e.g. --data data.init_args.root=DIR")
     p.add_argument("--no_progress", action="store_true")
     args = p.parse_args(argv)
     if args.threads:
         torch.set_num_threads(args.threads)
     names = (args.methods or args.method or "model").split(",")
     grid = build_grid(args.attacks.split(","))
+    args.data = [d if d.startswith("--") else f"--{d}" for d in args.data]
     meshes, dm = load_test_meshes(args.config, args.data)
     if args.limit:
         meshes = meshes[: args.limit]
