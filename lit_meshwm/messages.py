@@ -746,7 +746,9 @@ class MessageCodec:
         m, n, _ = self._layout
         return (bits[: n * m].reshape(n, m).astype(np.int64) @ self._weights).tolist()  # (n,)
 
-    def _decode_word(self, payload: np.ndarray, is_soft: bool) -> tuple[np.ndarray, list[int] | None]:
+    def _decode_word(
+        self, payload: np.ndarray, is_soft: bool, chase: bool = True
+    ) -> tuple[np.ndarray, list[int] | None]:
         """Bounded-distance decoding of hard bits; Chase-II list decoding of logits.
 
         With logits, every pattern of flips of the ``chase_bits`` least confident bits is decoded;
@@ -758,7 +760,7 @@ class MessageCodec:
         hard = _hard(payload, is_soft)  # (L,)
         received = self._symbols(hard)  # (n,)
         confidence = np.abs(payload[: n * m])  # (n * m,)
-        if not is_soft or self.chase_bits == 0 or self.ecc_symbols == 0 or np.ptp(confidence) == 0:
+        if not (is_soft and chase) or self.chase_bits == 0 or self.ecc_symbols == 0 or np.ptp(confidence) == 0:
             return hard, self._rs.decode(received)
         least = np.argsort(confidence, kind="stable")[: self.chase_bits].tolist()
         masks = [1 << (m - 1 - b % m) for b in least]
@@ -788,7 +790,7 @@ class MessageCodec:
 
     def _decode(self, scores: Any, use_soft: bool = True) -> DecodeResult:
         payload, is_soft = self._payload(scores)
-        hard, word = self._decode_word(payload, is_soft and use_soft)
+        hard, word = self._decode_word(payload, is_soft, chase=use_soft)
         if word is None:
             logger.debug("message decoding failed: more errors than %d parity symbols fix", self.ecc_symbols)
             return DecodeResult(ok=False, bits=hard)

@@ -354,3 +354,11 @@ def test_blind_detection_of_the_default_code():
     assert np.mean([codec.detect(b, fpr=1e-3).detected for b in bits]) <= 5e-3  # bound 9.9e-4
     strong = MessageCodec(ecc_symbols=5, key="k")
     assert strong.detect(strong.encode_text("ACME-004")).detected  # 2^-20 <= 1e-6
+
+
+def test_blind_detect_accepts_float_logits():
+    codec = MessageCodec()
+    bits = codec.encode_text("ACME-0042")
+    logits = (bits.astype(float) * 2 - 1) * 3.0
+    res = codec.detect(logits, None, fpr=1e-4)
+    assert res.detected
