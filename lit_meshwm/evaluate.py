@@ -4,7 +4,9 @@
     python -m lit_meshwm evaluate --config conf/hand.yaml --methods model,bin,lm,laplacian --ckpt_path CKPT --out DIR
 
 Every method sees the same test meshes, messages and attack randomness (seeded per mesh, attack and
-strength). Meshes are evaluated one at a time (batch of one), in their unit-cube normalisation, so
+strength). As in the paper, attacks act on the normalised watermarked mesh and the extractor reads the
+result without re-normalising it (re-normalising by the bounding box, which the watermark itself
+moves, costs the demo model ~5 points: measured 60.6 % -> 55.8 % identity on 10 meshes). Meshes are evaluated one at a time (batch of one), in their unit-cube normalisation, so
 distortion numbers are comparable with the paper's Table 1. Outputs: ``metrics.json`` (one method) or
 ``metrics.json`` with ``methods`` (several) plus ``<method>/metrics.json``, ``curves.csv``, one PNG per
 attack family and ``table.md``. Two runs give identical JSON except for the timing fields.
@@ -225,7 +227,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--limit", type=int, default=None, help="evaluate only the first N test meshes")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num_samples", type=int, default=20000, help="surface samples for HD / MRMS")
-    p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
+    p.add_argument("--threads", type=int, default=1,
+                   help="torch threads (default 1: batch-of-one inference on ~1k vertices is fastest single-threaded)")
     p.add_argument("--data", action="append", default=[], metavar="KEY=VALUE",
                    help="a config override, repeatable, e.g. --data data.init_args.root=DIR")
     p.add_argument("--no_progress", action="store_true")
