@@ -3,7 +3,7 @@
 #  - embedder predicts a displacement that is linear in the message signs (one learned carrier field per
 #    bit, "carrier"), added to the input (residual), scaled by offset_scale;
 #  - both sub-networks also see uniform Laplacian coordinates (pos - mean of neighbours);
-#  - BCE on logits instead of the MSE message loss; Adam lr 1e-3 instead of 1e-4;
+#  - BCE on logits instead of the MSE message loss, vertex weight 1 instead of 5; Adam lr 1e-3 instead of 1e-4;
 #  - the first warmup_steps optimizer steps run without attack layers.
 model:
   init_args:
@@ -12,8 +12,8 @@ model:
     extractor:
       init_args: {input_features: xyz+laplacian}
     loss:
-      init_args: {msg_loss: bce}
+      init_args: {msg_loss: bce, w_vertex: 1.0}
     optimizer:
       class_path: torch.optim.Adam
       init_args: {lr: 1.0e-3}
-    warmup_steps: 100
+    warmup_steps: 300
