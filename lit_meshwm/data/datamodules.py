@@ -563,6 +563,7 @@ class RemeshedDataModule(MeshDataModule):
         self.cache_dir = Path(cache_dir) if cache_dir else default_data_dir() / self.name
         self.source_cache_dir = self.cache_dir / "source" if cache_dir else default_data_dir() / source
         self.num_train, self.num_val, self.num_test = num_train, num_val, num_test
+        self.split_rule = ""
 
     def source_datamodule(self) -> TemplateDataModule:
         """The template DataModule whose shapes are remeshed."""
@@ -580,6 +581,7 @@ class RemeshedDataModule(MeshDataModule):
         source_splits = src.build_splits()  # (from its own cache) gives the key of the exact source frames
         self.cache_info.extend(src.cache_info)
         self.data_source, self.source_path = src.data_source, src.source_path
+        self.split_rule = f"as the {src.name} source: {src.split_rule}"
         sizes = {k: len(source_splits[k]) for k in SPLITS}
         params.update(source=src.source_key, source_name=src.name, sizes=sizes)
         path = self.cache_dir / "processed" / f"remeshed-{cache_key(params)}.pt"

@@ -122,6 +122,17 @@ def _surface(dm, split: str, i: int) -> tuple[np.ndarray, np.ndarray, str]:
     return pos, faces, caption
 
 
+def _view(pos: np.ndarray) -> tuple[float, float]:
+    """Camera elevation / azimuth (degrees) looking along the mesh's thinnest principal axis, turned
+    25 degrees for a three-quarter view (a dragon from the side, a hand from its back)."""
+    centred = pos - pos.mean(0)
+    direction = np.linalg.eigh(centred.T @ centred)[1][:, 0]  # smallest-variance axis
+    if direction[2] < 0:
+        direction = -direction
+    elev = float(np.clip(np.degrees(np.arcsin(np.clip(direction[2], -1, 1))), 10, 70))
+    return elev, float(np.degrees(np.arctan2(direction[1], direction[0]))) + 25.0
+
+
 def render_samples(dm, path: Path, per_split: Sequence[tuple[str, int]] = (("train", 3), ("val", 1), ("test", 2)),
                    dpi: int = 80) -> Path:
     """Write a PNG with a few meshes of each split (Lambert-shaded, matplotlib Agg)."""
@@ -137,6 +148,7 @@ def render_samples(dm, path: Path, per_split: Sequence[tuple[str, int]] = (("tra
         picks += [(split, int(j)) for j in np.unique(np.linspace(0, n - 1, min(k, n)).round().astype(int))] if n else []
     cols = 3
     rows = max(1, int(np.ceil(len(picks) / cols)))
+    elev, azim = _view(dm.splits[picks[0][0]][picks[0][1]].pos.numpy()) if picks else (20.0, -60.0)
     fig = plt.figure(figsize=(4.2 * cols, 3.6 * rows))
     light = np.array([0.3, -0.6, 0.75])
     light /= np.linalg.norm(light)
@@ -153,8 +165,8 @@ def render_samples(dm, path: Path, per_split: Sequence[tuple[str, int]] = (("tra
         pad = 0.02 * (hi - lo).max()
         for axis, a, b in zip("xyz", lo - pad, hi + pad):
             getattr(ax, f"set_{axis}lim")(a, b)
-        ax.set_box_aspect(tuple(hi - lo + 2 * pad), zoom=1.25)  # equal scale on all axes, box fits the mesh
-        ax.view_init(elev=18, azim=-65)
+        ax.set_box_aspect(tuple(hi - lo + 2 * pad), zoom=1.1)  # equal scale on all axes, box fits the mesh
+        ax.view_init(elev=elev, azim=azim)
         ax.set_axis_off()
         ax.set_title(caption, fontsize=9)
     fig.suptitle(f"{dm.name} ({dm.data_source})", fontsize=11)

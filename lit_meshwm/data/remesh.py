@@ -15,7 +15,8 @@ connectivity. Here, per shape:
    collapse history recorded, the history is replayed up to the collapse that leaves
    ``target`` vertices to read the face count at that moment, and the decimation is run again
    to exactly that face count (it is deterministic, so it stops at the same collapse), which
-   gives ``target`` vertices with the decimator's optimal vertex positions. (A decimation call
+   gives ``target`` vertices with the decimator's optimal vertex positions. A closed surface
+   needs one pass: its face count fixes its vertex count (``F = 2 (V - chi)``). (A decimation call
    can stall early on flat regions; it is then restarted on its own output first.) A result
    with two triangles folded onto the same three vertices (about 1 shape in 300) is redone with
    another decimation aggressiveness.
@@ -100,6 +101,13 @@ def subdivision(num_vertices: int, faces: np.ndarray, min_vertices: int, max_lev
     return Subdivision(faces, weights)
 
 
+def _edge_keys(faces: np.ndarray, num_vertices: int) -> np.ndarray:
+    """``(3F,)`` int64 keys ``min * V + max`` of every triangle side (1-D keys: fast ``np.unique``)."""
+    a = faces[:, [0, 1, 2]].reshape(-1).astype(np.int64)
+    b = faces[:, [1, 2, 0]].reshape(-1).astype(np.int64)
+    return np.minimum(a, b) * num_vertices + np.maximum(a, b)
+
+
 def _replay_face_count(num_vertices: int, faces: np.ndarray, collapses: np.ndarray) -> int:
     """Number of non-degenerate faces left after applying ``collapses`` ``(k, 2)`` (``i1`` merged into ``i0``)."""
     parent = np.arange(num_vertices)
@@ -122,7 +130,8 @@ def decimate_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int,
                          agg: float = 7.0) -> tuple[np.ndarray, np.ndarray]:
     """Quadric decimation of ``(V, 3)`` / ``(F, 3)`` to exactly ``target`` vertices where possible.
 
-    See the module docstring (two passes). A decimation call can stall early on flat regions; it
+    See the module docstring (two passes; a closed surface, whose face count fixes its vertex
+    count through its Euler characteristic, usually needs one). A decimation call can stall early on flat regions; it
     is then restarted on its own output (up to 8 times) before the two passes. If the second
     pass does not land on ``target`` (a collapse that removes no face can make face counts tie),
     face targets next to it are tried and the closest vertex count is kept.
@@ -139,6 +148,13 @@ def decimate_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int,
     faces = np.ascontiguousarray(faces, dtype=np.int64)
     if len(vertices) <= target:
         raise ValueError(f"decimation needs more than {target} vertices, got {len(vertices)}")
+    edge_counts = np.unique(_edge_keys(faces, len(vertices)), return_counts=True)[1]
+    if (edge_counts == 2).all():  # closed manifold: F = 2 (V - chi), one pass gives the vertex count
+        chi = len(vertices) - len(edge_counts) + len(faces)
+        v, f = fast_simplification.simplify(vertices, faces, target_count=2 * (target - chi), agg=agg)
+        v, f = _compact(v, np.asarray(f, dtype=np.int64))
+        if len(v) == target:
+            return v, f
     for _ in range(_MAX_STAGES):
         need = len(vertices) - target
         # pass 1: decimate well past the target (about 2 faces per removed vertex), recording collapses
@@ -167,10 +183,10 @@ def decimate_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int,
 
 def surface_defects(faces: np.ndarray) -> int:
     """Duplicated triangles (same three vertices) plus edges shared by more than two triangles."""
-    tri = np.sort(faces, axis=1)
-    duplicates = len(tri) - len(np.unique(tri, axis=0))
-    e = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    over = int((np.unique(e, axis=0, return_counts=True)[1] > 2).sum())
+    n = int(faces.max()) + 1 if faces.size else 1
+    tri = np.sort(faces, axis=1).astype(np.int64)
+    duplicates = len(tri) - len(np.unique((tri[:, 0] * n + tri[:, 1]) * n + tri[:, 2]))
+    over = int((np.unique(_edge_keys(faces, n), return_counts=True)[1] > 2).sum())
     return duplicates + over
 
 
