@@ -27,10 +27,22 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
 }
 
 
+class _StderrHandler(logging.StreamHandler):
+    """Writes to the *current* ``sys.stderr`` (which tests and notebooks replace)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, value) -> None:
+        pass
+
+
 def _setup_logging() -> None:
     logger = logging.getLogger("lit_meshwm")
     if not logger.handlers:
-        handler = logging.StreamHandler()
+        handler = _StderrHandler()
         handler.setFormatter(logging.Formatter("[lit_meshwm] %(message)s"))
         logger.addHandler(handler)
         logger.setLevel(logging.INFO)

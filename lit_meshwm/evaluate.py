@@ -238,11 +238,6 @@ def main(argv: Optional[list[str]] = None) -> int:
     names = (args.methods or args.method or "model").split(",")
     grid = build_grid(args.attacks.split(","))
     args.data = [d if d.startswith("--") else f"--{d}" for d in args.data]
-    meshes, dm = load_test_meshes(args.config, args.data)
-    if args.limit:
-        meshes = meshes[: args.limit]
-    if not meshes:
-        raise MeshWMError(f"{args.config}: the test split is empty")
     system = None
     if "model" in names and args.random_init:
         from lit_meshwm.cli import lightning_main
@@ -253,6 +248,11 @@ def main(argv: Optional[list[str]] = None) -> int:
     model = build_method("model", ckpt_path=args.ckpt_path, system=system) if "model" in names else None
     num_bits = model.num_bits if model is not None else 64  # baselines carry as many bits as the model
     methods = [model if n == "model" else build_method(n, num_bits=num_bits) for n in names]
+    meshes, dm = load_test_meshes(args.config, args.data)
+    if args.limit:
+        meshes = meshes[: args.limit]
+    if not meshes:
+        raise MeshWMError(f"{args.config}: the test split is empty")
     torch.manual_seed(args.seed)
     results = [evaluate_method(m, meshes, grid, args.seed, args.num_samples, not args.no_progress) for m in methods]
     common = {

@@ -5,12 +5,14 @@
 set -euo pipefail
 VENV=${VENV:-.venv}
 PY=${PY:-python3}
-# Open3D needs libusb-1.0 to import; the offscreen renderer needs Vulkan (mesa). Install when root.
-if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then
-  if ! ldconfig -p 2>/dev/null | grep -q libusb-1.0.so.0 || ! ldconfig -p 2>/dev/null | grep -q libvulkan.so.1; then
-    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
-      libusb-1.0-0 libvulkan1 mesa-vulkan-drivers libegl1 libgl1 >/dev/null) \
-      || echo "install.sh: could not install Debian packages for Open3D; rendering falls back" >&2
+# Open3D needs libusb-1.0 to import; its offscreen renderer needs Vulkan (Mesa's software driver),
+# the legacy fallback renderer EGL/GL (Mesa). Installed when root and missing.
+PKGS="libusb-1.0-0 libvulkan1 mesa-vulkan-drivers libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri"
+if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 && command -v dpkg >/dev/null 2>&1; then
+  missing=$(for p in $PKGS; do dpkg -s "$p" >/dev/null 2>&1 || echo "$p"; done)
+  if [ -n "$missing" ]; then
+    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $missing >/dev/null) \
+      || echo "install.sh: could not install $missing; Open3D rendering falls back to matplotlib" >&2
   fi
 fi
 if [ ! -x "$VENV/bin/python" ]; then

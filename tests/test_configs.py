@@ -21,5 +21,5 @@ def test_config_instantiates(config, tmp_path):
 def test_demo_overlay_composes_with_hand(tmp_path):
     cli = lightning_main(["--config", str(ROOT / "conf/hand.yaml"), "--config", str(ROOT / "conf/demo.yaml"),
                           "--trainer.logger=false", f"--trainer.default_root_dir={tmp_path}"], run=False)
-    assert cli.datamodule.batch_size == 32
+    assert cli.datamodule.batch_size == 16
     assert any(type(c).__name__ == 'Timer' for c in cli.trainer.callbacks)

@@ -5,6 +5,8 @@ _LAZY = {
     "MeshDataModule": "lit_meshwm.data.datamodules",
     "HandDataModule": "lit_meshwm.data.datamodules",
     "SyntheticMeshDataModule": "lit_meshwm.data.datamodules",
+    "AsiadragonDataModule": "lit_meshwm.data.datamodules",
+    "RemeshedDataModule": "lit_meshwm.data.datamodules",
     "TemplateMeshDataset": "lit_meshwm.data.datasets",
     "MeshListDataset": "lit_meshwm.data.datasets",
 }
