@@ -87,6 +87,12 @@ def build_method(name: str, ckpt_path: Optional[str] = None, system=None, num_bi
         if system is None:
             if not ckpt_path:
                 raise MeshWMError("method 'model' needs --ckpt_path (or --random_init for an untrained model)")
+            if not str(ckpt_path).endswith(".ckpt"):  # a shipped model card: name, .yaml or .pt
+                from lit_meshwm.hub import load_card
+                from lit_meshwm.models import Watermarker
+
+                embedder, extractor = load_card(ckpt_path).build()
+                return ModelMethod(Watermarker(embedder, extractor), name="model")
             system = load_system(ckpt_path)
         return ModelMethod(system.watermarker)
     from lit_meshwm.baselines import BASELINES, build_baseline

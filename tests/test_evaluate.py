@@ -68,3 +68,14 @@ def test_missing_checkpoint_is_one_line_and_exit_2(tmp_path, capsys):
     assert _run(tmp_path, "--ckpt_path", str(tmp_path / "nope.ckpt")) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nope.ckpt" in err[0]
+
+
+def test_evaluate_accepts_a_shipped_card(debug_ckpt, tmp_path):
+    from lit_meshwm.hub import export_card
+
+    card = export_card(debug_ckpt, "debug_card", tmp_path / "cards")
+    assert _run(tmp_path / "a", "--ckpt_path", str(card)) == 0
+    assert _run(tmp_path / "b", "--ckpt_path", debug_ckpt) == 0
+    a = json.loads((tmp_path / "a/metrics.json").read_text())
+    b = json.loads((tmp_path / "b/metrics.json").read_text())
+    assert a["bit_acc"] == b["bit_acc"] and a["curves"] == b["curves"]
