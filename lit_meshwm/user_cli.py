@@ -176,7 +176,7 @@ rewrite of the input file; another suffix converts. The input is never overwritt
 examples:
   meshwm embed bunny.obj bunny_wm.obj --message "ACME-0042"
   meshwm embed scan.ply scan_wm.ply --int 1234567 --key-file secret.txt
-  meshwm embed part.stl part_wm.stl --message "LOT 7" --key "my secret" --model meshwm_general_64
+  meshwm embed part.stl part_wm.stl --message "LOT 7" --key "my secret" --model meshwm_hand_64
 """
 
 

@@ -48,8 +48,9 @@ def no_cards(tmp_path, monkeypatch):
     return empty
 
 
-def test_default_model_name_is_the_general_64_bit_card():
-    assert DEFAULT_MODEL == "meshwm_general_64"
+def test_default_model_name_is_a_shipped_64_bit_card():
+    assert DEFAULT_MODEL in hub.available_cards()
+    assert load_card().num_bits == 64
     assert hub.CARDS_DIR == Path(hub.__file__).parent / "cards"
 
 
@@ -101,7 +102,7 @@ def test_card_names_resolve_in_the_package_folder_not_the_working_directory(card
 
 
 def test_missing_default_model_says_how_to_get_one(no_cards):
-    with pytest.raises(ModelLoadError, match="default model 'meshwm_general_64' is not installed") as info:
+    with pytest.raises(ModelLoadError, match=f"default model '{DEFAULT_MODEL}' is not installed") as info:
         load_card()
     assert ".ckpt" in str(info.value) and "\n" not in str(info.value)
 
