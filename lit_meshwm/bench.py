@@ -117,11 +117,23 @@ def torus_grid(num_vertices: int):
     return torus(n, m)
 
 
+def _peak_rss_mb() -> float:
+    """Peak resident memory of this process (``VmHWM``; ``ru_maxrss`` survives ``exec`` on Linux and
+    would report the parent's peak)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def _large_child(num_vertices: int) -> dict:
     """Runs in its own process: embed and extract one large mesh; peak RSS of this process."""
     from lit_meshwm.data import mesh_to_data
 
-    base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    base_rss = _peak_rss_mb()
     verts, faces = torus_grid(num_vertices)
     t0 = time.perf_counter()
     mesh = mesh_to_data(verts, faces)
@@ -142,7 +154,7 @@ def _large_child(num_vertices: int) -> dict:
         "graph_s": t_graph,
         "embed_s": t_embed,
         "extract_s": t_extract,
-        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "peak_rss_mb": _peak_rss_mb(),
         "rss_after_imports_mb": base_rss,
     }
 
