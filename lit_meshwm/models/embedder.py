@@ -6,13 +6,11 @@ from typing import Optional
 import torch
 from torch import Tensor, nn
 
-from lit_meshwm.geometry import mean_adjacency
-from lit_meshwm.models.features import INPUT_FEATURES, vertex_features
-from lit_meshwm.models.features import FeatureModule
+from lit_meshwm.models.features import MeshNetwork
 from lit_meshwm.nn import GraphConv, GraphResBlock
 
 
-class MeshEmbedder(nn.Module):
+class MeshEmbedder(MeshNetwork):
     r"""Embeds ``num_bits`` message bits into vertex positions.
 
     ``F`` (``num_blocks`` residual blocks, xyz -> ``hidden_channels``) learns per-vertex features; the
@@ -63,16 +61,10 @@ class MeshEmbedder(nn.Module):
         message_mode: str = "concat",
     ):
         super().__init__()
-        if input_features not in INPUT_FEATURES:
-            raise ValueError(f"input_features must be one of {sorted(INPUT_FEATURES)}, got {input_features!r}")
-        self.input_features = input_features
-        in_channels = INPUT_FEATURES[input_features]
+        self._init_mesh_network(input_features, hidden_channels, num_blocks, degree_norm, batch_norm, sparse)
         self.num_bits = num_bits
-        self.degree_norm = degree_norm
         self.residual = residual
         self.offset_scale = offset_scale
-        self.sparse = sparse
-        self.features = FeatureModule(in_channels, hidden_channels, num_blocks, degree_norm, batch_norm)
         self.msg_encoder = nn.Linear(num_bits, hidden_channels)
         agg_in = 3 + 2 * hidden_channels
         sizes = [agg_in] + [hidden_channels] * num_agg_blocks
@@ -85,12 +77,6 @@ class MeshEmbedder(nn.Module):
         # "carrier": one learned 3D vector field per bit, displacement = sum_k (2 m_k - 1) field_k / sqrt(L)
         self.to_xyz = GraphConv(hidden_channels, 3 * num_bits if message_mode == "carrier" else 3,
                                 degree_norm=degree_norm)
-
-    def adjacency(self, edge_index: Tensor, num_nodes: int, dtype: torch.dtype):
-        """The operand every GraphConv receives: CSR (fast path) or the edge index itself."""
-        if self.sparse:
-            return mean_adjacency(edge_index, num_nodes, normalize=self.degree_norm, dtype=dtype)
-        return edge_index
 
     def forward(
         self,
@@ -106,8 +92,7 @@ class MeshEmbedder(nn.Module):
             batch = pos.new_zeros(pos.size(0), dtype=torch.long)
         if adj is None:
             adj = self.adjacency(edge_index, pos.size(0), pos.dtype)
-        mean_adj = adj if self.sparse and self.degree_norm else None
-        feat = self.features(vertex_features(pos, edge_index, self.input_features, mean_adj), adj)  # (N, H)
+        feat = self.vertex_features(pos, edge_index, adj)  # (N, H)
         code = self.msg_encoder(msg)[batch]  # (B, H) -> (N, H)
         h = torch.cat([pos, feat, code], dim=-1)  # (N, 3 + 2H)
         for block in self.aggregation:

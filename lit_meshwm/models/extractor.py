@@ -7,12 +7,10 @@ import torch
 from torch import Tensor, nn
 from torch_geometric.nn import global_mean_pool
 
-from lit_meshwm.geometry import mean_adjacency
-from lit_meshwm.models.features import INPUT_FEATURES, vertex_features
-from lit_meshwm.models.features import FeatureModule
+from lit_meshwm.models.features import MeshNetwork
 
 
-class MeshExtractor(nn.Module):
+class MeshExtractor(MeshNetwork):
     r"""Reads ``num_bits`` logits from a (possibly attacked) mesh of any size and topology.
 
     ``num_blocks`` residual blocks, global average pooling (symmetric, so the output is invariant to
@@ -42,23 +40,12 @@ class MeshExtractor(nn.Module):
         input_features: str = "xyz",
     ):
         super().__init__()
-        if input_features not in INPUT_FEATURES:
-            raise ValueError(f"input_features must be one of {sorted(INPUT_FEATURES)}, got {input_features!r}")
-        self.input_features = input_features
-        in_channels = INPUT_FEATURES[input_features]
+        self._init_mesh_network(input_features, hidden_channels, num_blocks, degree_norm, batch_norm, sparse)
         self.num_bits = num_bits
-        self.degree_norm = degree_norm
-        self.sparse = sparse
-        self.features = FeatureModule(in_channels, hidden_channels, num_blocks, degree_norm, batch_norm)
         mlp_channels = mlp_channels or hidden_channels
         self.mlp = nn.Sequential(
             nn.Linear(hidden_channels, mlp_channels), nn.ReLU(), nn.Linear(mlp_channels, num_bits)
         )
-
-    def adjacency(self, edge_index: Tensor, num_nodes: int, dtype: torch.dtype):
-        if self.sparse:
-            return mean_adjacency(edge_index, num_nodes, normalize=self.degree_norm, dtype=dtype)
-        return edge_index
 
     def forward(
         self,
@@ -73,7 +60,6 @@ class MeshExtractor(nn.Module):
             num_graphs = 1
         if adj is None:
             adj = self.adjacency(edge_index, pos.size(0), pos.dtype)
-        mean_adj = adj if self.sparse and self.degree_norm else None
-        feat = self.features(vertex_features(pos, edge_index, self.input_features, mean_adj), adj)  # (N, H)
+        feat = self.vertex_features(pos, edge_index, adj)  # (N, H)
         pooled = global_mean_pool(feat, batch, size=num_graphs)  # (B, H)
         return self.mlp(pooled)  # (B, L)

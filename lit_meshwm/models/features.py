@@ -55,3 +55,30 @@ class FeatureModule(nn.Module):
         for block in self.blocks:
             x = block(x, adj)
         return x
+
+
+class MeshNetwork(nn.Module):
+    """What the embedder and the extractor share: the input features, the GraphConv operand and ``F``."""
+
+    def _init_mesh_network(
+        self, input_features: str, hidden_channels: int, num_blocks: int, degree_norm: bool, batch_norm: bool,
+        sparse: bool,
+    ) -> None:
+        if input_features not in INPUT_FEATURES:
+            raise ValueError(f"input_features must be one of {sorted(INPUT_FEATURES)}, got {input_features!r}")
+        self.input_features, self.degree_norm, self.sparse = input_features, degree_norm, sparse
+        self.features = FeatureModule(INPUT_FEATURES[input_features], hidden_channels, num_blocks, degree_norm,
+                                      batch_norm)
+
+    def adjacency(self, edge_index: Tensor, num_nodes: int, dtype: torch.dtype):
+        """The operand every GraphConv receives: CSR (fast path) or the edge index itself."""
+        if self.sparse:
+            from lit_meshwm.geometry import mean_adjacency
+
+            return mean_adjacency(edge_index, num_nodes, normalize=self.degree_norm, dtype=dtype)
+        return edge_index
+
+    def vertex_features(self, pos: Tensor, edge_index: Tensor, adj) -> Tensor:
+        """``F`` applied to the network input of ``pos``: ``(N, hidden_channels)``."""
+        mean_adj = adj if self.sparse and self.degree_norm else None
+        return self.features(vertex_features(pos, edge_index, self.input_features, mean_adj), adj)
