@@ -3,6 +3,8 @@
     python -m lit_meshwm sweep conf/sweeps/ablations.yaml                 # run (or resume) every cell
     python -m lit_meshwm sweep conf/sweeps/ablations.yaml --dry_run       # print the commands only
     python -m lit_meshwm sweep conf/sweeps/ablations.yaml --export_wandb sweep_wandb.yaml
+    python -m lit_meshwm sweep conf/sweeps/ablations.yaml --set 'budget={max_steps: 100}' \
+        --set evaluate.limit=5 --set overrides+=data.init_args.num_train=64    # the file, edited on the fly
 
 A sweep file is YAML::
 
@@ -40,6 +42,14 @@ in ``<run>/logs``, checkpoints in ``<run>/logs/checkpoints``, its output in ``<r
 ``table.md``, ``results.csv`` (one row per variant, mean and std over seeds), ``curve_<family>.png``
 (robustness curves, one line per variant) and ``loss_curves.png``; progress lines go to the log and
 to ``<out>/sweep.log``.
+
+``--set PATH=VALUE`` (repeatable, applied in order before the file is validated) edits the sweep file's
+mapping without touching it: ``PATH`` is a dotted path of keys (``budget.max_steps``, ``evaluate.limit``,
+``variants.paper.overrides``; after ``grid.`` the rest is one config key, e.g. ``grid.data.init_args.batch_size``),
+``VALUE`` is YAML (``3``, ``null``, ``[rotation, crop]``, ``{max_steps: 3}`` replaces a whole mapping).
+``PATH+=VALUE`` appends to a list (a list value extends it), e.g. ``overrides+=data.init_args.num_train=24``.
+Missing mappings on the way are created, except a variant: ``variants.NAME.KEY`` needs ``NAME`` in the file
+(``--set 'variants.NAME={...}'`` adds one). The edits are kept in the table's command line and the W&B export.
 """
 from __future__ import annotations
 
@@ -132,6 +142,11 @@ class Sweep:
     budget: dict
     trainer: dict
     description: str = ""
+    sets: list[str] = field(default_factory=list)
+
+    def command(self) -> list[str]:
+        """``sweep <file> [--set ...]``: the arguments that load this sweep again."""
+        return [str(self.path), *(a for s in self.sets for a in ("--set", s))]
 
     def run_dir(self, variant: Variant, seed: int) -> Path:
         return self.out / variant.name / f"seed{seed}"
@@ -206,16 +221,68 @@ def expand_grid(grid: dict, path: Path = Path("<grid>")) -> list[tuple[str, list
     return points
 
 
-def load_sweep(path: str | os.PathLike, out: Optional[str] = None, check_paths: bool = True) -> Sweep:
+def apply_sets(spec: dict, sets: Sequence[str], path: Path = Path("<sweep>")) -> dict:
+    """``spec`` (a parsed sweep file) with the ``--set PATH=VALUE`` / ``PATH+=VALUE`` edits applied, in order.
+
+    ``PATH`` is a dotted key path (after ``grid`` the rest is one key); ``VALUE`` is parsed as YAML.
+    ``=`` replaces (a mapping wholesale too), ``+=`` appends to a list (a list value extends it).
+
+    Raises:
+        SweepFileError: not ``PATH=VALUE``, bad YAML, a path through a non-mapping or an unknown variant.
+    """
+    import copy
+
+    import yaml
+
+    spec = copy.deepcopy(spec)
+    for item in sets:
+        key, eq, text = str(item).partition("=")
+        append = key.endswith("+")
+        key = key[:-1] if append else key
+        parts = key.strip().split(".")
+        if not eq or not all(p.strip() for p in parts):
+            raise SweepFileError(path, f"--set {item!r}: expected PATH=VALUE or PATH+=VALUE "
+                                       "(e.g. budget.max_steps=3, overrides+=data.init_args.num_train=24)")
+        parts = [p.strip() for p in parts]
+        if parts[0] == "grid" and len(parts) > 2:
+            parts = ["grid", ".".join(parts[1:])]  # grid keys are config keys (dotted themselves)
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise SweepFileError(path, f"--set {item!r}: value is not valid YAML ({str(exc).splitlines()[0]})") from None
+        node = spec
+        for i, part in enumerate(parts[:-1]):
+            where = ".".join(parts[: i + 1])
+            if node.get(part) is None:
+                if i == 1 and parts[0] == "variants" and part not in node:  # ('paper:' with no value is one)
+                    raise SweepFileError(path, f"--set {item!r}: no variant {part!r} in the sweep (variants: "
+                                               f"{list(node)}; --set 'variants.{part}={{...}}' adds one)")
+                node[part] = {}
+            if not isinstance(node[part], dict):
+                raise SweepFileError(path, f"--set {item!r}: {where} is a {type(node[part]).__name__}, not a mapping")
+            node = node[part]
+        leaf = parts[-1]
+        if append:
+            current = node.get(leaf)
+            current = [] if current is None else current if isinstance(current, list) else [current]
+            node[leaf] = current + (value if isinstance(value, list) else [value])
+        else:
+            node[leaf] = value
+    return spec
+
+
+def load_sweep(path: str | os.PathLike, out: Optional[str] = None, check_paths: bool = True,
+               sets: Sequence[str] = ()) -> Sweep:
     """Parse and validate a sweep file.
 
     Args:
         path: the YAML file.
         out: output folder (default: the file's ``out`` key, else ``runs/sweeps/<name>``).
         check_paths: fail on a config file that does not exist (off for ``--dry_run``).
+        sets: ``--set`` edits (:func:`apply_sets`), applied before validation.
 
     Raises:
-        SweepFileError: unreadable file, unknown key, bad value (one line naming the file).
+        SweepFileError: unreadable file, unknown key, bad value, bad ``--set`` (one line naming the file).
     """
     import yaml
 
@@ -228,6 +295,7 @@ def load_sweep(path: str | os.PathLike, out: Optional[str] = None, check_paths: 
         raise SweepFileError(path, f"not valid YAML ({str(exc).splitlines()[0]})") from None
     if not isinstance(spec, dict):
         raise SweepFileError(path, "a sweep file is a mapping (base, variants, seeds, budget, evaluate, ...)")
+    spec = apply_sets(spec, sets, path)
     unknown = set(spec) - SWEEP_KEYS
     if unknown:
         raise SweepFileError(path, f"unknown key(s) {sorted(unknown)} (known: {sorted(SWEEP_KEYS)})")
@@ -304,7 +372,8 @@ def load_sweep(path: str | os.PathLike, out: Optional[str] = None, check_paths: 
             v.evaluate["config"] = v.base[0]
     out_dir = Path(out or spec.get("out") or Path("runs/sweeps") / name)
     return Sweep(path=path, name=name, out=out_dir.resolve(), variants=variants, seeds=[int(s) for s in seeds],
-                 budget=dict(budget), trainer=dict(trainer), description=str(spec.get("description") or ""))
+                 budget=dict(budget), trainer=dict(trainer), description=str(spec.get("description") or ""),
+                 sets=[str(x) for x in sets])
 
 
 def _evaluate_spec(raw: Any, path: Path, where: str, check_paths: bool, defaults: bool = True) -> dict:
@@ -668,7 +737,7 @@ def table_md(sweep: Sweep, rows: list[dict], images: Sequence[str]) -> str:
         lines.append(f"- `{v.name}`: " + "; ".join(parts))
     if images:
         lines += ["", "Plots: " + ", ".join(f"[{i}]({i})" for i in images)]
-    lines += ["", f"Command: `python -m lit_meshwm sweep {sweep.path}`", ""]
+    lines += ["", f"Command: `python -m lit_meshwm sweep {shlex.join(sweep.command())}`", ""]
     return "\n".join(lines)
 
 
@@ -812,7 +881,7 @@ def wandb_config(sweep: Sweep, out: Optional[Path] = None) -> dict:
         "metric": {"name": "bit_acc_attack_layers", "goal": "maximize"},
         "parameters": {"variant": {"values": [v.name for v in sweep.variants]},
                        "seed": {"values": list(sweep.seeds)}},
-        "command": ["${env}", "${interpreter}", "-m", "lit_meshwm", "sweep", str(sweep.path),
+        "command": ["${env}", "${interpreter}", "-m", "lit_meshwm", "sweep", *sweep.command(),
                     "--out", str(out or sweep.out), "--wandb_log", "${args}"],
         "description": (f"lit_meshwm sweep {sweep.path}: " + "; ".join(
             f"{v.name} = {' + '.join(Path(c).name for c in v.base + v.overlays)}"
@@ -844,8 +913,15 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--seed", type=int, default=None, help="run only this seed")
     p.add_argument("--report_only", action="store_true", help="rewrite table.md / results.csv / plots, run nothing")
     p.add_argument("--wandb_log", action="store_true", help="log each finished run's metrics to W&B (for agents)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="PATH=VALUE",
+                   help="edit the sweep file on the fly, repeatable, in order: PATH is a dotted key path, VALUE is "
+                        "YAML; PATH+=VALUE appends to a list. E.g. --set budget.max_steps=3, "
+                        "--set 'budget={max_steps: 3}' (replaces the whole budget), --set evaluate.limit=2, "
+                        "--set overrides+=data.init_args.num_train=24 (one more training override for every variant), "
+                        "--set variants.paper.overrides+=KEY=VALUE (see docs/ablations.md)")
     args = p.parse_args(argv)
-    sweep = load_sweep(args.sweep_file, out=args.out, check_paths=not (args.dry_run or args.export_wandb))
+    sweep = load_sweep(args.sweep_file, out=args.out, check_paths=not (args.dry_run or args.export_wandb),
+                       sets=args.sets)
     if args.export_wandb:
         import yaml
 
