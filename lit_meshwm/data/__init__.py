@@ -7,6 +7,7 @@ _LAZY = {
     "SyntheticMeshDataModule": "lit_meshwm.data.datamodules",
     "AsiadragonDataModule": "lit_meshwm.data.datamodules",
     "RemeshedDataModule": "lit_meshwm.data.datamodules",
+    "GeneralMeshDataModule": "lit_meshwm.data.general",
     "TemplateMeshDataset": "lit_meshwm.data.datasets",
     "MeshListDataset": "lit_meshwm.data.datasets",
 }

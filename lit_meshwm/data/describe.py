@@ -3,8 +3,10 @@
 Instantiates the config's DataModule (through the same LightningCLI as ``fit``, so overrides such
 as ``--data.init_args.root DIR`` work), builds or loads its splits and prints: the source (real
 path or stand-in), the number of train / val / test meshes, vertices / faces / edges per mesh
-(min / median / max), whether it is a template set, how the split was chosen and the caches used
-(built or loaded, seconds); then writes a PNG with a few sample meshes.
+(min / median / max), whether it is a template set, how the split was chosen, for a mixed corpus
+(:class:`~lit_meshwm.data.general.GeneralMeshDataModule`) one line per family (meshes per split,
+vertex range, closed / open, genus) and the caches used (built or loaded, seconds); then writes a
+PNG with a few sample meshes.
 """
 from __future__ import annotations
 
@@ -72,13 +74,20 @@ def describe(dm) -> dict:
         "distinct_topologies_in_20": distinct,
         "split_rule": getattr(dm, "split_rule", ""),
         "caches": list(getattr(dm, "cache_info", [])),
+        "families": dm.family_table() if hasattr(dm, "family_table") else None,  # mixed corpora (GeneralMeshDataModule)
     }
+
+
+def _range(values: list) -> str:
+    return "-" if not values else str(values[0]) if len(values) == 1 else f"{values[0]}-{values[-1]}"
 
 
 def format_report(info: dict, setup_seconds: float) -> str:
     c = info["counts"]
     if info["source"] == "real":
         source = f"real: {info['source_path']}"
+    elif info["source"] == "procedural":
+        source = "PROCEDURAL corpus (synthetic shapes generated from seeds; no real meshes)"
     else:
         source = "STAND-IN (procedural; point data.init_args.root at the real data to use it)"
     if info["template"]:
@@ -103,6 +112,15 @@ def format_report(info: dict, setup_seconds: float) -> str:
         f"faces     {_stat(s['faces'])}",
         f"edges     {_stat(s['edges'])} (directed, both directions)",
     ]
+    for row in info.get("families") or []:
+        n, v = row["counts"], row["vertices"]
+        closed = row["closed"]
+        total = sum(n.values())
+        surface = "closed" if closed == total else "open" if not closed else f"{closed} of {total} closed"
+        loops = "" if row["boundary_loops"] == [0] else f", boundary loops {_range(row['boundary_loops'])}"
+        lines.append(f"family    {row['family']:<12} train {n['train']}, val {n['val']}, test {n['test']}; vertices "
+                     + (f"{v[0]}..{v[2]} (median {v[1]})" if v else "-")
+                     + f"; {surface}, genus {_range(row['genus'])}{loops}; generated in {row['seconds']:.1f} s")
     for cache in info["caches"]:
         lines.append(f"cache     {'built' if cache['built'] else 'loaded'} {cache['path']} in {cache['seconds']:.2f} s")
     lines.append(f"setup     {setup_seconds:.2f} s")
@@ -115,7 +133,8 @@ def _surface(dm, split: str, i: int) -> tuple[np.ndarray, np.ndarray, str]:
 
     d = dm.splits[split][i]
     pos, faces = d.pos.numpy(), d.face.t().numpy()
-    caption = f"{split} #{i}: {len(pos)} v, {len(faces)} f"
+    names = getattr(dm.splits[split], "names", None)
+    caption = f"{split} #{i}{f' ({names[i]})' if names else ''}: {len(pos)} v, {len(faces)} f"
     if getattr(dm, "tets", None) is not None and getattr(dm.splits[split], "template", False):
         faces = boundary_faces(dm.tets)
         caption += f" ({len(faces)} on the surface)"
@@ -134,16 +153,20 @@ def _view(pos: np.ndarray) -> tuple[float, float]:
 
 
 def render_samples(dm, path: Path, per_split: Sequence[tuple[str, int]] = (("train", 3), ("val", 1), ("test", 2)),
-                   dpi: int = 80) -> Path:
-    """Write a PNG with a few meshes of each split (Lambert-shaded, matplotlib Agg)."""
+                   dpi: int = 80, picks: Optional[Sequence[tuple[str, int]]] = None) -> Path:
+    """Write a PNG with a few meshes of each split (Lambert-shaded, matplotlib Agg), or the given
+    ``(split, index)`` picks (default: ``dm.sample_picks()`` where the DataModule has it, e.g. one
+    mesh per family of a mixed corpus)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-    picks = []
-    for split, k in per_split:
+    if picks is None and hasattr(dm, "sample_picks"):
+        picks = dm.sample_picks()
+    picks = list(picks or [])
+    for split, k in per_split if not picks else ():
         n = len(dm.splits[split])
         picks += [(split, int(j)) for j in np.unique(np.linspace(0, n - 1, min(k, n)).round().astype(int))] if n else []
     cols = 3
