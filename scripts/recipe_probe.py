@@ -32,6 +32,10 @@ def main() -> None:
     p.add_argument("--hidden", type=int, default=64)
     p.add_argument("--message-mode", default="concat", choices=["concat", "carrier"])
     p.add_argument("--input-features", default="xyz", choices=["xyz", "xyz+laplacian"])
+    p.add_argument("--readout", default="mean", choices=["mean", "correlation"])
+    p.add_argument("--correlate", default="laplacian", choices=["laplacian", "laplacian+xyz"])
+    p.add_argument("--displacement-rms", type=float, default=None)
+    p.add_argument("--frame", default="world", choices=["world", "principal"])
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--warmup", type=int, default=0, help="steps without attacks")
     p.add_argument("--no-attacks", action="store_true")
@@ -46,8 +50,10 @@ def main() -> None:
     if args.threads:
         torch.set_num_threads(args.threads)
     emb = MeshEmbedder(hidden_channels=args.hidden, residual=args.residual, offset_scale=args.offset_scale,
-                       message_mode=args.message_mode, input_features=args.input_features)
-    ext = MeshExtractor(hidden_channels=args.hidden, input_features=args.input_features)
+                       message_mode=args.message_mode, input_features=args.input_features,
+                       displacement_rms=args.displacement_rms, frame=args.frame)
+    ext = MeshExtractor(hidden_channels=args.hidden, input_features=args.input_features, readout=args.readout,
+                        correlate=args.correlate, frame=args.frame)
     attacks = RandomAttack(paper_attacks())
     wm = Watermarker(emb, ext, None if args.no_attacks else attacks)
     loss_fn = WatermarkLoss(w_vertex=args.w_vertex, w_curvature=args.w_curvature, msg_loss=args.msg_loss)

@@ -5,7 +5,9 @@ from typing import Optional
 
 import torch
 from torch import Tensor, nn
+from torch_geometric.nn import global_mean_pool
 
+from lit_meshwm.geometry.frame import vectors_from_frame
 from lit_meshwm.models.features import MeshNetwork
 from lit_meshwm.nn import GraphConv, GraphResBlock
 
@@ -39,6 +41,11 @@ class MeshEmbedder(MeshNetwork):
         batch_norm (bool): BatchNorm in every residual block. (default: ``True``)
         residual (bool): predict a displacement instead of coordinates. (default: ``False``)
         offset_scale (float): multiplies the predicted displacement when ``residual``. (default: ``1.0``)
+        displacement_rms (float, optional): rescale each mesh's displacement to exactly this vertex RMS
+            (a hard distortion budget instead of a loss weight; the network then only shapes the
+            displacement). A recipe option, beyond the paper. (default: ``None``)
+        frame (str): ``"world"`` (the paper) or ``"principal"``: work in each mesh's principal frame
+            (see :meth:`MeshNetwork.canonical`); displacements are mapped back to world coordinates.
         sparse (bool): run GraphConv on a sparse CSR adjacency (fast path) instead of gather/scatter.
 
     Shapes:
@@ -59,9 +66,11 @@ class MeshEmbedder(MeshNetwork):
         sparse: bool = True,
         input_features: str = "xyz",
         message_mode: str = "concat",
+        displacement_rms: Optional[float] = None,
+        frame: str = "world",
     ):
         super().__init__()
-        self._init_mesh_network(input_features, hidden_channels, num_blocks, degree_norm, batch_norm, sparse)
+        self._init_mesh_network(input_features, hidden_channels, num_blocks, degree_norm, batch_norm, sparse, frame)
         self.num_bits = num_bits
         self.residual = residual
         self.offset_scale = offset_scale
@@ -74,6 +83,9 @@ class MeshEmbedder(MeshNetwork):
         if message_mode not in ("concat", "carrier"):
             raise ValueError(f"message_mode must be 'concat' or 'carrier', got {message_mode!r}")
         self.message_mode = message_mode
+        if displacement_rms is not None and not (displacement_rms > 0 and (residual or message_mode == "carrier")):
+            raise ValueError("displacement_rms needs a positive value and a displacement (residual or carrier mode)")
+        self.displacement_rms = displacement_rms
         # "carrier": one learned 3D vector field per bit, displacement = sum_k (2 m_k - 1) field_k / sqrt(L)
         self.to_xyz = GraphConv(hidden_channels, 3 * num_bits if message_mode == "carrier" else 3,
                                 degree_norm=degree_norm)
@@ -92,6 +104,8 @@ class MeshEmbedder(MeshNetwork):
             batch = pos.new_zeros(pos.size(0), dtype=torch.long)
         if adj is None:
             adj = self.adjacency(edge_index, pos.size(0), pos.dtype)
+        num_graphs = msg.size(0)
+        world, (pos, frame) = pos, self.canonical(pos, batch, num_graphs)
         feat = self.vertex_features(pos, edge_index, adj)  # (N, H)
         code = self.msg_encoder(msg)[batch]  # (B, H) -> (N, H)
         h = torch.cat([pos, feat, code], dim=-1)  # (N, 3 + 2H)
@@ -102,5 +116,14 @@ class MeshEmbedder(MeshNetwork):
             fields = out.view(-1, self.num_bits, 3)  # (N, L, 3)
             signs = (2 * msg - 1)[batch]  # (N, L)
             delta = torch.einsum("nl,nlc->nc", signs, fields) / self.num_bits**0.5  # (N, 3)
-            return pos + self.offset_scale * delta
-        return pos + self.offset_scale * out if self.residual else out
+        elif self.residual:
+            delta = out
+        else:
+            return out if frame is None else vectors_from_frame(out, frame, batch) + frame[0][batch]
+        delta = self.offset_scale * delta
+        if frame is not None:
+            delta = vectors_from_frame(delta, frame, batch)
+        if self.displacement_rms is not None:  # every mesh gets exactly this vertex RMS displacement
+            rms = global_mean_pool(delta.pow(2).sum(-1, keepdim=True), batch, size=num_graphs).sqrt()  # (B, 1)
+            delta = delta * (self.displacement_rms / rms.clamp(min=1e-12))[batch]
+        return world + delta

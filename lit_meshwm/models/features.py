@@ -7,11 +7,13 @@ import torch
 from torch import Tensor, nn
 
 from lit_meshwm.geometry.adjacency import neighbour_mean
+from lit_meshwm.geometry.frame import principal_frame, to_frame
 
 from lit_meshwm.nn import GraphResBlock
 from lit_meshwm.typing import Adj
 
 
+FRAMES = ("world", "principal")
 # name -> number of input channels of the first residual block
 INPUT_FEATURES = {"xyz": 3, "xyz+laplacian": 6}
 LAPLACIAN_SCALE = 20.0  # unit-cube meshes of ~1k vertices have Laplacian coordinates of ~0.01-0.05
@@ -62,13 +64,28 @@ class MeshNetwork(nn.Module):
 
     def _init_mesh_network(
         self, input_features: str, hidden_channels: int, num_blocks: int, degree_norm: bool, batch_norm: bool,
-        sparse: bool,
+        sparse: bool, frame: str = "world",
     ) -> None:
         if input_features not in INPUT_FEATURES:
             raise ValueError(f"input_features must be one of {sorted(INPUT_FEATURES)}, got {input_features!r}")
-        self.input_features, self.degree_norm, self.sparse = input_features, degree_norm, sparse
+        if frame not in FRAMES:
+            raise ValueError(f"frame must be one of {FRAMES}, got {frame!r}")
+        self.input_features, self.degree_norm, self.sparse, self.frame = input_features, degree_norm, sparse, frame
         self.features = FeatureModule(INPUT_FEATURES[input_features], hidden_channels, num_blocks, degree_norm,
                                       batch_norm)
+
+    def canonical(self, pos: Tensor, batch: Tensor, num_graphs: int) -> tuple[Tensor, Optional[tuple]]:
+        """The coordinates the network sees and the frame they are in (``None``: world coordinates).
+
+        ``frame="principal"`` (a recipe option, beyond the paper): each mesh is moved to its centroid,
+        rotated to its principal axes and scaled to unit RMS radius first (see
+        :func:`~lit_meshwm.geometry.frame.principal_frame`), so embedding and extraction are invariant to
+        rotation, translation and uniform scaling.
+        """
+        if self.frame == "world":
+            return pos, None
+        frame = principal_frame(pos, batch, num_graphs)
+        return to_frame(pos, frame, batch), frame
 
     def adjacency(self, edge_index: Tensor, num_nodes: int, dtype: torch.dtype):
         """The operand every GraphConv receives: CSR (fast path) or the edge index itself."""

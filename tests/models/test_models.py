@@ -9,8 +9,9 @@ from lit_meshwm.models import MeshEmbedder, MeshExtractor, Watermarker
 
 def _nets(**kw):
     torch.manual_seed(0)
+    ext_kw = {k: kw.pop(k) for k in ("readout", "correlate") if k in kw}
+    ext_kw.update({k: v for k, v in kw.items() if k in ("input_features", "sparse", "frame")})
     emb = MeshEmbedder(num_bits=8, hidden_channels=16, num_blocks=2, num_agg_blocks=1, **kw).eval()
-    ext_kw = {k: v for k, v in kw.items() if k in ("input_features", "sparse")}
     ext = MeshExtractor(num_bits=8, hidden_channels=16, num_blocks=2, **ext_kw).eval()
     return emb, ext
 
@@ -23,10 +24,16 @@ def test_paper_architecture_sizes():
     assert emb.to_xyz.out_channels == 3
 
 
-RECIPES = [{}, {"input_features": "xyz+laplacian", "message_mode": "carrier", "offset_scale": 0.05}]
+RECIPES = [
+    {},
+    {"input_features": "xyz+laplacian", "message_mode": "carrier", "offset_scale": 0.05},
+    {"input_features": "xyz+laplacian", "message_mode": "carrier", "displacement_rms": 0.03, "readout": "correlation",
+     "correlate": "laplacian+xyz"},
+]
+RECIPE_IDS = ["paper", "carrier+laplacian", "fast"]
 
 
-@pytest.mark.parametrize("recipe", RECIPES, ids=["paper", "carrier+laplacian"])
+@pytest.mark.parametrize("recipe", RECIPES, ids=RECIPE_IDS)
 @pytest.mark.parametrize("seed", range(2))
 def test_vertex_reordering_invariance_and_equivariance(seed, recipe, torus):
     emb, ext = _nets(**recipe)
@@ -40,7 +47,7 @@ def test_vertex_reordering_invariance_and_equivariance(seed, recipe, torus):
         assert_close(ext(other.pos, other.edge_index), ext(torus.pos, torus.edge_index), atol=1e-5)
 
 
-@pytest.mark.parametrize("recipe", RECIPES, ids=["paper", "carrier+laplacian"])
+@pytest.mark.parametrize("recipe", RECIPES, ids=RECIPE_IDS)
 def test_two_mesh_batch_equals_meshes_alone(recipe, two_mesh_batch):
     emb, ext = _nets(**recipe)
     msg = torch.randint(0, 2, (2, 8)).float()
@@ -103,3 +110,63 @@ def test_carrier_displacement_is_linear_in_the_message_signs(icosphere):
         d1 = emb(icosphere.pos, icosphere.edge_index, m) - icosphere.pos
         d2 = emb(icosphere.pos, icosphere.edge_index, 1 - m) - icosphere.pos
     assert_close(d1, -d2, atol=1e-6)
+
+
+def test_displacement_rms_gives_every_mesh_exactly_that_budget(two_mesh_batch):
+    emb, _ = _nets(message_mode="carrier", displacement_rms=0.02)
+    b = two_mesh_batch
+    with torch.no_grad():
+        delta = emb(b.pos, b.edge_index, torch.randint(0, 2, (2, 8)).float(), b.batch) - b.pos
+    for g in range(2):
+        assert float(delta[b.batch == g].pow(2).sum(-1).mean().sqrt()) == pytest.approx(0.02, rel=1e-4)
+    with pytest.raises(ValueError, match="displacement_rms"):
+        MeshEmbedder(num_bits=8, displacement_rms=0.02)  # the paper's branch outputs coordinates, no displacement
+
+
+def test_correlation_readout_is_a_matched_filter_against_the_laplacian(icosphere):
+    """With the MLP silenced and constant probe weights u_k, logit_k = mean_v <u_k, 20 (p_v - mean nbrs)>."""
+    from lit_meshwm.geometry import neighbour_mean
+
+    _, ext = _nets(readout="correlation")
+    u = torch.randn(8, 3)
+    with torch.no_grad():
+        ext.mlp[-1].weight.zero_()
+        ext.mlp[-1].bias.zero_()
+        ext.probe.weight.zero_()
+        ext.probe.bias.copy_(u.flatten())
+        pos = icosphere.pos * torch.tensor([1.0, 0.7, 0.4]) + 0.2 * icosphere.pos.pow(2)
+        lap = 20.0 * (pos - neighbour_mean(pos, icosphere.edge_index))
+        expected = (lap @ u.T).mean(0, keepdim=True) / (1 + ext.corr_norm.eps) ** 0.5  # eval BN: mean 0, var 1
+        assert_close(ext(pos, icosphere.edge_index), expected, atol=1e-5)
+    with pytest.raises(ValueError, match="readout"):
+        MeshExtractor(num_bits=8, readout="max")
+
+
+def _skewed(icosphere):
+    mesh = icosphere.clone()
+    p = icosphere.pos * torch.tensor([3.0, 2.0, 1.0])
+    mesh.pos = p + 0.3 * p.pow(2)  # distinct principal variances and third moments: a well-defined frame
+    return mesh
+
+
+def test_principal_frame_makes_embedding_and_extraction_pose_invariant(icosphere):
+    from scipy.spatial.transform import Rotation
+
+    mesh = _skewed(icosphere)
+    rot = torch.tensor(Rotation.from_euler("xyz", [40, -70, 25], degrees=True).as_matrix(), dtype=torch.float32)
+    moved = mesh.clone()
+    moved.pos = 2.5 * mesh.pos @ rot.T + torch.tensor([1.0, -2.0, 0.5])
+    msg = torch.randint(0, 2, (1, 8)).float()
+    for recipe in ({"message_mode": "carrier", "offset_scale": 0.05},
+                   {"residual": True, "offset_scale": 0.05, "input_features": "xyz+laplacian",
+                    "readout": "correlation", "correlate": "laplacian+xyz"}):
+        emb, ext = _nets(frame="principal", **recipe)
+        with torch.no_grad():
+            d = emb(mesh.pos, mesh.edge_index, msg) - mesh.pos
+            d_moved = emb(moved.pos, moved.edge_index, msg) - moved.pos
+            assert_close(d_moved, 2.5 * d @ rot.T, atol=1e-4)  # equivariant to the similarity
+            logits = ext(mesh.pos + d, mesh.edge_index)
+            assert_close(ext(moved.pos + d_moved, moved.edge_index), logits, atol=1e-3)
+    _, ext_world = _nets(message_mode="carrier")
+    with torch.no_grad():
+        assert not torch.allclose(ext_world(moved.pos, moved.edge_index), ext_world(mesh.pos, mesh.edge_index), atol=1e-3)

@@ -1,0 +1,41 @@
+import pytest
+import torch
+from scipy.spatial.transform import Rotation
+
+from helpers import assert_close
+from lit_meshwm.geometry.frame import principal_frame, to_frame, vectors_from_frame
+
+
+def _cloud(seed):
+    g = torch.Generator().manual_seed(seed)
+    p = torch.randn(400, 3, generator=g) * torch.tensor([3.0, 2.0, 1.0])
+    return p + 0.3 * p.pow(2)  # distinct variances and skewed: a well-defined frame
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_canonical_coordinates_are_similarity_and_order_invariant_per_mesh(seed):
+    p = _cloud(seed)
+    rot = torch.tensor(Rotation.random(random_state=seed).as_matrix(), dtype=torch.float32)
+    q = (2.5 * p @ rot.T + torch.tensor([1.0, 2.0, 3.0]))[torch.randperm(400, generator=torch.Generator().manual_seed(seed))]
+    batch = torch.cat([torch.zeros(400, dtype=torch.long), torch.ones(400, dtype=torch.long)])
+    pos = torch.cat([p, q])
+    frame = principal_frame(pos, batch, 2)
+    c, r, s = frame
+    assert torch.allclose(torch.linalg.det(r), torch.ones(2), atol=1e-5)
+    assert_close(r.transpose(1, 2) @ r, torch.eye(3).expand(2, 3, 3), atol=1e-5)
+    canon = to_frame(pos, frame, batch)
+    assert_close(canon[:400].pow(2).sum(-1).mean(), torch.tensor(1.0), atol=1e-5)  # unit RMS radius
+    # the same point set, whatever its pose and order: compare sorted canonical coordinates
+    a, b = canon[:400], canon[400:]
+    assert_close(a[a[:, 0].argsort()], b[b[:, 0].argsort()], atol=1e-4)
+    v = torch.randn(400, 3)
+    w = vectors_from_frame(torch.cat([v, v]), frame, batch)
+    assert_close(w[400:], 2.5 * w[:400] @ rot.T, atol=1e-4)  # canonical vectors come back in each pose
+
+
+def test_frame_carries_no_gradient():
+    p = _cloud(0).requires_grad_()
+    c, r, s = principal_frame(p)
+    assert not (c.requires_grad or r.requires_grad or s.requires_grad)
+    to_frame(p, (c, r, s), torch.zeros(400, dtype=torch.long)).sum().backward()
+    assert p.grad is not None
