@@ -1,7 +1,7 @@
 """The combined training objective."""
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, Optional
 
 from torch import Tensor, nn
 
@@ -18,6 +18,9 @@ class WatermarkLoss(nn.Module):
         w_curvature (float): :math:`\lambda_2`; 0 skips the term (the ablation). (default: ``1.0``)
         w_vertex (float): :math:`\lambda_3`. (default: ``5.0``)
         msg_loss (str): ``"mse"`` (the paper's :math:`l_w`) or ``"bce"`` on logits. (default: ``"mse"``)
+        curvature_budget (float, optional): penalise only the part of :math:`l_{cur}` above this value,
+            :math:`\lambda_2 \max(0, l_{cur} - b)`: a budget rather than a trade-off, so the message
+            loss is free below it (a recipe option, beyond the paper). (default: ``None``, the paper)
     """
 
     def __init__(
@@ -26,12 +29,16 @@ class WatermarkLoss(nn.Module):
         w_curvature: float = 1.0,
         w_vertex: float = 5.0,
         msg_loss: Literal["mse", "bce"] = "mse",
+        curvature_budget: Optional[float] = None,
     ):
         super().__init__()
         if msg_loss not in ("mse", "bce"):
             raise ValueError(f"msg_loss must be 'mse' or 'bce', got {msg_loss!r}")
         self.w_msg, self.w_curvature, self.w_vertex = w_msg, w_curvature, w_vertex
         self.msg_loss = msg_loss
+        if curvature_budget is not None and curvature_budget < 0:
+            raise ValueError(f"curvature_budget must be >= 0, got {curvature_budget}")
+        self.curvature_budget = curvature_budget
 
     def forward(
         self, msg_logits: Tensor, msg: Tensor, pos: Tensor, pos_w: Tensor, face: Tensor, edge_index: Tensor
@@ -41,8 +48,9 @@ class WatermarkLoss(nn.Module):
         l_cur = curvature_consistency(pos, pos_w, face, edge_index)
         total = self.w_msg * l_w + self.w_vertex * l_m
         if self.w_curvature:
-            total = total + self.w_curvature * l_cur
+            excess = l_cur if self.curvature_budget is None else (l_cur - self.curvature_budget).clamp(min=0)
+            total = total + self.w_curvature * excess
         return {"loss": total, "loss_msg": l_w, "loss_vertex": l_m, "loss_curvature": l_cur}
 
     def extra_repr(self) -> str:
-        return f"w_msg={self.w_msg}, w_curvature={self.w_curvature}, w_vertex={self.w_vertex}, msg_loss={self.msg_loss}"
+        return f"w_msg={self.w_msg}, w_curvature={self.w_curvature}, w_vertex={self.w_vertex}, msg_loss={self.msg_loss}, curvature_budget={self.curvature_budget}"

@@ -94,3 +94,21 @@ def test_watermark_loss_weights_and_zero_distortion(bumpy):
     assert_close(out["loss"], 2 * out["loss_curvature"] + 5 * out["loss_vertex"])
     with pytest.raises(ValueError):
         WatermarkLoss(msg_loss="l1")
+
+
+def test_curvature_budget_penalises_only_the_excess(bumpy):
+    a, _ = bumpy
+    msg = torch.tensor([[1.0, 0.0, 1.0, 0.0]])
+    logits = 2 * msg - 1
+    pos_w = a.pos + 0.01 * torch.randn(a.pos.shape, generator=torch.Generator().manual_seed(0))
+    plain = WatermarkLoss(w_curvature=10, w_vertex=0)(logits, msg, a.pos, pos_w, a.face, a.edge_index)
+    l_cur = float(plain["loss_curvature"])
+    below = WatermarkLoss(w_curvature=10, w_vertex=0, curvature_budget=2 * l_cur)(logits, msg, a.pos, pos_w, a.face,
+                                                                                  a.edge_index)
+    above = WatermarkLoss(w_curvature=10, w_vertex=0, curvature_budget=l_cur / 4)(logits, msg, a.pos, pos_w, a.face,
+                                                                                  a.edge_index)
+    assert float(below["loss"]) == pytest.approx(float(below["loss_msg"]))  # under budget: no curvature term
+    assert float(above["loss"] - above["loss_msg"]) == pytest.approx(10 * 0.75 * l_cur, rel=1e-4)
+    assert float(below["loss_curvature"]) == pytest.approx(l_cur)  # the logged l_cur is always the full value
+    with pytest.raises(ValueError):
+        WatermarkLoss(curvature_budget=-1.0)
