@@ -17,6 +17,7 @@ LIGHTNING_COMMANDS = ("fit", "validate", "test", "predict")
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "evaluate": ("lit_meshwm.evaluate", "main", "robustness curves and the paper's Table 1 for a model or baseline"),
     "bench": ("lit_meshwm.bench", "main", "latency, throughput and large-mesh timings (writes bench.json)"),
+    "roundtrip": ("lit_meshwm.roundtrip", "main", "does a text survive embed, attack, extract? (roundtrip.json)"),
     "embed": ("lit_meshwm.user_cli", "embed_main", "watermark a mesh file with a text, integer or bits"),
     "extract": ("lit_meshwm.user_cli", "extract_main", "read the message back from a mesh file"),
     "detect": ("lit_meshwm.user_cli", "detect_main", "is a mesh watermarked? (p-value, exit 1 if not)"),

@@ -1,0 +1,120 @@
+"""The round-trip benchmark harness (``python -m lit_meshwm roundtrip``): structure, false-positive
+checks, and that its in-memory attack is the one ``meshwm attack`` applies to a file.
+
+Seconds: one small procedural mesh, two or three attacks, one text; the shipped model and an
+"oracle" extractor that always reads the embedded text (so the identity row must be perfect and
+the unmarked check must report a detection: it really goes through the extractor).
+"""
+import json
+
+import numpy as np
+import pytest
+import torch
+import trimesh
+from torch import nn
+
+import lit_meshwm
+from lit_meshwm import roundtrip as rt
+from lit_meshwm.api import MeshWatermarker
+from lit_meshwm.cli import main as cli_main
+from lit_meshwm.data import synthetic
+from lit_meshwm.user_cli import apply_attack_file
+
+KEY = "test-key"
+
+
+@pytest.fixture(scope="module")
+def wm():
+    return lit_meshwm.load()
+
+
+@pytest.fixture
+def mesh():
+    v, f = synthetic.torus(20, 10)  # 200 vertices, in some units away from the origin
+    return rt.MeshCase("torus", "procedural", "synthetic.torus(20, 10)", 3.0 * v + np.array([10.0, -2.0, 5.0]),
+                       np.asarray(f, dtype=np.int64))
+
+
+class OracleExtractor(nn.Module):
+    """Returns fixed logits whatever the mesh."""
+
+    def __init__(self, logits):
+        super().__init__()
+        self.num_bits = len(logits)
+        self.register_buffer("logits", torch.as_tensor(np.asarray(logits), dtype=torch.float32).view(1, -1))
+
+    def forward(self, pos, edge_index, batch=None, num_graphs=None, adj=None):
+        return self.logits
+
+
+def _check_rates(d: dict, metrics):
+    for m in metrics:
+        assert 0.0 <= d[m] <= 1.0, (m, d[m])
+
+
+def test_structure_and_false_positives(wm, mesh):
+    attacks = rt.parse_attacks("identity,gaussian_noise")
+    assert [a.key for a in attacks] == ["identity", "gaussian_noise=0.03"]
+    assert attacks[1].source == "paper: training strength"
+    res = rt.run_roundtrip(wm, [mesh], attacks, num_messages=1, key=KEY, num_wrong_keys=2)
+    json.dumps(res)  # JSON-ready
+    (m,) = res["meshes"]
+    assert set(m["attacks"]) == {"identity", "gaussian_noise=0.03"}
+    assert len(m["cases"]) == 2 and all("error" not in c for c in m["cases"])
+    assert len(m["messages"]) == 1 and 1 <= len(m["messages"][0]) <= wm.codec().text_capacity
+    for r in m["attacks"].values():
+        assert r["n"] == 1
+        _check_rates(r, rt.METRICS)
+    fp = m["false_positives"]
+    assert fp["unmarked"]["n"] == 1 and fp["wrong_key"]["n"] == 2
+    assert fp["unmarked"]["detected"] == 0 and fp["unmarked"]["detected_blind"] == 0
+    assert fp["wrong_key"]["detected"] == 0 and fp["wrong_key"]["decodes_embedded"] == 0
+    summ = res["summary"]
+    assert set(summ) == {"procedural", "all"}
+    assert summ["all"]["exact"]["cases"] == 2
+    _check_rates(summ["procedural"]["attacks"]["identity"], rt.METRICS)
+    assert "| identity |" in rt.table_md(res)
+    assert "extract_logits" not in vars(wm)  # the memo is undone
+
+
+def test_oracle_identity_is_perfect_and_checks_go_through_the_extractor(wm, mesh):
+    text = rt.make_messages(wm.codec(KEY), 1, 0, mesh.name)[0]
+    channel = wm.encode_message(text, KEY)
+    oracle = MeshWatermarker(wm.embedder, OracleExtractor(np.where(channel > 0, 4.0, -4.0)), name="oracle")
+    res = rt.run_roundtrip(oracle, [mesh], rt.parse_attacks("identity,reordering,crop=0.8"), num_messages=1,
+                           key=KEY, num_wrong_keys=3)
+    (m,) = res["meshes"]
+    for key in ("identity", "reordering=1", "crop=0.8"):
+        r = m["attacks"][key]
+        assert (r["exact"], r["bit_acc"], r["ok"], r["detected"], r["detected_blind"]) == (1, 1, 1, 1, 1), key
+    assert res["summary"]["all"]["exact"]["met"]
+    assert m["false_positives"]["unmarked"]["detected"] == 1  # the oracle "finds" the text in the original
+    assert m["false_positives"]["wrong_key"]["detected"] == 0
+    assert m["false_positives"]["wrong_key"]["decodes_embedded"] == 0
+
+
+@pytest.mark.parametrize("spec", ["gaussian_noise=0.03", "crop=0.8"])
+def test_attack_arrays_is_meshwm_attack(tmp_path, mesh, spec):
+    src = tmp_path / "in.obj"
+    trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).export(src)
+    (attack,) = rt.parse_attacks(spec)
+    apply_attack_file(src, tmp_path / "out.obj", attack.family, attack.strength, seed=7)
+    ref = trimesh.load(tmp_path / "out.obj", process=False)
+    loaded = trimesh.load(src, process=False)
+    v, f = rt.attack_arrays(np.asarray(loaded.vertices), np.asarray(loaded.faces), attack, seed=7)
+    assert v.shape == ref.vertices.shape and np.array_equal(f, ref.faces)
+    np.testing.assert_allclose(v, ref.vertices, atol=1e-5)
+
+
+def test_cli_end_to_end(tmp_path, mesh):
+    src = tmp_path / "torus.obj"
+    trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).export(src)
+    out = tmp_path / "out"
+    code = cli_main(["roundtrip", "--meshes", str(src), "--procedural", "0", "--hands", "0", "--messages", "1",
+                     "--attacks", "identity,quantization=10", "--wrong_keys", "1", "--out", str(out)])
+    assert code == 0
+    res = json.loads((out / "roundtrip.json").read_text())
+    assert [m["group"] for m in res["meshes"]] == ["real"]
+    assert [a["key"] for a in res["attacks"]] == ["identity", "quantization=10"]
+    assert res["summary"]["real"]["false_positives"]["unmarked"]["detected"] == 0
+    assert "quantization" in (out / "table.md").read_text()
