@@ -910,6 +910,13 @@ class MeshWatermarker:
         alphabet: Text alphabet (default: the codec's 40 characters).
         proxy_threshold: Above this many distinct vertices the network runs on a proxy.
         proxy_vertices: Proxy size (vertices).
+        normalization: How a mesh is brought to the networks' unit-cube frame, at embedding and at
+            extraction alike: ``"bbox"`` (bounding box centre and longest side, as the training data) or
+            ``"moments"`` (vertex centroid and RMS radius, scaled so the RMS radius is
+            ``moments_radius``): the moments barely move under the watermark itself, noise or rotation,
+            while the bounding box follows the few extreme vertices.
+        moments_radius: RMS radius of the network frame for ``"moments"`` (the card's: the mean over
+            its training meshes).
         device: Torch device of the networks (``"cpu"``, ``"cuda"``).
 
     Attributes:
@@ -927,6 +934,8 @@ class MeshWatermarker:
         alphabet: Optional[str] = None,
         proxy_threshold: int = DEFAULT_PROXY_THRESHOLD,
         proxy_vertices: int = DEFAULT_PROXY_VERTICES,
+        normalization: str = "bbox",
+        moments_radius: float = 0.3,
         device: Any = "cpu",
     ):
         import torch
@@ -943,12 +952,16 @@ class MeshWatermarker:
         if int(proxy_vertices) < 4 or int(proxy_threshold) < int(proxy_vertices):
             raise MeshWMError(f"need 4 <= proxy_vertices <= proxy_threshold, got {proxy_vertices}, {proxy_threshold}")
         self.proxy_threshold, self.proxy_vertices = int(proxy_threshold), int(proxy_vertices)
+        if normalization not in ("bbox", "moments") or not float(moments_radius) > 0:
+            raise MeshWMError(f"normalization must be 'bbox' or 'moments' (moments_radius > 0), got {normalization!r}")
+        self.normalization, self.moments_radius = normalization, float(moments_radius)
         self.last_timings: dict[str, float] = {}
         self.codec()  # validate the codec settings now
 
     def __repr__(self) -> str:
         return (f"MeshWatermarker(name={self.name!r}, num_bits={self.num_bits}, ecc_symbols={self.ecc_symbols}, "
-                f"proxy_threshold={self.proxy_threshold}, proxy_vertices={self.proxy_vertices}, device={self.device})")
+                f"proxy_threshold={self.proxy_threshold}, proxy_vertices={self.proxy_vertices}, "
+                f"normalization={self.normalization!r}, device={self.device})")
 
     # ---- messages -------------------------------------------------------------------------
 
@@ -1002,15 +1015,24 @@ class MeshWatermarker:
             raise MeshInputError(f"{what}: face indices out of range 0..{len(v) - 1}")
         return v, f
 
-    def _net_mesh(self, vertices: np.ndarray, faces: np.ndarray, stages: _Stages) -> _NetMesh:
-        lo, hi = vertices.min(0), vertices.max(0)
-        center = (lo + hi) / 2
-        scale = float((hi - lo).max())
+    def _frame(self, vertices: np.ndarray, referenced: np.ndarray) -> tuple[np.ndarray, float]:
+        """``(center, scale)``: the network sees ``(vertices - center) / scale``."""
+        used = vertices[referenced]
+        if self.normalization == "moments":
+            center = used.mean(0)
+            scale = float(np.sqrt(((used - center) ** 2).sum(1).mean())) / self.moments_radius
+        else:
+            lo, hi = used.min(0), used.max(0)
+            center, scale = (lo + hi) / 2, float((hi - lo).max())
         if not scale > 0 or not math.isfinite(scale):
             raise MeshInputError("mesh: all vertices coincide (zero-size bounding box)")
-        x = (vertices - center) / scale  # (V, 3) unit cube
-        referenced = np.zeros(len(x), dtype=bool)
+        return center, scale
+
+    def _net_mesh(self, vertices: np.ndarray, faces: np.ndarray, stages: _Stages) -> _NetMesh:
+        referenced = np.zeros(len(vertices), dtype=bool)
         referenced[faces.ravel()] = True
+        center, scale = self._frame(vertices, referenced)
+        x = (vertices - center) / scale  # (V, 3) unit cube
         if len(x) <= CLUSTER_THRESHOLD:
             merged, inverse = merge_by_position(x)
             mfaces = inverse[faces]
@@ -1331,7 +1353,7 @@ def load(
             or a Lightning ``.ckpt`` written by ``python -m lit_meshwm fit``.
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``,
-            ``proxy_vertices``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and
+            ``proxy_vertices``, ``normalization``, ``moments_radius``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and
             ``inference`` sections are the defaults.
 
     Raises:
@@ -1346,7 +1368,7 @@ def load(
     for key_ in ("ecc_symbols", "alphabet"):
         if key_ in card.message:
             settings[key_] = card.message[key_]
-    for key_ in ("proxy_threshold", "proxy_vertices"):
+    for key_ in ("proxy_threshold", "proxy_vertices", "normalization", "moments_radius"):
         if key_ in card.inference:
             settings[key_] = card.inference[key_]
     settings.update(kwargs)

@@ -157,6 +157,27 @@ def test_embedding_follows_the_input_scale_and_position(wm):
     assert np.allclose(d_moved, 250.0 * d, atol=1e-4 * 250)
 
 
+def test_moments_normalization_is_a_similarity_frame_that_the_watermark_barely_moves(card):
+    moments = api.load(card, normalization="moments", moments_radius=0.25)
+    assert "normalization='moments'" in repr(moments)
+    m = trimesh.creation.capsule(height=1.0, radius=0.3)
+    v = np.asarray(m.vertices) * np.array([1.0, 0.6, 0.8])  # no symmetric bounding box to hide behind
+    used = np.ones(len(v), dtype=bool)
+    center, scale = moments._frame(v, used)
+    x = (v - center) / scale
+    assert np.allclose(x.mean(0), 0, atol=1e-12) and np.sqrt((x**2).sum(1).mean()) == pytest.approx(0.25)
+    c2, s2 = moments._frame(3.0 * v + 7.0, used)  # follows scale and position
+    assert np.allclose(c2, 3.0 * center + 7.0) and s2 == pytest.approx(3.0 * scale)
+    d = np.zeros_like(v)
+    d[np.argmax(v[:, 2])] = [0, 0, 0.05]  # the extreme vertex of the longest side moves: the bounding box follows it, moments hardly
+    _, s_bbox = api.load(card)._frame(v + d, used)
+    _, s_bbox0 = api.load(card)._frame(v, used)
+    _, s_mom = moments._frame(v + d, used)
+    assert abs(s_mom / scale - 1) < 0.1 * abs(s_bbox / s_bbox0 - 1)
+    with pytest.raises(api.MeshWMError, match="normalization"):
+        api.load(card, normalization="pca")
+
+
 # ---- messages, keys, detection (oracle extractor) -------------------------------------------
 
 
