@@ -2,9 +2,10 @@
 
 Cho, Prost, Jung, "An oblivious watermarking for 3-D polygonal meshes using distribution of vertex
 norms", IEEE Trans. Signal Processing 55(1), 2007. The vertex norms about the centre of mass are
-split into ``L`` equal-width bins between ``rho_min`` and ``rho_max``; each bin is normalised to
-``[0, 1]`` and carries one bit in its mean (Method I: ``1/2 +- alpha``) or in its variance after
-mapping to ``[-1, 1]`` (Method II: ``1/3 +- alpha``), changed by the power map ``x -> x^k`` with
+split into ``L`` bins between ``rho_min`` and ``rho_max`` (by default equal-population bins,
+Cho's equal-width bins with ``bins="uniform"``); each bin is normalised to ``[0, 1]`` and carries
+one bit in its mean (Method I: ``1/2 +- alpha``) or in its variance after mapping to ``[-1, 1]``
+(Method II: ``1/3 +- alpha``), changed by the power map ``x -> x^k`` with
 ``k`` found per bin by bisection. Smoke-run: see ``tests/baselines/test_bin.py``.
 """
 
@@ -22,8 +23,10 @@ logger = logging.getLogger(__name__)
 __all__ = ["BinWatermarker"]
 
 _METHODS = ("mean", "variance")
+_BINS = ("equal_count", "uniform")
 _MIN_VERTS_PER_BIN = 4  # a mesh needs at least num_bits * this many vertices
 _EDGE_EPS = 1e-6  # vertices this close to a bin edge (normalised) are left in place
+_ON_EDGE = 1e-12  # norms this close to an edge (relative to the largest) count as on the edge
 _LOG_K_RANGE = np.log(1e4)  # bisection interval for k: [1e-4, 1e4]
 _SLACK = 0.05  # a bin is repaired when its margin falls below (1 - _SLACK) * alpha
 
@@ -33,7 +36,8 @@ class _BinLayout:
     """Where each vertex falls in the norm histogram, for a given centre.
 
     Shapes: ``center (3,)``, ``rho (N,)``, ``unit (N, 3)``, ``bin_id (N,)`` (-1 outside every bin),
-    ``x (N,)`` (position inside the bin, in [0, 1]), ``counts (L,)``.
+    ``x (N,)`` (position inside the bin, in [0, 1]), ``edges (L + 1,)`` (bin ``b`` is the open
+    interval ``(edges[b], edges[b + 1])``), ``counts (L,)``.
     """
 
     center: np.ndarray
@@ -41,9 +45,13 @@ class _BinLayout:
     unit: np.ndarray
     bin_id: np.ndarray
     x: np.ndarray
-    rho_lo: float
-    width: float
+    edges: np.ndarray
     counts: np.ndarray
+
+    @property
+    def widths(self) -> np.ndarray:
+        """``(L,)`` bin widths ``edges[b + 1] - edges[b]``."""
+        return np.diff(self.edges)
 
     @property
     def editable(self) -> np.ndarray:
@@ -51,11 +59,20 @@ class _BinLayout:
         return (self.bin_id >= 0) & (self.x > _EDGE_EPS) & (self.x < 1.0 - _EDGE_EPS)
 
 
-def _bin_layout(verts: np.ndarray, center: np.ndarray, num_bits: int, trim: float) -> _BinLayout:
-    """Histogram the vertex norms about ``center`` into ``num_bits`` equal-width bins.
+def _bin_layout(
+    verts: np.ndarray, center: np.ndarray, num_bits: int, trim: float, bins: str = "equal_count"
+) -> _BinLayout:
+    """Histogram the vertex norms about ``center`` into ``num_bits`` bins.
 
-    The range is ``(rho_(k), rho_(N-1-k))`` (order statistics, ``k = floor(trim * N)``), ends
-    excluded, so the vertices that define it are never moved and the range survives embedding.
+    The range is ``[rho_(k), rho_(N-1-k)]`` (order statistics of the norms,
+    ``k = floor(trim * N)``). ``bins="uniform"`` (Cho) splits it into equal widths;
+    ``bins="equal_count"`` puts edge ``i`` at the order statistic
+    ``rho_(k + round(i (N - 1 - 2k) / L))``, so every bin holds the same number of vertices (up to
+    one). Each bin is the *open* interval between its edges: a vertex whose norm
+    equals an edge (in particular every vertex that defines an edge) is in no bin and is never
+    moved, so the edges survive embedding. "Equals" allows a relative ``1e-12``: vertices that tie
+    with an edge vertex (mirror-symmetric meshes) stay out of the bins when moving the others and
+    restoring the centre change their norms by rounding noise.
     """
     n = verts.shape[0]
     offset = verts - center  # (N, 3)
@@ -69,14 +86,21 @@ def _bin_layout(verts: np.ndarray, center: np.ndarray, num_bits: int, trim: floa
             "verts: the vertex norms about the centre of mass span no range (a sphere-like mesh?); "
             "the norm-histogram methods need varied norms"
         )
-    width = (rho_hi - rho_lo) / num_bits
-    t = (rho - rho_lo) / width  # (N,)
-    # The range's end vertices are excluded from the bins (as Cho does): they never move.
-    inside = (rho > rho_lo) & (rho < rho_hi)
-    bin_id = np.where(inside, np.clip(np.floor(t), 0, num_bits - 1), -1).astype(np.int64)  # (N,)
-    x = np.where(inside, t - np.maximum(bin_id, 0), 0.0)  # (N,)
+    if bins == "uniform":
+        edges = rho_lo + (rho_hi - rho_lo) * np.arange(num_bits + 1) / num_bits  # (L + 1,)
+        edges[-1] = rho_hi
+    else:
+        ranks = k + np.floor(np.arange(num_bits + 1) * (n - 1 - 2 * k) / num_bits + 0.5)
+        edges = rho_sorted[ranks.astype(np.int64)]  # (L + 1,)
+    # Bin b holds edges[b] < rho < edges[b + 1]; ties with an edge (and the range's ends) are out.
+    b = np.clip(np.searchsorted(edges, rho, side="right") - 1, 0, num_bits - 1)  # (N,)
+    lo, hi = edges[b], edges[b + 1]  # (N,)
+    tol = _ON_EDGE * rho_hi
+    inside = (rho > lo + tol) & (rho < hi - tol)
+    bin_id = np.where(inside, b, -1).astype(np.int64)  # (N,)
+    x = np.where(inside, (rho - lo) / np.where(inside, hi - lo, 1.0), 0.0)  # (N,)
     counts = np.bincount(bin_id[inside], minlength=num_bits)  # (L,)
-    return _BinLayout(center, rho, unit, bin_id, x, rho_lo, width, counts)
+    return _BinLayout(center, rho, unit, bin_id, x, edges, counts)
 
 
 def _bin_statistic(
@@ -150,9 +174,27 @@ class BinWatermarker(ClassicalWatermarker):
     less than 95 % of its margin). Invariant to rotation, uniform scaling, translation and
     vertex/face reordering; weak to cropping and to noise beyond about ``alpha`` bin widths.
 
-    Empty bins cannot carry their bit: a warning is logged and their score is 0. Sparse norm tails
-    (e.g. fingertips) leave empty bins; ``trim`` excludes that many vertices at each end of the
-    norm range (they stay unmoved) to avoid them.
+    Bins: Cho's equal-width bins (``bins="uniform"``) leave a bin empty wherever the norm histogram
+    has a gap wider than ``(rho_max - rho_min) / L`` (sparse tails such as fingertips, a few far-out
+    vertices); an empty bin cannot carry its bit (a warning is logged, its score is 0), so the clean
+    round trip falls short of 100 %: 99.94 % on the Hand and 99.97 % on the Asiadragon stand-ins in
+    ``evaluate`` (``trim=0.05``), and no ``trim`` in ``[0, 0.2]`` leaves both without an empty bin.
+    The default ``bins="equal_count"`` puts the edges at order statistics of the norms, edge ``i``
+    at rank ``round(i (N_used - 1) / L)`` of the used range, so every bin holds the same number of
+    vertices (up to one) and none is empty. This keeps blind extraction exact: the edge-defining
+    vertices lie on the edges, hence in no bin, and never move; every moved vertex stays strictly
+    inside its bin (the power map is monotonic and fixes the normalised positions 0 and 1; positions
+    are clipped to ``[1e-6, 1 - 1e-6]``) and the centre of mass is restored, so the norm ranking at
+    the edges is kept and the extractor recomputes the same edges (if clipping keeps a pass from
+    restoring the centre exactly, the next pass re-bins about the new centre, as extraction will). A
+    rounding error that swaps an edge vertex with its neighbour (e.g. storing in float32) only hands
+    the edge to that neighbour, a change of the order of the rounding error, where a fixed edge
+    would move the vertex into the next bin (and shift that bin's statistic by about ``1 / count``).
+    The price: equal-count bins are wide where norms are sparse, and the power map moves a vertex by
+    a fraction of its bin's width, so the largest displacement grows (``evaluate``'s surface HD on
+    the stand-ins 0.0022-0.0025 -> 0.0033-0.0043 with ``trim=0.05``, MRMS unchanged); ``trim`` (the
+    vertices at each end of the norm range are left out of the bins, unmoved) keeps the outermost
+    bins narrow: without it the Hand stand-in's HD is 0.0087.
 
     Args:
         num_bits: message length ``L`` = number of bins (default: ``64``).
@@ -161,6 +203,9 @@ class BinWatermarker(ClassicalWatermarker):
         method: ``"mean"`` (Cho's Method I) or ``"variance"`` (Method II) (default: ``"mean"``).
         trim: fraction of vertices at each end of the norm range left out of the bins, in
             ``[0, 0.5)``; ``0`` is Cho's ``[rho_min, rho_max]`` (default: ``0.0``).
+        bins: ``"equal_count"`` (edges at order statistics: no empty bin unless many vertices
+            share one norm, so the clean round trip is exact) or ``"uniform"`` (Cho's equal-width
+            bins) (default: ``"equal_count"``).
         bisection_steps: bisection iterations for each bin's exponent ``k`` (default: ``40``).
         max_passes: embedding passes, the first plus repairs, each about the current centre
             (default: ``10``).
@@ -178,6 +223,7 @@ class BinWatermarker(ClassicalWatermarker):
         alpha: float = 0.1,
         method: str = "mean",
         trim: float = 0.0,
+        bins: str = "equal_count",
         bisection_steps: int = 40,
         max_passes: int = 10,
     ) -> None:
@@ -189,11 +235,14 @@ class BinWatermarker(ClassicalWatermarker):
             raise BaselineInputError(f"alpha: expected 0 < alpha < {neutral:.3f}, got {alpha}")
         if not 0.0 <= trim < 0.5:
             raise BaselineInputError(f"trim: expected 0 <= trim < 0.5, got {trim}")
+        if bins not in _BINS:
+            raise BaselineInputError(f"bins: expected one of {_BINS}, got {bins!r}")
         if bisection_steps < 1 or max_passes < 1:
             raise BaselineInputError("bisection_steps and max_passes must be >= 1")
         self.alpha = float(alpha)
         self.method = method
         self.trim = float(trim)
+        self.bins = bins
         self.bisection_steps = int(bisection_steps)
         self.max_passes = int(max_passes)
 
@@ -204,7 +253,8 @@ class BinWatermarker(ClassicalWatermarker):
 
     def _repr_args(self) -> dict[str, object]:
         return {
-            "num_bits": self.num_bits, "alpha": self.alpha, "method": self.method, "trim": self.trim
+            "num_bits": self.num_bits, "alpha": self.alpha, "method": self.method,
+            "trim": self.trim, "bins": self.bins,
         }
 
     def _check_size(self, verts: np.ndarray) -> None:
@@ -217,7 +267,7 @@ class BinWatermarker(ClassicalWatermarker):
             )
 
     def _layout(self, verts: np.ndarray, center: np.ndarray) -> _BinLayout:
-        return _bin_layout(verts, center, self.num_bits, self.trim)
+        return _bin_layout(verts, center, self.num_bits, self.trim, self.bins)
 
     def _targets(self, bits: np.ndarray) -> np.ndarray:
         return self.neutral + self.alpha * (2.0 * bits - 1.0)  # (L,)
@@ -255,9 +305,9 @@ class BinWatermarker(ClassicalWatermarker):
     def _embed(self, verts: np.ndarray, faces: np.ndarray, bits: np.ndarray) -> np.ndarray:
         self._check_size(verts)
         verts_w = verts
-        # Moving vertices shifts the vertex mean, hence every norm and possibly which vertices end
-        # the range. _recentre cancels the shift (radially, keeping each bin's statistic); the
-        # loop re-checks every bin about the watermarked mesh's own centre, as blind extraction
+        # Moving vertices shifts the vertex mean, hence every norm and possibly which vertices
+        # define the edges. _recentre cancels the shift (radially, keeping each bin's statistic);
+        # the loop re-checks every bin about the watermarked mesh's own centre, as blind extraction
         # will, and repairs what lost its margin. Normally the first pass is the only one.
         for it in range(self.max_passes + 1):
             layout = self._layout(verts_w, verts_w.mean(axis=0))
@@ -267,7 +317,7 @@ class BinWatermarker(ClassicalWatermarker):
             if not active.any() or it == self.max_passes:
                 break
             verts_w = self._modify(verts_w, faces, layout, bits, active)  # (N, 3)
-            verts_w = _recentre(verts_w, layout.center, self.num_bits, self.trim, self.method)
+            verts_w = _recentre(verts_w, self._layout(verts_w, layout.center), self.method)
         if active.any():
             logger.warning(
                 "%s: %d bins still below margin after %d passes: %s",
@@ -302,34 +352,35 @@ class BinWatermarker(ClassicalWatermarker):
         return np.nan_to_num(stat - self.neutral, nan=0.0)
 
 
-def _recentre(
-    verts_w: np.ndarray, center: np.ndarray, num_bits: int, trim: float, method: str
-) -> np.ndarray:
-    """Nudge vertices along their rays so that the vertex mean is ``center`` again.
+def _recentre(verts_w: np.ndarray, layout: _BinLayout, method: str) -> np.ndarray:
+    """Nudge vertices along their rays so that the vertex mean is ``layout.center`` again.
 
-    The vertices were moved within their bins about ``center``, which shifted the mean by ``s``.
+    The vertices were moved within their bins about the centre, which shifted the mean by ``s``;
+    ``layout`` is ``verts_w``'s layout about the old centre (the same bins as before the move).
     Radial changes ``d_i`` of the movable vertices with ``sum_i d_i u_i = -N s`` cancel it exactly;
     each bin's statistic is kept by ``sum_{i in b} d_i = 0`` (Method I, exact) or
     ``sum_{i in b} (2 x_i - 1) d_i = 0`` (Method II, to first order). The least-norm solution is
-    weighted by the distance to the bin edges, so vertices near an edge hardly move.
+    weighted by the distance to the bin edges (``min(x, 1 - x)`` times the bin width), so vertices
+    near an edge hardly move; the edge-defining vertices are in no bin and do not move at all.
     """
+    center = layout.center
     shift = verts_w.mean(axis=0) - center  # (3,)
     if not np.any(shift):
         return verts_w
-    layout = _bin_layout(verts_w, center, num_bits, trim)  # same bins as before the move
     idx = np.flatnonzero(layout.editable)  # (n,)
     bins, x, unit = layout.bin_id[idx], layout.x[idx], layout.unit[idx]
+    width = layout.widths[bins]  # (n,)
     used, row = np.unique(bins, return_inverse=True)
     constraints = np.zeros((3 + used.size, idx.size))  # (3 + B, n)
     constraints[:3] = unit.T
     constraints[3 + row, np.arange(idx.size)] = 1.0 if method == "mean" else 2.0 * x - 1.0
     rhs = np.concatenate([-verts_w.shape[0] * shift, np.zeros(used.size)])
-    weight = np.minimum(x, 1.0 - x)  # (n,)
+    weight = np.minimum(x, 1.0 - x) * width  # (n,)
     gram = (constraints * weight) @ constraints.T  # (3 + B, 3 + B)
     multipliers = np.linalg.lstsq(gram, rhs, rcond=None)[0]
     d_rho = weight * (constraints.T @ multipliers)  # (n,)
     x_new = layout.x.copy()
-    x_new[idx] = np.clip(x + d_rho / layout.width, _EDGE_EPS, 1.0 - _EDGE_EPS)
+    x_new[idx] = np.clip(x + d_rho / width, _EDGE_EPS, 1.0 - _EDGE_EPS)
     move = np.zeros(verts_w.shape[0], dtype=bool)
     move[idx] = True
     return _place_radially(verts_w, layout, x_new, move)
@@ -339,7 +390,8 @@ def _place_radially(
     verts: np.ndarray, layout: _BinLayout, x_new: np.ndarray, move: np.ndarray
 ) -> np.ndarray:
     """Put the ``move`` vertices at bin position ``x_new`` along their rays from the centre."""
-    rho_new = layout.rho_lo + (layout.bin_id + x_new) * layout.width  # (N,)
+    b = layout.bin_id[move]  # (M,)
+    rho_new = layout.edges[b] + x_new[move] * layout.widths[b]  # (M,)
     verts_w = verts.copy()
-    verts_w[move] = layout.center + layout.unit[move] * rho_new[move, None]
+    verts_w[move] = layout.center + layout.unit[move] * rho_new[:, None]
     return verts_w

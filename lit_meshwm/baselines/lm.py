@@ -17,7 +17,7 @@ import scipy.sparse as sp
 from scipy.optimize import least_squares
 
 from lit_meshwm.baselines.base import BaselineInputError, _face_normals
-from lit_meshwm.baselines.bin import _EDGE_EPS, BinWatermarker, _BinLayout, _bin_layout
+from lit_meshwm.baselines.bin import _EDGE_EPS, BinWatermarker, _BinLayout
 
 logger = logging.getLogger(__name__)
 
@@ -56,6 +56,11 @@ class LMWatermarker(BinWatermarker):
         alpha: margin of the bin statistic, as in Bin (default: ``0.1``).
         method: ``"mean"`` (Method I) or ``"variance"`` (Method II) (default: ``"mean"``).
         trim: fraction of vertices at each end of the norm range left out (default: ``0.0``).
+        bins: ``"equal_count"`` (edges at order statistics of the norms, no empty bin) or
+            ``"uniform"`` (Cho's equal-width bins), as in Bin (default: ``"equal_count"``). The
+            default makes the clean round trip exact: the L-M displacements keep every moved
+            vertex strictly inside its bin and never move the edge-defining vertices, so the
+            extractor recomputes the same order statistics.
         displacement_weight: :math:`\lambda`, penalty on the displacement size relative to the
             tangent-plane distance (default: ``0.1``).
         constraint_weight: :math:`\mu`, penalty on missing the bin target (default: ``1e4``).
@@ -80,6 +85,7 @@ class LMWatermarker(BinWatermarker):
         alpha: float = 0.1,
         method: str = "mean",
         trim: float = 0.0,
+        bins: str = "equal_count",
         displacement_weight: float = 0.1,
         constraint_weight: float = 1e4,
         bound_weight: float = 1e2,
@@ -88,7 +94,10 @@ class LMWatermarker(BinWatermarker):
         bisection_steps: int = 40,
         max_passes: int = 10,
     ) -> None:
-        super().__init__(num_bits, alpha, method, trim, bisection_steps, max_passes)
+        super().__init__(
+            num_bits, alpha, method, trim, bins=bins, bisection_steps=bisection_steps,
+            max_passes=max_passes,
+        )
         if solver not in _SOLVERS:
             raise BaselineInputError(f"solver: expected one of {_SOLVERS}, got {solver!r}")
         if displacement_weight <= 0 or constraint_weight <= 0 or bound_weight <= 0:
@@ -131,7 +140,7 @@ class LMWatermarker(BinWatermarker):
                 float(fixed_sums[b]), int(layout.counts[b]),
             )
         # Same centre, and every moved vertex kept inside its bin: the bins are unchanged.
-        layout_w = _bin_layout(verts_w, layout.center, self.num_bits, self.trim)
+        layout_w = self._layout(verts_w, layout.center)
         missed = active & self._needs_change(layout_w, bits)
         if missed.any():
             logger.debug("%s: power-map fallback on %d bins", self.name, int(missed.sum()))
@@ -157,9 +166,9 @@ class LMWatermarker(BinWatermarker):
     ) -> np.ndarray:
         """Return the moved positions ``(n, 3)`` of the ``n`` editable vertices of bin ``b``."""
         n = verts_b.shape[0]
-        width = layout.width
+        width = float(layout.widths[b])
         offset0 = verts_b - layout.center  # (n, 3)
-        bin_lo = layout.rho_lo + b * width
+        bin_lo = float(layout.edges[b])
         sqrt_con = np.sqrt(self.constraint_weight)
         sqrt_bnd = np.sqrt(self.bound_weight)
         lo_x, hi_x = _BOUND_MARGIN, 1.0 - _BOUND_MARGIN
@@ -232,7 +241,7 @@ class LMWatermarker(BinWatermarker):
         """Minimum-cost displacement of the linearised problem: ``d_i = mu M_i^-1 g'_i u_i``."""
         rho = np.linalg.norm(offset0, axis=1)  # (n,)
         unit = offset0 / rho[:, None]  # (n, 3)
-        x = (rho - layout.rho_lo - b * layout.width) / layout.width  # (n,)
+        x = (rho - layout.edges[b]) / layout.widths[b]  # (n,)
         stat = (self._g(x).sum() + fixed_sum) / count
         grad = self._dg(x)[:, None] * unit / count  # (n, 3): d stat / d d_i
         metric = np.einsum("nki,nkj->nij", chol_b, chol_b)  # (n, 3, 3) M_i = R_i^T R_i

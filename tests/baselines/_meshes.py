@@ -5,6 +5,10 @@ These stand in for ``lit_meshwm.data.synthetic`` so the baseline tests do not de
 
 from __future__ import annotations
 
+import functools
+import os
+from pathlib import Path
+
 import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull
@@ -75,6 +79,17 @@ def make_bumpy_sphere(subdivisions: int = 3, seed: int = 0) -> Mesh:
     return unit_cube(verts), np.asarray(mesh.faces, dtype=np.int64)
 
 
+def make_mirror_symmetric_blob(subdivisions: int = 4) -> Mesh:
+    """Icosphere with smooth bumps, symmetric under ``x -> -x`` (like spot the cow): the vertex
+    norms about the centroid come in tied pairs, also at the bin edges (2562 vertices)."""
+    mesh = trimesh.creation.icosphere(subdivisions)
+    d = np.asarray(mesh.vertices)
+    r = 1 + 0.25 * np.sin(3 * d[:, 1] + 1) * np.cos(2 * d[:, 2] + 0.5) + 0.2 * d[:, 0] ** 2
+    verts = d * r[:, None] * np.array([1.0, 0.8, 0.6])
+    verts[:, 0] = np.where(d[:, 0] < 0, -np.abs(verts[:, 0]), np.abs(verts[:, 0]))
+    return unit_cube(verts), np.asarray(mesh.faces, dtype=np.int64)
+
+
 def make_torus(seed: int = 0) -> Mesh:
     """Jittered, waved torus (1152 vertices, genus 1)."""
     mesh = trimesh.creation.torus(1.0, 0.35, major_sections=48, minor_sections=24)
@@ -106,3 +121,56 @@ def permute_vertices(
 def hausdorff_vertices(verts: np.ndarray, verts_w: np.ndarray) -> float:
     """Largest vertex displacement (the vertex Hausdorff distance for a fixed correspondence)."""
     return float(np.linalg.norm(verts_w - verts, axis=1).max())
+
+
+def make_spiky_blob(num_verts: int = 500, num_spikes: int = 3, seed: int = 0) -> Mesh:
+    """The blob of :func:`make_blob` with ``num_spikes`` vertices pulled out to about twice the
+    radius: Cho's equal-width bins between ``rho_min`` and ``rho_max`` leave the bins between the
+    blob and the spikes empty (with ``trim=0``)."""
+    verts, faces = make_blob(num_verts, seed)
+    centre = verts.mean(axis=0)
+    rho = np.linalg.norm(verts - centre, axis=1)
+    far = np.argsort(rho)[-num_spikes:]
+    scale = np.linspace(1.7, 2.0, num_spikes)
+    verts = verts.copy()
+    verts[far] = centre + (verts[far] - centre) * scale[:, None]
+    return unit_cube(verts), faces
+
+
+def make_gapped_blob(num_verts: int = 600, seed: int = 0) -> Mesh:
+    """An irregular closed mesh whose vertex norms about the centroid have a gap in the middle
+    (an inner and an outer band, like a hand's palm and fingertips): equal-width bins leave the
+    bins in the gap empty whatever the ``trim``."""
+    dirs, faces = _hull_sphere(num_verts, seed)
+    verts = dirs * np.array([1.0, 0.6, 0.4])
+    for _ in range(6):
+        centre = verts.mean(axis=0)
+        offset = verts - centre
+        rho = np.linalg.norm(offset, axis=1)
+        u = (np.argsort(np.argsort(rho)) + 0.5) / num_verts  # (N,) rank in (0, 1)
+        # norms in [0.4, 0.6) and [0.82, 1.02)
+        target = np.where(u < 0.5, 0.4 + 0.4 * u, 0.62 + 0.4 * u)
+        verts = centre + offset / rho[:, None] * target[:, None]
+    return unit_cube(verts), faces
+
+
+SHARED_MESHES = Path(
+    os.environ.get(
+        "MESHWM_SHARED_MESHES", Path(__file__).resolve().parents[2].parent / "shared" / "meshes"
+    )
+)
+
+
+def shared_mesh_paths() -> list[Path]:
+    """The real meshes of ``../shared/meshes`` (absent in a fresh clone: the tests skip)."""
+    return sorted(SHARED_MESHES.glob("*.obj")) if SHARED_MESHES.is_dir() else []
+
+
+@functools.lru_cache(maxsize=None)
+def load_shared_mesh(path: Path) -> Mesh:
+    """A real mesh, vertices merged by position (UV seams), in its unit cube, float32 values
+    (cached: do not modify the arrays)."""
+    mesh = trimesh.load(path, process=False, force="mesh")
+    verts, index = np.unique(np.asarray(mesh.vertices), axis=0, return_inverse=True)
+    faces = index.reshape(-1)[np.asarray(mesh.faces)]
+    return unit_cube(verts).astype(np.float32).astype(np.float64), faces.astype(np.int64)

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from ._meshes import Mesh, make_banana, make_blob, make_bumpy_sphere, make_torus
+from ._meshes import (
+    Mesh,
+    make_banana,
+    make_blob,
+    make_bumpy_sphere,
+    make_mirror_symmetric_blob,
+    make_torus,
+)
 
 
 @pytest.fixture(scope="session")
@@ -30,3 +37,8 @@ def bumpy_sphere_fine() -> Mesh:
 @pytest.fixture(scope="session")
 def torus() -> Mesh:
     return make_torus()
+
+
+@pytest.fixture(scope="session")
+def mirror_blob() -> Mesh:
+    return make_mirror_symmetric_blob()

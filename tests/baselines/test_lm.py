@@ -4,7 +4,17 @@ import trimesh
 
 from lit_meshwm.baselines import BinWatermarker, LMWatermarker
 
-from ._meshes import hausdorff_vertices, make_blob, permute_vertices, random_bits, similarity
+from ._meshes import (
+    hausdorff_vertices,
+    load_shared_mesh,
+    make_blob,
+    make_gapped_blob,
+    make_spiky_blob,
+    permute_vertices,
+    random_bits,
+    shared_mesh_paths,
+    similarity,
+)
 
 
 @pytest.fixture(scope="module")
@@ -73,3 +83,30 @@ def test_lm_rejects_bad_settings_and_bits(blob):
         LMWatermarker(64).embed(verts, faces, np.ones(32))
     with pytest.raises(ValueError, match="at least"):
         LMWatermarker(128).embed(verts, faces, np.ones(128))
+
+
+@pytest.mark.parametrize("make", [make_spiky_blob, make_gapped_blob], ids=["spiky", "gapped"])
+@pytest.mark.parametrize("method", ["mean", "variance"])
+def test_lm_default_bins_round_trip_exactly_where_uniform_bins_are_empty(make, method):
+    # Cho's equal-width bins leave bins empty here (a few far-out vertices / a norm gap), so the
+    # uniform-bin L-M cannot carry every bit; the default equal-count bins carry all 64.
+    verts, faces = make()
+    bits = np.ones(64, dtype=np.uint8)  # an empty bin reads 0
+    uniform = LMWatermarker(64, method=method, bins="uniform")
+    assert not np.array_equal(uniform.extract_bits(uniform.embed(verts, faces, bits), faces), bits)
+    wm = LMWatermarker(64, method=method)
+    for bits in (bits, random_bits(64, 6)):
+        verts_w = wm.embed(verts, faces, bits)
+        np.testing.assert_array_equal(wm.extract_bits(verts_w, faces), bits)
+        np.testing.assert_array_equal(wm.extract_bits(verts_w.astype(np.float32), faces), bits)
+
+
+@pytest.mark.skipif(not shared_mesh_paths(), reason="../shared/meshes is absent")
+@pytest.mark.parametrize("path", shared_mesh_paths(), ids=lambda p: p.stem)
+def test_lm_round_trips_exactly_on_the_real_meshes(path):
+    # evaluate's settings (trim 0.05); the sparse solver keeps the 7k-50k-vertex meshes at ~1-2 s.
+    verts, faces = load_shared_mesh(path)
+    wm = LMWatermarker(64, trim=0.05, solver="trf")
+    bits = random_bits(64, 14)
+    verts_w = wm.embed(verts, faces, bits)
+    np.testing.assert_array_equal(wm.extract_bits(verts_w.astype(np.float32), faces), bits)
