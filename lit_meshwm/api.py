@@ -917,6 +917,9 @@ class MeshWatermarker:
             while the bounding box follows the few extreme vertices.
         moments_radius: RMS radius of the network frame for ``"moments"`` (the card's: the mean over
             its training meshes).
+        strength: Vertex RMS displacement in the network frame (unit cube) for models trained with a
+            displacement budget (``displacement_rms``); default: the budget they were trained with.
+            Higher is more robust and more visible.
         device: Torch device of the networks (``"cpu"``, ``"cuda"``).
 
     Attributes:
@@ -936,6 +939,7 @@ class MeshWatermarker:
         proxy_vertices: int = DEFAULT_PROXY_VERTICES,
         normalization: str = "bbox",
         moments_radius: float = 0.3,
+        strength: Optional[float] = None,
         device: Any = "cpu",
     ):
         import torch
@@ -955,6 +959,11 @@ class MeshWatermarker:
         if normalization not in ("bbox", "moments") or not float(moments_radius) > 0:
             raise MeshWMError(f"normalization must be 'bbox' or 'moments' (moments_radius > 0), got {normalization!r}")
         self.normalization, self.moments_radius = normalization, float(moments_radius)
+        if strength is not None:
+            if getattr(self.embedder, "displacement_rms", None) is None or not float(strength) > 0:
+                raise MeshWMError(f"strength: needs a positive value and a model trained with a displacement "
+                                  f"budget ({name} has none)")
+            self.embedder.displacement_rms = float(strength)
         self.last_timings: dict[str, float] = {}
         self.codec()  # validate the codec settings now
 
@@ -1353,7 +1362,7 @@ def load(
             or a Lightning ``.ckpt`` written by ``python -m lit_meshwm fit``.
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``,
-            ``proxy_vertices``, ``normalization``, ``moments_radius``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and
+            ``proxy_vertices``, ``normalization``, ``moments_radius``, ``strength``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and
             ``inference`` sections are the defaults.
 
     Raises:
@@ -1368,7 +1377,7 @@ def load(
     for key_ in ("ecc_symbols", "alphabet"):
         if key_ in card.message:
             settings[key_] = card.message[key_]
-    for key_ in ("proxy_threshold", "proxy_vertices", "normalization", "moments_radius"):
+    for key_ in ("proxy_threshold", "proxy_vertices", "normalization", "moments_radius", "strength"):
         if key_ in card.inference:
             settings[key_] = card.inference[key_]
     settings.update(kwargs)

@@ -225,6 +225,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--attacks", default="all", help="grid families or groups (paper, benchmark, all), comma-separated")
     p.add_argument("--limit", type=int, default=None, help="evaluate only the first N test meshes")
+    p.add_argument("--strength", type=float, default=None,
+                   help="embed at this vertex RMS displacement instead of the model's (models trained with "
+                        "displacement_rms: trades imperceptibility for robustness without retraining)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num_samples", type=int, default=20000, help="surface samples for HD / MRMS")
     p.add_argument("--threads", type=int, default=1,
@@ -246,6 +249,11 @@ def main(argv: Optional[list[str]] = None) -> int:
         system = lightning_main(["--config", args.config, "--trainer.logger=false", *args.data], run=False).model
     names = [n.strip() for n in names]
     model = build_method("model", ckpt_path=args.ckpt_path, system=system) if "model" in names else None
+    if args.strength is not None:
+        embedder = model.watermarker.embedder if model is not None else None
+        if embedder is None or getattr(embedder, "displacement_rms", None) is None or not args.strength > 0:
+            raise MeshWMError("--strength needs a positive value and a model trained with displacement_rms")
+        embedder.displacement_rms = args.strength
     num_bits = model.num_bits if model is not None else 64  # baselines carry as many bits as the model
     methods = [model if n == "model" else build_method(n, num_bits=num_bits) for n in names]
     meshes, dm = load_test_meshes(args.config, args.data)
@@ -265,6 +273,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         "threads": torch.get_num_threads(),
         "seed": args.seed,
         "num_samples": args.num_samples,
+        "strength": args.strength,
     }
     write_outputs(Path(args.out), results, grid, common)
     for r in results:

@@ -122,7 +122,8 @@ def _message(args: argparse.Namespace) -> Any:
 def _load(args: argparse.Namespace):
     from lit_meshwm.api import load
 
-    return load(args.model)
+    strength = getattr(args, "strength", None)
+    return load(args.model) if strength is None else load(args.model, strength=strength)
 
 
 def _quiet(args: argparse.Namespace) -> Optional[bool]:
@@ -188,6 +189,9 @@ def embed_main(argv: list[str]) -> int:
     _add_message(p, required=True)
     _add_key(p)
     _add_model(p)
+    p.add_argument("--strength", type=float, default=None, metavar="S",
+                   help="vertex RMS displacement in unit-cube units (default: the model's training budget; "
+                        "higher is more robust and more visible)")
     p.add_argument("--force", action="store_true", help="allow OUT to be IN (overwrite the input)")
     p.add_argument("--json", action="store_true", help="print a JSON summary instead of a sentence")
     _add_common(p)

@@ -178,6 +178,22 @@ def test_moments_normalization_is_a_similarity_frame_that_the_watermark_barely_m
         api.load(card, normalization="pca")
 
 
+def test_strength_sets_the_displacement_budget_of_models_that_have_one(wm):
+    from lit_meshwm.models import MeshEmbedder
+
+    torch.manual_seed(0)
+    emb = MeshEmbedder(num_bits=wm.num_bits, hidden_channels=8, num_blocks=1, num_agg_blocks=1,
+                       message_mode="carrier", displacement_rms=0.03)
+    m = ico()
+    scale = float(np.ptp(m.vertices, axis=0).max())
+    for strength in (0.01, 0.02):
+        out = MeshWatermarker(emb, wm.extractor, strength=strength).embed(m, "HI").vertices
+        rms = np.sqrt(((out - m.vertices) ** 2).sum(1).mean()) / scale  # unit-cube units
+        assert rms == pytest.approx(strength, rel=1e-3)
+    with pytest.raises(api.MeshWMError, match="strength"):
+        MeshWatermarker(wm.embedder, wm.extractor, strength=0.01)  # trained without a budget
+
+
 # ---- messages, keys, detection (oracle extractor) -------------------------------------------
 
 

@@ -79,3 +79,9 @@ def test_evaluate_accepts_a_shipped_card(debug_ckpt, tmp_path):
     a = json.loads((tmp_path / "a/metrics.json").read_text())
     b = json.loads((tmp_path / "b/metrics.json").read_text())
     assert a["bit_acc"] == b["bit_acc"] and a["curves"] == b["curves"]
+
+
+def test_strength_needs_a_model_with_a_displacement_budget(debug_ckpt, tmp_path, capsys):
+    assert _run(tmp_path, "--ckpt_path", debug_ckpt, "--strength", "0.01") == 2  # the debug model has none
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "displacement_rms" in err[0]
