@@ -99,7 +99,7 @@ def build_method(name: str, ckpt_path: Optional[str] = None, system=None, num_bi
 
     if name not in BASELINES:
         raise MeshWMError(f"unknown method {name!r} (choose from model, {', '.join(BASELINES)})")
-    # Bin / L-M: leave the 5 % most extreme vertex norms out of the bins (Cho's rho_min..rho_max
-    # leaves fingertip bins of hands empty, capping the clean round trip at ~93 %).
+    # Bin / L-M: leave the 5 % most extreme vertex norms out of the bins: the sparse fingertip norms of
+    # hands would make the outer (equal-population) bins wide, and a vertex moves by a fraction of its bin.
     kwargs = {"trim": 0.05} if name in ("bin", "lm") else {}
     return BaselineMethod(build_baseline(name, num_bits=num_bits, **kwargs))
