@@ -42,6 +42,9 @@ class LitMeshWatermark(pl.LightningModule):
         warmup_steps (int): optimizer steps trained without attacks before the attack layers start
             (a recipe option; 0 = the paper).
         val_seed (int): seed of validation messages and attack strengths (identical every epoch).
+        init_from (str, optional): start from the embedder and extractor weights of a card name, card
+            ``.yaml`` or Lightning ``.ckpt`` of the same architecture (fine-tuning on other data; unlike
+            ``fit --ckpt_path`` it restores no optimiser state, step or epoch).
     """
 
     def __init__(
@@ -57,6 +60,7 @@ class LitMeshWatermark(pl.LightningModule):
         share_features: bool = False,
         warmup_steps: int = 0,
         val_seed: int = 0,
+        init_from: Optional[str] = None,
     ):
         super().__init__()
         # Under LightningCLI the hyper-parameters saved are the config of every injected module, so
@@ -75,6 +79,20 @@ class LitMeshWatermark(pl.LightningModule):
         self.num_bits = embedder.num_bits
         self.val_attacks = attacks if attacks else paper_attacks()
         self.val_acc_best = MaxMetric()
+        if init_from:
+            self._init_from(init_from)
+
+    def _init_from(self, source: str) -> None:
+        from lit_meshwm.errors import MeshWMError
+        from lit_meshwm.hub import load_card
+
+        embedder, extractor = load_card(source).build()
+        try:
+            self.embedder.load_state_dict(embedder.state_dict())
+            self.extractor.load_state_dict(extractor.state_dict())
+        except RuntimeError as exc:
+            raise MeshWMError(f"init_from {source}: a different architecture ({str(exc).splitlines()[0]})") from None
+        log.info("initialised the embedder and extractor from %s", source)
 
     @property
     def embedder(self) -> MeshEmbedder:

@@ -180,3 +180,24 @@ def test_weights_that_do_not_fit_the_card_architecture_are_refused(card):
 def test_export_card_rejects_bad_names(ckpt, tmp_path):
     with pytest.raises(ModelLoadError, match="bad card name"):
         export_card(ckpt, "../escape", tmp_path)
+
+
+def test_init_from_starts_a_system_from_a_card_or_checkpoint_and_refuses_other_architectures(card, ckpt):
+    import torch
+
+    from lit_meshwm.errors import MeshWMError
+    from lit_meshwm.models import MeshEmbedder, MeshExtractor
+    from lit_meshwm.system import LitMeshWatermark
+
+    emb, ext = load_card(card).build()
+    cfg = load_card(card).model
+    for source in (str(card), ckpt):
+        system = LitMeshWatermark(MeshEmbedder(**cfg["embedder"]["init_args"]),
+                                  MeshExtractor(**cfg["extractor"]["init_args"]), init_from=source)
+        for a, b in zip(system.embedder.state_dict().values(), emb.state_dict().values()):
+            assert torch.equal(a, b)
+        for a, b in zip(system.extractor.state_dict().values(), ext.state_dict().values()):
+            assert torch.equal(a, b)
+    with pytest.raises(MeshWMError, match="different architecture"):
+        LitMeshWatermark(MeshEmbedder(num_bits=64, hidden_channels=16, num_blocks=1, num_agg_blocks=1),
+                         MeshExtractor(num_bits=64, hidden_channels=16, num_blocks=1), init_from=str(card))
