@@ -53,7 +53,7 @@ __all__ = [
 
 # The default card. Until the general model of the training issue ships, this is the model trained on the
 # Hand stand-in (its card says so).
-DEFAULT_MODEL = "meshwm_hand_64"
+DEFAULT_MODEL = "meshwm_general_64"
 """The card :func:`lit_meshwm.load` uses when no name is given."""
 
 CARDS_DIR = Path(__file__).parent / "cards"

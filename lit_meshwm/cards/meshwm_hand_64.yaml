@@ -1,8 +1,10 @@
 name: meshwm_hand_64
-description: 'Hand stand-in model (fast recipe, 30 min on 2 CPU cores); weak: ~63
-  % bit accuracy under the attack layers'
+description: 'Hand stand-in model (second fast recipe: correlation readout, displacement
+  budget 0.03), 55 min on 2 CPU cores: 97.6 % under the attack layers on the test
+  split, l_cur 0.024 (the paper''s: 0.003; embed with strength 0.01 for l_cur 0.0023
+  at 85.7 %)'
 checkpoint: meshwm_hand_64.pt
-sha256: e509e6ffeff55e200000224630b9d7662af95fdb2e49dcd2c1570d3d5daed4f4
+sha256: 73646bbf33f81304a88b929c3dda95c94cef01170a9e169caafcddc89babb89b
 num_bits: 64
 model:
   embedder:
@@ -15,10 +17,12 @@ model:
       degree_norm: true
       batch_norm: true
       residual: true
-      offset_scale: 0.05
+      offset_scale: 1.0
       sparse: true
       input_features: xyz+laplacian
       message_mode: carrier
+      displacement_rms: 0.03
+      frame: world
   extractor:
     class_path: lit_meshwm.models.MeshExtractor
     init_args:
@@ -30,34 +34,41 @@ model:
       batch_norm: true
       sparse: true
       input_features: xyz+laplacian
+      readout: correlation
+      correlate: laplacian
+      frame: world
   share_features: false
 message: {}
 inference: {}
 training:
-  command: python -m lit_meshwm fit --config conf/hand.yaml --config conf/recipes/hand_fast.yaml
-    --data.init_args.batch_size=16 --trainer.max_time 00:00:30:00
+  command: OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/hand.yaml --config
+    conf/recipes/hand_fast.yaml --data.init_args.batch_size=16 --trainer.max_time
+    00:00:55:00 --trainer.default_root_dir runs/hand_v2 --trainer.logger lightning.pytorch.loggers.CSVLogger
+    --trainer.logger.save_dir runs/hand_v2 --trainer.logger.name hand_v2 --trainer.log_every_n_steps
+    10
   data: procedural Hand stand-in (lit_meshwm.data.hand_standin), 1554 train meshes,
     seed 0
-  time: 30 min (3977 optimizer steps of 16 meshes)
-  hardware: 2 shared CPU cores, 1 torch thread (OMP_NUM_THREADS=1), no GPU
+  time: 55 min (5326 optimizer steps of 16 meshes; best validation at step 5141)
+  hardware: 2 CPU cores, 1 torch thread (OMP_NUM_THREADS=1), the other core running
+    another training; no GPU
   per_epoch_metrics: docs/runs/meshwm_hand_64_metrics.csv
 metrics:
-  hd: 0.06448018278998993
-  hd_vertex: 0.0661596013291453
-  mrms: 0.015013782928749348
-  l_cur: 0.0020587594177163392
-  snr_db: 21.274762469137418
+  hd: 0.08132326437635023
+  hd_vertex: 0.0829440762935592
+  mrms: 0.015152138543719615
+  l_cur: 0.024012531852543085
+  snr_db: 20.874443691838067
   bit_acc:
-    attack_layers: 0.6279374999999999
-    identity: 0.6353125
-    rotation: 0.6178125
-    gaussian_noise: 0.5953125
-    smoothing: 0.62375
-    crop: 0.6265625
+    attack_layers: 0.9763124999999999
+    identity: 0.9984375
+    rotation: 0.8675
+    gaussian_noise: 0.7853125
+    smoothing: 0.996875
+    crop: 0.925625
   evaluated_on: conf/hand.yaml test split (50 stand-in meshes), python -m lit_meshwm
     evaluate, seed 0
 source:
-  checkpoint: best-epoch=40-step=3977.ckpt
-  epoch: 40
-  global_step: 3977
+  checkpoint: best-epoch=52-step=5141.ckpt
+  epoch: 52
+  global_step: 5141
   lightning_version: 2.6.6
