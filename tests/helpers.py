@@ -1,7 +1,9 @@
 """Shared test helpers: vertex permutation and a tolerance assert that reports where it failed."""
 from __future__ import annotations
 
+import numpy as np
 import torch
+from torch import nn
 from torch_geometric.data import Data
 
 from lit_meshwm.geometry import edges_from_faces
@@ -27,3 +29,15 @@ def assert_close(actual, expected, rtol=1e-5, atol=1e-6, msg=""):
             f"{msg} max abs diff {float(diff.max()):.3g} at flat index {idx} "
             f"(actual {float(actual.flatten()[idx]):.6g}, expected {float(expected.flatten()[idx]):.6g})"
         )
+
+
+class OracleExtractor(nn.Module):
+    """Returns fixed logits whatever the mesh (to test the message layer through the API)."""
+
+    def __init__(self, logits):
+        super().__init__()
+        self.num_bits = len(logits)
+        self.register_buffer("logits", torch.as_tensor(np.asarray(logits), dtype=torch.float32).view(1, -1))
+
+    def forward(self, pos, edge_index, batch=None, num_graphs=None, adj=None):
+        return self.logits

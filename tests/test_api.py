@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 import torch
 import trimesh
-from torch import nn
 from torch_geometric.data import Data
 
+from helpers import OracleExtractor
 from lit_meshwm import api
 from lit_meshwm.api import Detection, Extraction, MeshInputError, MeshWatermarker
 from lit_meshwm.data.io import MeshFileError
@@ -38,18 +38,6 @@ def card(tmp_path_factory):
 @pytest.fixture(scope="module")
 def wm(card):
     return api.load(card)
-
-
-class OracleExtractor(nn.Module):
-    """Returns fixed logits whatever the mesh (to test the message layer through the API)."""
-
-    def __init__(self, logits):
-        super().__init__()
-        self.num_bits = len(logits)
-        self.register_buffer("logits", torch.as_tensor(np.asarray(logits), dtype=torch.float32).view(1, -1))
-
-    def forward(self, pos, edge_index, batch=None, num_graphs=None, adj=None):
-        return self.logits
 
 
 def oracle(wm, channel_bits, margin=4.0):

@@ -9,11 +9,10 @@ import json
 
 import numpy as np
 import pytest
-import torch
 import trimesh
-from torch import nn
 
 import lit_meshwm
+from helpers import OracleExtractor
 from lit_meshwm import roundtrip as rt
 from lit_meshwm.api import MeshWatermarker
 from lit_meshwm.cli import main as cli_main
@@ -33,18 +32,6 @@ def mesh():
     v, f = synthetic.torus(20, 10)  # 200 vertices, in some units away from the origin
     return rt.MeshCase("torus", "procedural", "synthetic.torus(20, 10)", 3.0 * v + np.array([10.0, -2.0, 5.0]),
                        np.asarray(f, dtype=np.int64))
-
-
-class OracleExtractor(nn.Module):
-    """Returns fixed logits whatever the mesh."""
-
-    def __init__(self, logits):
-        super().__init__()
-        self.num_bits = len(logits)
-        self.register_buffer("logits", torch.as_tensor(np.asarray(logits), dtype=torch.float32).view(1, -1))
-
-    def forward(self, pos, edge_index, batch=None, num_graphs=None, adj=None):
-        return self.logits
 
 
 def _check_rates(d: dict, metrics):
