@@ -37,22 +37,28 @@ def _hull_sphere(num_verts: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     return dirs, faces
 
 
-def make_blob(num_verts: int = 500, seed: int = 0) -> Mesh:
-    """Irregular closed mesh whose vertex norms about the centroid are evenly spread.
-
-    A norm-histogram method needs every bin populated; this ellipsoid-like blob has its norms
-    remapped (by rank, along the rays from the centroid) to a uniform spread.
-    """
+def _blob_with_norms(num_verts: int, seed: int, profile) -> Mesh:
+    """An ellipsoid-like closed blob whose vertex norms about the centroid are remapped by rank (along
+    the rays from the centroid): ``profile(u, rho_max)`` gives the norm of the vertex of rank ``u`` in (0, 1)."""
     dirs, faces = _hull_sphere(num_verts, seed)
     verts = dirs * np.array([1.0, 0.6, 0.4])
     for _ in range(6):
         centre = verts.mean(axis=0)
         offset = verts - centre
         rho = np.linalg.norm(offset, axis=1)
-        rank = np.argsort(np.argsort(rho))
-        target = rho.max() * (0.4 + 0.6 * (rank + 0.5) / num_verts)
+        u = (np.argsort(np.argsort(rho)) + 0.5) / num_verts  # (N,) rank in (0, 1)
+        target = profile(u, rho.max())
         verts = centre + offset / rho[:, None] * target[:, None]
     return unit_cube(verts), faces
+
+
+def make_blob(num_verts: int = 500, seed: int = 0) -> Mesh:
+    """Irregular closed mesh whose vertex norms about the centroid are evenly spread.
+
+    A norm-histogram method needs every bin populated; this ellipsoid-like blob has its norms
+    remapped (by rank, along the rays from the centroid) to a uniform spread.
+    """
+    return _blob_with_norms(num_verts, seed, lambda u, rho_max: rho_max * (0.4 + 0.6 * u))
 
 
 def make_banana(num_verts: int = 800, seed: int = 0) -> Mesh:
@@ -141,17 +147,8 @@ def make_gapped_blob(num_verts: int = 600, seed: int = 0) -> Mesh:
     """An irregular closed mesh whose vertex norms about the centroid have a gap in the middle
     (an inner and an outer band, like a hand's palm and fingertips): equal-width bins leave the
     bins in the gap empty whatever the ``trim``."""
-    dirs, faces = _hull_sphere(num_verts, seed)
-    verts = dirs * np.array([1.0, 0.6, 0.4])
-    for _ in range(6):
-        centre = verts.mean(axis=0)
-        offset = verts - centre
-        rho = np.linalg.norm(offset, axis=1)
-        u = (np.argsort(np.argsort(rho)) + 0.5) / num_verts  # (N,) rank in (0, 1)
-        # norms in [0.4, 0.6) and [0.82, 1.02)
-        target = np.where(u < 0.5, 0.4 + 0.4 * u, 0.62 + 0.4 * u)
-        verts = centre + offset / rho[:, None] * target[:, None]
-    return unit_cube(verts), faces
+    # norms in [0.4, 0.6) and [0.82, 1.02)
+    return _blob_with_norms(num_verts, seed, lambda u, rho_max: np.where(u < 0.5, 0.4 + 0.4 * u, 0.62 + 0.4 * u))
 
 
 SHARED_MESHES = Path(
