@@ -28,6 +28,6 @@ trainer:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args: {save_dir: runs/debug}
   callbacks:
-    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+    - class_path: lit_meshwm.callbacks.ModelCheckpoint
       init_args: {monitor: val/bit_acc, mode: max, save_last: true}
     - class_path: lit_meshwm.callbacks.FitSummary

@@ -42,6 +42,6 @@ trainer:
     class_path: lightning.pytorch.loggers.WandbLogger
     init_args: {project: lit_meshwm, name: hand, save_dir: runs/hand, offline: true}
   callbacks:
-    - class_path: lightning.pytorch.callbacks.ModelCheckpoint
+    - class_path: lit_meshwm.callbacks.ModelCheckpoint
       init_args: {monitor: val/bit_acc, mode: max, save_last: true, filename: "best-{epoch}-{step}"}
     - class_path: lit_meshwm.callbacks.FitSummary

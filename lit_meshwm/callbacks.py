@@ -1,12 +1,43 @@
-"""Lightning callbacks: the end-of-fit summary (per-attack validation accuracy, where outputs are)."""
+"""Lightning callbacks: checkpoints whose ``last.ckpt`` is the latest state, and the end-of-fit summary
+(per-attack validation accuracy, where outputs are)."""
 from __future__ import annotations
 
 import logging
 
 import lightning.pytorch as pl
+from lightning.pytorch.callbacks import ModelCheckpoint as _ModelCheckpoint
 from lightning.pytorch.utilities import rank_zero_only
 
 log = logging.getLogger("lit_meshwm")
+
+
+class ModelCheckpoint(_ModelCheckpoint):
+    """Lightning's ``ModelCheckpoint`` with ``save_last`` meaning the latest state again.
+
+    Since Lightning 2.6, ``save_last=True`` writes ``last.ckpt`` only at a step where a top-k checkpoint
+    was written, so with a monitor and ``save_top_k=1`` it is a copy of the best checkpoint: a run
+    interrupted after its best epoch resumed from the best, and a run stopped by ``max_time`` kept no
+    checkpoint of its final weights. Here ``last.ckpt`` is also written after every validation that
+    wrote no top-k checkpoint, and once more at the end of training if the final step is not saved yet.
+    """
+
+    def _save_last_if_behind(self, trainer: pl.Trainer) -> None:
+        if self.save_last and not self._should_skip_saving_checkpoint(trainer):
+            self._save_last_checkpoint(trainer, self._monitor_candidates(trainer))
+
+    def on_validation_end(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
+        super().on_validation_end(trainer, pl_module)
+        if not self._should_save_on_train_epoch_end(trainer):
+            self._save_last_if_behind(trainer)
+
+    def on_train_epoch_end(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
+        super().on_train_epoch_end(trainer, pl_module)
+        if self._should_save_on_train_epoch_end(trainer):
+            self._save_last_if_behind(trainer)
+
+    def on_train_end(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
+        super().on_train_end(trainer, pl_module)
+        self._save_last_if_behind(trainer)
 
 
 class FitSummary(pl.Callback):

@@ -1,0 +1,63 @@
+"""``lit_meshwm.callbacks.ModelCheckpoint``: ``last.ckpt`` is the latest state, not a copy of the best."""
+from __future__ import annotations
+
+import lightning.pytorch as pl
+import torch
+from torch.utils.data import DataLoader, TensorDataset
+
+from lit_meshwm.callbacks import ModelCheckpoint
+
+
+class _Worsening(pl.LightningModule):
+    """A tiny regression whose monitored metric is best at the first validation and worse after."""
+
+    def __init__(self):
+        super().__init__()
+        self.layer = torch.nn.Linear(2, 1)
+
+    def training_step(self, batch, batch_idx):
+        (x,) = batch
+        return self.layer(x).pow(2).mean()
+
+    def validation_step(self, batch, batch_idx):
+        self.log("val/bit_acc", 1.0 / (1 + self.current_epoch))  # falls every epoch
+
+    def configure_optimizers(self):
+        return torch.optim.SGD(self.parameters(), lr=0.01)
+
+
+def _loader():
+    return DataLoader(TensorDataset(torch.randn(8, 2)), batch_size=2)  # 4 steps per epoch
+
+
+def _fit(tmp_path, **trainer_kwargs):
+    ckpt = ModelCheckpoint(dirpath=tmp_path, monitor="val/bit_acc", mode="max", save_last=True,
+                           filename="best-{epoch}-{step}")
+    trainer = pl.Trainer(default_root_dir=tmp_path, callbacks=[ckpt], logger=False, enable_progress_bar=False,
+                         enable_model_summary=False, num_sanity_val_steps=0, **trainer_kwargs)
+    trainer.fit(_Worsening(), _loader(), _loader())
+    return trainer, ckpt
+
+
+def _step(path) -> int:
+    return torch.load(path, map_location="cpu", weights_only=False)["global_step"]
+
+
+def test_last_checkpoint_follows_the_latest_epoch_not_the_best(tmp_path):
+    trainer, ckpt = _fit(tmp_path, max_epochs=3)
+    assert _step(ckpt.best_model_path) == 4  # the first epoch stays the best
+    assert _step(tmp_path / "last.ckpt") == trainer.global_step == 12
+
+
+def test_last_checkpoint_keeps_the_final_step_of_a_run_stopped_mid_epoch(tmp_path):
+    trainer, _ = _fit(tmp_path, max_steps=6)  # stops inside the second epoch, before its validation
+    assert trainer.global_step == 6
+    assert _step(tmp_path / "last.ckpt") == 6
+
+
+def test_no_last_checkpoint_unless_asked(tmp_path):
+    ckpt = ModelCheckpoint(dirpath=tmp_path, monitor="val/bit_acc", mode="max", save_last=False)
+    trainer = pl.Trainer(default_root_dir=tmp_path, callbacks=[ckpt], logger=False, enable_progress_bar=False,
+                         enable_model_summary=False, num_sanity_val_steps=0, max_epochs=2)
+    trainer.fit(_Worsening(), _loader(), _loader())
+    assert not (tmp_path / "last.ckpt").exists()
