@@ -1,4 +1,4 @@
-# A 4-minutes-per-variant version of conf/sweeps/ablations.yaml on top of the fast recipe (the paper's
+# A 6-minutes-per-variant version of conf/sweeps/ablations.yaml on top of the fast recipe (the paper's
 # recipe does not leave chance in minutes on a CPU), evaluated on the first 20 Hand test meshes.
 # This is what docs/ablations.md reports:
 #   python -m lit_meshwm sweep conf/sweeps/ablations_quick.yaml
@@ -10,7 +10,7 @@ out: runs/sweeps/ablations_quick
 base: [conf/hand.yaml, conf/recipes/hand_fast.yaml]
 overrides: [data.init_args.batch_size=16]
 seeds: [0]
-budget: {max_time: "00:00:04:00"}
+budget: {max_time: "00:00:06:00"}
 evaluate:
   config: conf/hand.yaml
   attacks: [paper]
