@@ -3,6 +3,7 @@ from pathlib import Path
 
 import pytest
 
+from lit_meshwm.callbacks import ModelCheckpoint
 from lit_meshwm.cli import lightning_main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -16,6 +17,9 @@ def test_config_instantiates(config, tmp_path):
                           f"--trainer.default_root_dir={tmp_path}"], run=False)
     assert cli.model.num_bits > 0
     assert cli.datamodule is not None
+    # last.ckpt must be the latest state (lit_meshwm.callbacks.ModelCheckpoint), not a copy of the best
+    ckpts = [c for c in cli.trainer.callbacks if type(c).__name__ == "ModelCheckpoint"]
+    assert ckpts and all(isinstance(c, ModelCheckpoint) and c.save_last for c in ckpts)
 
 
 def test_demo_overlay_composes_with_hand(tmp_path):
@@ -23,3 +27,17 @@ def test_demo_overlay_composes_with_hand(tmp_path):
                           "--trainer.logger=false", f"--trainer.default_root_dir={tmp_path}"], run=False)
     assert cli.datamodule.batch_size == 16
     assert any(type(c).__name__ == 'Timer' for c in cli.trainer.callbacks)
+
+
+@pytest.mark.parametrize("overlay", ["principal_frame.yaml", "hand_curvature.yaml"])
+def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
+    cli = lightning_main(["--config", str(ROOT / "conf/hand.yaml"), "--config", str(ROOT / "conf/recipes/hand_fast.yaml"),
+                          "--config", str(ROOT / "conf/recipes" / overlay), "--trainer.logger=false",
+                          f"--trainer.default_root_dir={tmp_path}"], run=False)
+    model = cli.model
+    assert model.embedder.message_mode == "carrier" and model.extractor.readout == "correlation"  # recipe kept
+    if overlay == "hand_curvature.yaml":
+        assert model.loss.w_curvature == 20.0 and model.loss.curvature_budget == 0.002
+        assert model.warmup_steps == 0
+    else:
+        assert model.embedder.frame == model.extractor.frame == "principal"
