@@ -201,3 +201,16 @@ def test_init_from_starts_a_system_from_a_card_or_checkpoint_and_refuses_other_a
     with pytest.raises(MeshWMError, match="different architecture"):
         LitMeshWatermark(MeshEmbedder(num_bits=64, hidden_channels=16, num_blocks=1, num_agg_blocks=1),
                          MeshExtractor(num_bits=64, hidden_channels=16, num_blocks=1), init_from=str(card))
+
+
+@pytest.mark.parametrize("name", hub.available_cards())
+def test_every_shipped_card_is_small_verified_and_documented(name):
+    card = load_card(name)  # verifies the weights' sha256
+    raw = yaml.safe_load((hub.CARDS_DIR / f"{name}.yaml").read_text())
+    assert (hub.CARDS_DIR / raw["checkpoint"]).stat().st_size <= 5 * 2**20
+    for key in ("command", "data", "time", "hardware", "per_epoch_metrics"):
+        assert raw["training"].get(key), f"{name}: training.{key} missing"
+    assert (ROOT / raw["training"]["per_epoch_metrics"]).is_file()
+    assert 0.5 < raw["metrics"]["bit_acc"]["attack_layers"] <= 1 and raw["metrics"]["mrms"] > 0
+    embedder, extractor = card.build()
+    assert embedder.num_bits == extractor.num_bits == card.num_bits == 64

@@ -50,6 +50,7 @@ training:
     step 1250), from the Hand model after 2328 steps (24 min)
   hardware: 2 CPU cores, 1 torch thread (OMP_NUM_THREADS=1), the other core running
     another training; no GPU
+  per_epoch_metrics: docs/runs/meshwm_general_64_metrics.csv
 metrics:
   hd: 0.05338565916431016
   hd_vertex: 0.05571790956802406
