@@ -54,7 +54,8 @@ training:
   data: procedural Hand stand-in (lit_meshwm.data.hand_standin), 1554 train meshes,
     seed 0
   time: '60 min: stage 1 45 min (4820 optimizer steps of 16 meshes), stage 2 15 min
-    (1742 steps); the final weights (last.ckpt)'
+    (1742 steps) from stage 1''s last.ckpt, which (written before the ModelCheckpoint
+    fix) held its validation-best weights of step 4462; the final stage-2 weights'
   hardware: 2 CPU cores, 1 torch thread (OMP_NUM_THREADS=1), the other core running
     other trainings; no GPU
   per_epoch_metrics: docs/runs/meshwm_hand_64_lcur_metrics.csv
