@@ -30,8 +30,8 @@ def _loader():
     return DataLoader(TensorDataset(torch.randn(8, 2)), batch_size=2)  # 4 steps per epoch
 
 
-def _fit(tmp_path, **trainer_kwargs):
-    ckpt = ModelCheckpoint(dirpath=tmp_path, monitor="val/bit_acc", mode="max", save_last=True,
+def _fit(tmp_path, save_last=True, **trainer_kwargs):
+    ckpt = ModelCheckpoint(dirpath=tmp_path, monitor="val/bit_acc", mode="max", save_last=save_last,
                            filename="best-{epoch}-{step}")
     trainer = pl.Trainer(default_root_dir=tmp_path, callbacks=[ckpt], logger=False, enable_progress_bar=False,
                          enable_model_summary=False, num_sanity_val_steps=0, **trainer_kwargs)
@@ -56,8 +56,5 @@ def test_last_checkpoint_keeps_the_final_step_of_a_run_stopped_mid_epoch(tmp_pat
 
 
 def test_no_last_checkpoint_unless_asked(tmp_path):
-    ckpt = ModelCheckpoint(dirpath=tmp_path, monitor="val/bit_acc", mode="max", save_last=False)
-    trainer = pl.Trainer(default_root_dir=tmp_path, callbacks=[ckpt], logger=False, enable_progress_bar=False,
-                         enable_model_summary=False, num_sanity_val_steps=0, max_epochs=2)
-    trainer.fit(_Worsening(), _loader(), _loader())
+    _fit(tmp_path, save_last=False, max_epochs=2)
     assert not (tmp_path / "last.ckpt").exists()
