@@ -37,7 +37,9 @@ vertices made by quadric decimation (``fast_simplification``); above ``CLUSTER_T
 vertices a uniform vertex clustering (grid cells chosen for ~12 x ``proxy_vertices`` clusters) runs
 first, so decimation stays cheap. The proxy's displacement field is carried to every vertex by
 Shepard interpolation over its ``k`` nearest proxy vertices (``scipy.spatial.cKDTree``; the
-neighbour sets are found per cluster on the clustered path). Extraction builds the proxy of the
+neighbour sets are found per cluster on the clustered path) and, below ``CLUSTER_THRESHOLD``,
+smoothed over the full mesh at about the proxy's spacing (:func:`smooth_field`: the interpolant's
+kinks would otherwise show as dents). Extraction builds the proxy of the
 (attacked) mesh the same way and reads it.
 
 **Messages** go through :class:`lit_meshwm.messages.MessageCodec` (extended Reed-Solomon over
@@ -89,10 +91,13 @@ __all__ = [
 DEFAULT_FPR = 1e-6
 DEFAULT_PROXY_THRESHOLD = 5000
 DEFAULT_PROXY_VERTICES = 2000
+DEFAULT_REFINE_STEPS = 100
+DEFAULT_PROXY_SMOOTHING = 1.0
 CLUSTER_THRESHOLD = 200_000
 PROGRESS_THRESHOLD = 200_000
 SINGLE_THREAD_VERTICES = 20_000
 TRANSFER_NEIGHBOURS = 4
+MAX_SMOOTH_ITERATIONS = 20
 _CHUNK = 1 << 16
 
 PathLike = Union[str, os.PathLike]
@@ -313,6 +318,34 @@ def shepard_weights(dist: np.ndarray) -> np.ndarray:
     return w
 
 
+def smooth_field(field: np.ndarray, faces: np.ndarray, iterations: int, lam: float = 0.5) -> np.ndarray:
+    """``iterations`` (at most ``MAX_SMOOTH_ITERATIONS``) steps of ``f <- (1 - lam) f + lam mean_nbrs(f)``
+    of a per-vertex field ``(P, C)`` over the mesh ``faces (F, 3)``.
+
+    A displacement carried from a proxy by Shepard interpolation has kinks at the proxy's spacing, and
+    a dense mesh shows them as dents: with the default model on armadillo_remeshed (14.6k vertices, 2k
+    proxy) l_cur reads 1.0 without smoothing and 0.015 after 20 steps. It costs bits: the proxy that
+    extraction rebuilds sees some of what is smoothed away (``docs/training.md`` has the table).
+    """
+    import scipy.sparse as sp
+
+    iterations = int(min(max(iterations, 0), MAX_SMOOTH_ITERATIONS))
+    if iterations == 0 or len(faces) == 0:
+        return field
+    n = len(field)
+    i = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1)
+    j = faces[:, [1, 0, 2, 1, 0, 2]].reshape(-1)
+    adj = sp.csr_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
+    adj.data[:] = 1.0  # duplicate edges summed: back to 0/1
+    deg = np.asarray(adj.sum(1)).ravel()
+    mean = sp.diags(np.where(deg > 0, 1.0 / np.maximum(deg, 1), 0.0)) @ adj
+    keep = (deg > 0)[:, None]
+    out = np.asarray(field, dtype=np.float64)
+    for _ in range(iterations):
+        out = np.where(keep, (1.0 - lam) * out + lam * (mean @ out), out)
+    return out
+
+
 def transfer_displacement(
     points: np.ndarray,
     proxy_pos: np.ndarray,
@@ -380,6 +413,7 @@ class _NetMesh:
     anchors: Optional[np.ndarray] = None
     anchor_of: Optional[np.ndarray] = None
     referenced: Optional[np.ndarray] = None
+    point_faces: Optional[np.ndarray] = None
 
 
 class _Stages:
@@ -920,6 +954,15 @@ class MeshWatermarker:
         strength: Vertex RMS displacement in the network frame (unit cube) for models trained with a
             displacement budget (``displacement_rms``); default: the budget they were trained with.
             Higher is more robust and more visible.
+        proxy_smoothing: On the proxy path, the carried displacement is smoothed over the full mesh for
+            ``round(proxy_smoothing * vertices / proxy vertices)`` steps (at most 20; 0: off), see
+            :func:`smooth_field`. Less smoothing reads more bits after re-proxying and dents the
+            surface more (measured in ``docs/training.md``).
+        refine: Informed embedding (:mod:`lit_meshwm.refine`): the embedder's displacement is refined
+            against the extractor for this many Adam steps under the training attack layers, with the
+            curvature penalty and the same vertex RMS budget; an ``int`` (steps; 0 = the embedder's
+            output as is, the paper's pipeline), a ``dict`` of :class:`~lit_meshwm.refine.RefineConfig`
+            fields or a ``RefineConfig``. Costs ``steps`` forward/backward passes of the extractor.
         device: Torch device of the networks (``"cpu"``, ``"cuda"``).
 
     Attributes:
@@ -940,9 +983,14 @@ class MeshWatermarker:
         normalization: str = "bbox",
         moments_radius: float = 0.3,
         strength: Optional[float] = None,
+        proxy_smoothing: float = DEFAULT_PROXY_SMOOTHING,
+        refine: Union[int, dict, "RefineConfig"] = DEFAULT_REFINE_STEPS,
         device: Any = "cpu",
     ):
         import torch
+
+        from lit_meshwm.attacks import paper_attacks
+        from lit_meshwm.refine import RefineConfig, bbox_frame, moments_frame
 
         if int(embedder.num_bits) != int(extractor.num_bits):
             raise MeshWMError(f"embedder has {embedder.num_bits} bits, extractor {extractor.num_bits}")
@@ -956,6 +1004,9 @@ class MeshWatermarker:
         if int(proxy_vertices) < 4 or int(proxy_threshold) < int(proxy_vertices):
             raise MeshWMError(f"need 4 <= proxy_vertices <= proxy_threshold, got {proxy_vertices}, {proxy_threshold}")
         self.proxy_threshold, self.proxy_vertices = int(proxy_threshold), int(proxy_vertices)
+        if not float(proxy_smoothing) >= 0:
+            raise MeshWMError(f"proxy_smoothing must be >= 0, got {proxy_smoothing}")
+        self.proxy_smoothing = float(proxy_smoothing)
         if normalization not in ("bbox", "moments") or not float(moments_radius) > 0:
             raise MeshWMError(f"normalization must be 'bbox' or 'moments' (moments_radius > 0), got {normalization!r}")
         self.normalization, self.moments_radius = normalization, float(moments_radius)
@@ -964,13 +1015,26 @@ class MeshWatermarker:
                 raise MeshWMError(f"strength: needs a positive value and a model trained with a displacement "
                                   f"budget ({name} has none)")
             self.embedder.displacement_rms = float(strength)
+        try:
+            if isinstance(refine, RefineConfig):
+                self.refine = refine
+            elif isinstance(refine, dict):
+                self.refine = RefineConfig(**refine)
+            elif isinstance(refine, (int, np.integer)) and not isinstance(refine, bool):
+                self.refine = RefineConfig(steps=int(refine))
+            else:
+                raise ValueError(f"refine: expected steps (int), a dict or a RefineConfig, got {refine!r}")
+        except (TypeError, ValueError) as exc:
+            raise MeshWMError(f"refine: {exc}".replace("refine: refine: ", "refine: ")) from None
+        self._refine_attacks = [a.to(self.device) for a in paper_attacks()]
+        self._net_frame = bbox_frame if normalization == "bbox" else moments_frame(self.moments_radius)
         self.last_timings: dict[str, float] = {}
         self.codec()  # validate the codec settings now
 
     def __repr__(self) -> str:
         return (f"MeshWatermarker(name={self.name!r}, num_bits={self.num_bits}, ecc_symbols={self.ecc_symbols}, "
                 f"proxy_threshold={self.proxy_threshold}, proxy_vertices={self.proxy_vertices}, "
-                f"normalization={self.normalization!r}, device={self.device})")
+                f"normalization={self.normalization!r}, refine_steps={self.refine.steps}, device={self.device})")
 
     # ---- messages -------------------------------------------------------------------------
 
@@ -1062,7 +1126,8 @@ class MeshWatermarker:
                 return _NetMesh(pos, mfaces, center, scale, "direct", inverse=inverse, referenced=referenced)
             proxy, pfaces = simplify_proxy(pos, mfaces, self.proxy_vertices)
             stages.step("proxy")
-            return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=inverse, points=pos, referenced=referenced)
+            return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=inverse, points=pos, referenced=referenced,
+                            point_faces=mfaces)
         bad = len(faces) - len(_drop_degenerate(faces))
         if bad:
             logger.warning("mesh has %d degenerate faces (repeated vertices): watermarking anyway", bad)
@@ -1098,7 +1163,7 @@ class MeshWatermarker:
 
         pos = torch.as_tensor(net.pos, dtype=torch.float32, device=self.device)  # (n, 3)
         face = torch.as_tensor(net.faces.T.copy(), dtype=torch.long, device=self.device)  # (3, m)
-        return pos, edges_from_faces(face, pos.size(0))  # (2, E)
+        return pos, face, edges_from_faces(face, pos.size(0))  # (2, E)
 
     def _stages(self, num_vertices: int, progress: Optional[bool], total: int, desc: str) -> _Stages:
         enabled = progress if progress is not None else num_vertices >= PROGRESS_THRESHOLD
@@ -1116,33 +1181,45 @@ class MeshWatermarker:
         """
         import torch
 
+        from lit_meshwm.refine import refine_displacement
+
         v, f = self._check_arrays(vertices, faces)
         bits = np.asarray(bits).reshape(-1)
         if bits.shape != (self.num_bits,) or not np.isin(bits, (0, 1)).all():
             raise MessageError(f"bits: expected {self.num_bits} values in {{0, 1}}, got shape {bits.shape}")
-        stages = self._stages(len(v), progress, 5, f"embed {len(v)} vertices")
+        stages = self._stages(len(v), progress, 6, f"embed {len(v)} vertices")
         try:
             net = self._net_mesh(v, f, stages)
             msg = torch.as_tensor(bits, dtype=torch.float32, device=self.device).view(1, -1)  # (1, L)
-            with self._threads_for(len(net.pos)), torch.inference_mode():
-                pos, edge_index = self._tensors(net)
-                pos_w = self.embedder(pos, edge_index, msg)  # (n, 3)
-            disp = (pos_w - pos).double().cpu().numpy()  # (n, 3) unit-cube units
-            stages.step("network")
-            if net.mode == "direct":
-                full = np.where((net.inverse >= 0)[:, None], disp[np.maximum(net.inverse, 0)], 0.0)  # (V, 3)
-            elif net.anchors is None:
-                full = transfer_displacement(net.points, net.pos, disp)[np.maximum(net.inverse, 0)]
-                full[net.inverse < 0] = 0.0
-            else:
-                full = transfer_displacement(net.points, net.pos, disp, anchors=net.anchors, anchor_of=net.anchor_of)
-            full[~net.referenced] = 0.0
-            out = v + full * net.scale  # (V, 3) in the input's units
+            with self._threads_for(len(net.pos)):
+                pos, face, edge_index = self._tensors(net)
+                with torch.no_grad():
+                    disp_t = self.embedder(pos, edge_index, msg) - pos  # (n, 3)
+                stages.step("network")
+                if self.refine.steps:
+                    disp_t = refine_displacement(self.extractor, pos, face, edge_index, msg, disp_t,
+                                                 self._refine_attacks, self.refine, frame=self._net_frame)
+                    stages.step("refine")
+            out = v + self._carry(net, disp_t.double().cpu().numpy()) * net.scale  # (V, 3) in the input's units
             stages.step("transfer")
         finally:
             stages.close()
         self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos)}
         return out
+
+    def _carry(self, net: _NetMesh, disp: np.ndarray) -> np.ndarray:
+        """The network mesh's displacement ``(n, 3)`` carried to every vertex of the full mesh ``(V, 3)``."""
+        if net.mode == "direct":
+            full = np.where((net.inverse >= 0)[:, None], disp[np.maximum(net.inverse, 0)], 0.0)  # (V, 3)
+        elif net.anchors is None:
+            field = transfer_displacement(net.points, net.pos, disp)  # (P, 3) at the merged vertices
+            field = smooth_field(field, net.point_faces, round(self.proxy_smoothing * len(net.points) / len(net.pos)))
+            full = field[np.maximum(net.inverse, 0)]
+            full[net.inverse < 0] = 0.0
+        else:
+            full = transfer_displacement(net.points, net.pos, disp, anchors=net.anchors, anchor_of=net.anchor_of)
+        full[~net.referenced] = 0.0
+        return full
 
     def extract_logits(self, vertices: Any, faces: Any, progress: Optional[bool] = None) -> np.ndarray:
         """Channel logits ``(L,)`` float64 (``> 0`` = bit 1; no codec, no key) of a mesh."""
@@ -1153,7 +1230,7 @@ class MeshWatermarker:
         try:
             net = self._net_mesh(v, f, stages)
             with self._threads_for(len(net.pos)), torch.inference_mode():
-                pos, edge_index = self._tensors(net)
+                pos, _, edge_index = self._tensors(net)
                 logits = self.extractor(pos, edge_index)  # (1, L)
             stages.step("network")
         finally:
@@ -1362,7 +1439,9 @@ def load(
             or a Lightning ``.ckpt`` written by ``python -m lit_meshwm fit``.
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``,
-            ``proxy_vertices``, ``normalization``, ``moments_radius``, ``strength``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and
+            ``proxy_vertices``, ``proxy_smoothing``, ``normalization``, ``moments_radius``, ``strength``, ``refine``,
+            ``ecc_symbols``,
+            ``alphabet``); the card's ``message`` and
             ``inference`` sections are the defaults.
 
     Raises:
@@ -1377,7 +1456,8 @@ def load(
     for key_ in ("ecc_symbols", "alphabet"):
         if key_ in card.message:
             settings[key_] = card.message[key_]
-    for key_ in ("proxy_threshold", "proxy_vertices", "normalization", "moments_radius", "strength"):
+    for key_ in ("proxy_threshold", "proxy_vertices", "proxy_smoothing", "normalization", "moments_radius", "strength",
+                 "refine"):
         if key_ in card.inference:
             settings[key_] = card.inference[key_]
     settings.update(kwargs)

@@ -122,8 +122,8 @@ def _message(args: argparse.Namespace) -> Any:
 def _load(args: argparse.Namespace):
     from lit_meshwm.api import load
 
-    strength = getattr(args, "strength", None)
-    return load(args.model) if strength is None else load(args.model, strength=strength)
+    kwargs = {name: getattr(args, name) for name in ("strength", "refine") if getattr(args, name, None) is not None}
+    return load(args.model, **kwargs)
 
 
 def _quiet(args: argparse.Namespace) -> Optional[bool]:
@@ -192,6 +192,9 @@ def embed_main(argv: list[str]) -> int:
     p.add_argument("--strength", type=float, default=None, metavar="S",
                    help="vertex RMS displacement in unit-cube units (default: the model's training budget; "
                         "higher is more robust and more visible)")
+    p.add_argument("--refine", type=int, default=None, metavar="STEPS",
+                   help="steps of informed embedding against the extractor under the attack layers "
+                        "(default: the model's, 100; 0: one forward pass, the paper's pipeline)")
     p.add_argument("--force", action="store_true", help="allow OUT to be IN (overwrite the input)")
     p.add_argument("--json", action="store_true", help="print a JSON summary instead of a sentence")
     _add_common(p)

@@ -182,6 +182,29 @@ def test_strength_sets_the_displacement_budget_of_models_that_have_one(wm):
         MeshWatermarker(wm.embedder, wm.extractor, strength=0.01)  # trained without a budget
 
 
+def test_refine_zero_is_the_embedder_alone_and_refinement_is_read_better(card):
+    """``refine=0`` is one embedder pass; with steps the output moves, within the same budget, and reads
+    at least as many of the bits (how much better: tests/test_refine.py, with the shipped model)."""
+    m = ico(3)
+    plain, refined = api.load(card, refine=0), api.load(card, refine=dict(steps=40))
+    assert plain.refine.steps == 0 and "refine_steps=40" in repr(refined)
+    bits = plain.encode_message("ACME-0042")
+    out_plain = plain.embed_bits(m.vertices, m.faces, bits)
+    out = refined.embed_bits(m.vertices, m.faces, bits)
+    pos, _, edge_index = plain._tensors(plain._net_mesh(m.vertices, m.faces, api._Stages(1, False, "")))
+    with torch.no_grad():
+        direct = plain.embedder(pos, edge_index, torch.as_tensor(bits, dtype=torch.float32).view(1, -1)) - pos
+    scale = float(np.ptp(m.vertices, axis=0).max())
+    assert np.allclose((out_plain - m.vertices) / scale, direct.numpy(), atol=1e-5)  # one pass, nothing else
+    acc = [float(((w.extract_logits(o, m.faces) > 0) == bits).mean()) for w, o in ((plain, out_plain), (refined, out))]
+    assert acc[1] >= acc[0] and not np.allclose(out, out_plain)
+    rms = [np.sqrt(((o - m.vertices) ** 2).sum(1).mean()) for o in (out_plain, out)]
+    assert rms[1] <= rms[0] * (1 + 1e-4)  # the same budget
+    for bad in (-1, "many", dict(steps=3, speed=2)):
+        with pytest.raises(api.MeshWMError, match="refine"):
+            api.load(card, refine=bad)
+
+
 # ---- messages, keys, detection (oracle extractor) -------------------------------------------
 
 
@@ -316,6 +339,31 @@ def test_meshes_above_the_threshold_go_through_a_proxy(card):
     assert np.isfinite(v_w).all() and (disp > 0).mean() > 0.99
     res = wm_small.extract((v_w, m.faces))
     assert wm_small.last_timings["mode"] == "proxy" and res.bits.shape == (64,)
+
+
+def test_smooth_field_keeps_constant_fields_and_damps_kinks():
+    m = ico(3)
+    faces = np.asarray(m.faces)
+    const = np.tile([0.1, -0.2, 0.3], (len(m.vertices), 1))
+    assert np.allclose(api.smooth_field(const, faces, 10), const)
+    rough = np.random.default_rng(0).normal(size=(len(m.vertices), 3))
+    assert api.smooth_field(rough, faces, 0) is rough
+    assert api.smooth_field(rough, faces, 5).std() < 0.5 * rough.std()
+    assert np.array_equal(api.smooth_field(rough, faces, 10**6), api.smooth_field(rough, faces, api.MAX_SMOOTH_ITERATIONS))
+
+
+def test_proxy_smoothing_lowers_the_curvature_change_of_the_full_mesh(card):
+    from lit_meshwm.roundtrip import mesh_distortion
+
+    m = ico(4)  # 2562 vertices through a 160-vertex proxy
+    lcur = {}
+    for k in (0.0, 3.0):
+        wm_k = api.load(card, proxy_threshold=300, proxy_vertices=160, proxy_smoothing=k, refine=0)
+        v_w, _ = wm_k.embed((m.vertices, m.faces), "HI")
+        lcur[k] = mesh_distortion(m.vertices, v_w, m.faces)["l_cur"]
+    assert lcur[3.0] < 0.5 * lcur[0.0]
+    with pytest.raises(api.MeshWMError, match="proxy_smoothing"):
+        api.load(card, proxy_smoothing=-1)
 
 
 def test_very_large_meshes_are_clustered_before_simplification(card, monkeypatch):

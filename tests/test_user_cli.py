@@ -69,6 +69,18 @@ def test_int_and_bits_messages_and_a_key_file(model, ball, tmp_path, capsys):
     assert len(capsys.readouterr().out.strip()) == 64
 
 
+def test_refine_steps_are_passed_and_bad_values_refused(model, ball, tmp_path, capsys):
+    plain, refined = tmp_path / "plain.obj", tmp_path / "refined.obj"
+    assert embed_main([str(ball), str(plain), "-m", "HI", "--model", model["card"], "--refine", "0", "-q"]) == 0
+    assert embed_main([str(ball), str(refined), "-m", "HI", "--model", model["card"], "--refine", "5", "-q"]) == 0
+    assert not np.array_equal(trimesh.load(plain, process=False).vertices, trimesh.load(refined, process=False).vertices)
+    capsys.readouterr()
+    bad = tmp_path / "bad.obj"
+    code = embed_main([str(ball), str(bad), "-m", "HI", "--model", model["card"], "--refine", "-1"])
+    one_line_error(capsys, code, "refine")
+    assert not bad.exists()
+
+
 def test_the_subcommands_are_dispatched_by_the_main_cli(model, ball, tmp_path, capsys):
     out = tmp_path / "w.stl"
     assert cli.main(["embed", str(ball), str(out), "-m", "HI", "--model", model["ckpt"], "-q"]) == 0

@@ -1,0 +1,140 @@
+"""Informed embedding: refine the embedder's displacement against the fixed extractor, per mesh.
+
+The embedder is one forward pass that has to work for every mesh; on a mesh unlike its training data
+(another shape class, another pose) its displacement carries the message only weakly (the general
+model reads about 70 % of the bits). Because the extractor is differentiable, the displacement of
+*this* mesh can be improved at embedding time: a few Adam steps on the displacement field that push
+every bit's logit past a margin, each step read through one of the training attack layers (expectation
+over transformation), with the curvature-consistency term ``l_cur`` of the training loss as a penalty
+and the vertex RMS of the displacement projected back to its budget after every step. The extractor
+stays blind and unchanged; only the embedding costs more (about 20-40 ms per step on a 2000-vertex
+mesh, one CPU thread). This is the per-image optimisation of Fernandez et al. ("Watermarking images in
+self-supervised latent spaces", ICASSP 2022) applied to a trained mesh extractor, started from the
+embedder's output rather than from zero.
+
+Everything here is tensor-level (``pos (N, 3)``, ``face (3, F)``, ``edge_index (2, E)``);
+:class:`lit_meshwm.api.MeshWatermarker` calls :func:`refine_displacement` on the mesh (or proxy) the
+network sees.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional, Sequence
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+from torch_geometric.data import Data
+
+from lit_meshwm.losses.curvature import vertex_curvature
+
+__all__ = ["RefineConfig", "bbox_frame", "moments_frame", "refine_displacement"]
+
+
+@dataclass(frozen=True)
+class RefineConfig:
+    """Settings of :func:`refine_displacement`.
+
+    Args:
+        steps: Adam steps (0: the embedder's output unchanged).
+        lr: Adam learning rate, in unit-cube units per step (the displacement budget is ~0.03).
+        margin: Target logit margin: the loss is ``softplus(margin - s_k * logit_k)`` with ``s_k = +-1``.
+        w_curvature: Weight of the curvature-consistency penalty ``l_cur(original, watermarked)``
+            (10 keeps l_cur near the paper's 0.003 on the meshes we measured; 3 reads ~2 points more
+            of the bits at a few times the l_cur).
+        seed: Seed of the attack draws (same mesh and message -> same output).
+    """
+
+    steps: int = 100
+    lr: float = 2e-3
+    margin: float = 3.0
+    w_curvature: float = 10.0
+    seed: int = 0
+
+    def __post_init__(self):
+        if int(self.steps) < 0 or not float(self.lr) > 0 or not float(self.w_curvature) >= 0:
+            raise ValueError(f"refine: need steps >= 0, lr > 0, w_curvature >= 0, got {self}")
+
+
+def bbox_frame(pos: Tensor) -> Tensor:
+    """``pos`` moved to its bounding-box centre and scaled to longest side 1 (frame held constant)."""
+    with torch.no_grad():
+        lo, hi = pos.min(0).values, pos.max(0).values
+        center, scale = (lo + hi) / 2, (hi - lo).max().clamp(min=1e-12)
+    return (pos - center) / scale
+
+
+def moments_frame(radius: float) -> Callable[[Tensor], Tensor]:
+    """``pos`` moved to its centroid and scaled to RMS radius ``radius`` (frame held constant)."""
+
+    def frame(pos: Tensor) -> Tensor:
+        with torch.no_grad():
+            center = pos.mean(0)
+            scale = (pos - center).pow(2).sum(-1).mean().sqrt().clamp(min=1e-12) / radius
+        return (pos - center) / scale
+
+    return frame
+
+
+def refine_displacement(
+    extractor: nn.Module,
+    pos: Tensor,
+    face: Tensor,
+    edge_index: Tensor,
+    bits: Tensor,
+    displacement: Tensor,
+    attacks: Sequence[nn.Module],
+    config: RefineConfig = RefineConfig(),
+    frame: Callable[[Tensor], Tensor] = bbox_frame,
+    budget: Optional[float] = None,
+) -> Tensor:
+    """Refined displacement ``(N, 3)`` of one mesh.
+
+    Args:
+        extractor: The (eval-mode) extractor; its parameters are not changed.
+        pos: ``(N, 3)`` the mesh in the network frame; face ``(3, F)``; edge_index ``(2, E)``.
+        bits: ``(L,)`` or ``(1, L)`` 0/1 channel bits.
+        displacement: ``(N, 3)`` the embedder's displacement (the starting point).
+        attacks: Attack layers, one per step in turn (their training ranges are sampled).
+        config: See :class:`RefineConfig`.
+        frame: How extraction re-normalises an (attacked) mesh before reading it.
+        budget: Vertex RMS the displacement is projected back to (default: the starting one's).
+
+    Returns:
+        ``(N, 3)`` displacement with vertex RMS <= ``budget``, detached.
+    """
+    if config.steps == 0 or not attacks:
+        return displacement.detach()
+    sign = (2.0 * bits.reshape(-1) - 1.0).to(pos)  # (L,)
+    if budget is None:
+        budget = float(displacement.detach().pow(2).sum(-1).mean().sqrt())
+    generator = torch.Generator().manual_seed(int(config.seed))
+    params = [p for p in extractor.parameters() if p.requires_grad]
+    for p in params:
+        p.requires_grad_(False)
+    try:
+        with torch.enable_grad():
+            cur0 = vertex_curvature(pos, face, edge_index).detach()  # (N,)
+            delta = displacement.detach().clone().requires_grad_(True)
+            opt = torch.optim.Adam([delta], lr=float(config.lr))
+            for step in range(int(config.steps)):
+                attack = attacks[step % len(attacks)]
+                pos_w = pos + delta
+                mesh = attack(Data(pos=pos_w, face=face, edge_index=edge_index, num_nodes=pos.size(0)),
+                              generator=generator)
+                logits = extractor(frame(mesh.pos), mesh.edge_index).reshape(-1)  # (L,)
+                loss = F.softplus(float(config.margin) - sign * logits).mean()
+                if config.w_curvature:
+                    l_cur = (vertex_curvature(pos_w, face, edge_index) - cur0).pow(2).mean()
+                    loss = loss + float(config.w_curvature) * l_cur
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+                with torch.no_grad():
+                    rms = delta.pow(2).sum(-1).mean().sqrt()
+                    if rms > budget:
+                        delta.mul_(budget / rms)
+    finally:
+        for p in params:
+            p.requires_grad_(True)
+    return delta.detach()
