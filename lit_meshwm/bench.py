@@ -1,6 +1,6 @@
 """``python -m lit_meshwm bench``: speed of the paper network on this machine, all figures from one run.
 
-    python -m lit_meshwm bench --out bench.json [--quick] [--baselines] [--sizes 10000,100000,1000000]
+    python -m lit_meshwm bench --out bench.json [--quick] [--baselines] [--sizes 10000,100000,1000000] [--api_sizes 100000,1000000]
 
 Measures: single-mesh embed / extract latency on the 778-vertex Hand stand-in (median over ``--repeats``
 runs after warm-up) for the sparse CSR fast path and for PyG's gather/scatter message passing (the
@@ -159,8 +159,30 @@ def _large_child(num_vertices: int) -> dict:
     }
 
 
-def bench_large(size: int, threads: Optional[int]) -> dict:
-    cmd = [sys.executable, "-m", "lit_meshwm", "bench", "--_large", str(size)]
+def _api_child(num_vertices: int) -> dict:
+    """Runs in its own process: the user API (the default shipped model) on one large torus, with the
+    default informed embedding and with ``refine=0`` (one network pass)."""
+    import lit_meshwm
+
+    verts, faces = torus_grid(num_vertices)
+    row = {"num_vertices": int(len(verts))}
+    for label, refine in (("refine", None), ("refine0", 0)):
+        wm = lit_meshwm.load() if refine is None else lit_meshwm.load(refine=refine)
+        t0 = time.perf_counter()
+        marked = wm.embed((verts, faces), "ACME-0042")
+        row[f"embed_s_{label}"] = time.perf_counter() - t0
+        if refine is None:
+            row["refine_steps"] = wm.refine.steps
+            row["network_vertices"] = int(wm.last_timings["network_vertices"])
+            t0 = time.perf_counter()
+            wm.extract(marked)
+            row["extract_s"] = time.perf_counter() - t0
+    row["peak_rss_mb"] = _peak_rss_mb()
+    return row
+
+
+def bench_large(size: int, threads: Optional[int], flag: str = "--_large") -> dict:
+    cmd = [sys.executable, "-m", "lit_meshwm", "bench", flag, str(size)]
     if threads:
         cmd += ["--threads", str(threads)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
@@ -201,13 +223,22 @@ def print_table(res: dict) -> None:
         print(f"{name:34s} {a:12.3f} {b:15.3f} {r:7.2f}x")
     g = res["graph_building"]
     print(f"graph from faces (778 v): edges {g['edges_from_faces_ms']:.3f} ms, CSR {g['csr_from_edges_ms']:.3f} ms")
-    print(f"{'large mesh':>12s} {'embed s':>9s} {'extract s':>10s} {'graph s':>8s} {'peak RSS MB':>12s}")
+    if res["large"]:
+        print(f"{'large mesh':>12s} {'embed s':>9s} {'extract s':>10s} {'graph s':>8s} {'peak RSS MB':>12s}")
     for row in res["large"]:
         if "error" in row:
             print(f"{row['num_vertices']:12d} error: {row['error']}")
         else:
             print(f"{row['num_vertices']:12d} {row['embed_s']:9.3f} {row['extract_s']:10.3f} {row['graph_s']:8.3f} "
                   f"{row['peak_rss_mb']:12.0f}")
+    if res.get("api"):
+        print(f"{'user API':>12s} {'embed s':>9s} {'(refine 0)':>10s} {'extract s':>10s} {'peak RSS MB':>12s}")
+    for row in res.get("api", []):
+        if "error" in row:
+            print(f"{row['num_vertices']:12d} error: {row['error']}")
+        else:
+            print(f"{row['num_vertices']:12d} {row['embed_s_refine']:9.3f} {row['embed_s_refine0']:10.3f} "
+                  f"{row['extract_s']:10.3f} {row['peak_rss_mb']:12.0f}")
     for key, value in res.get("baselines", {}).items():
         print(f"baseline {key}: {value:.2f}")
 
@@ -222,15 +253,21 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--quick", action="store_true", help="few repeats, small sizes (a smoke run)")
     p.add_argument("--baselines", action="store_true", help="also time the classical baselines")
+    p.add_argument("--api_sizes", default="100000,1000000",
+                   help="vertex counts for the user-API timings, embed with and without refinement ('' to skip)")
     p.add_argument("--_large", type=int, default=None, help=argparse.SUPPRESS)
+    p.add_argument("--_api", type=int, default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.threads:
         torch.set_num_threads(args.threads)
     if args._large is not None:
         print(json.dumps(_large_child(args._large)))
         return 0
+    if args._api is not None:
+        print(json.dumps(_api_child(args._api)))
+        return 0
     if args.quick:
-        args.repeats, args.train_steps, args.batch_size, args.sizes = 5, 2, 4, "2000"
+        args.repeats, args.train_steps, args.batch_size, args.sizes, args.api_sizes = 5, 2, 4, "2000", "6000"
     res = {
         "machine": {"threads": torch.get_num_threads(), "torch": torch.__version__, "python": platform.python_version(),
                     "processor": platform.processor() or platform.machine()},
@@ -238,6 +275,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         "training": bench_training(args.batch_size, args.train_steps),
         "graph_building": bench_graph_building(args.repeats),
         "large": [bench_large(int(s), args.threads) for s in args.sizes.split(",") if s],
+        "api": [bench_large(int(s), args.threads, "--_api") for s in args.api_sizes.split(",") if s],
     }
     if args.baselines:
         res["baselines"] = bench_baselines(max(3, args.repeats // 10))

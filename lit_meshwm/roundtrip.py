@@ -47,6 +47,11 @@ own attack seed (from ``--seed``, mesh, text and attack).
 expected message), and every watermarked mesh (no attack) read with ``--wrong_keys`` other keys:
 detected / detected blind / decodes a text / decodes the embedded text; all should be 0.
 
+**Embedding settings**: the model's defaults (informed embedding, :mod:`lit_meshwm.refine`), or
+``--refine STEPS`` and ``--set KEY=JSON`` for any :func:`lit_meshwm.load` setting (``proxy_smoothing=0``,
+``refine='{"w_curvature": 3}'``). **Distortion** per mesh: the vertex RMS displacement and the paper's
+``l_cur``, both in the unit cube of the original (:func:`mesh_distortion`, mean over its texts).
+
 Extraction logits are memoised by mesh content for the run (the network does not depend on the
 key or the message), so detection and the wrong-key checks cost no extra network passes; decoding
 and detection are the API's own code. ``embed_s`` / ``extract_s`` are wall times of one
@@ -55,6 +60,7 @@ and detection are the API's own code. ``embed_s`` / ``extract_s`` are wall times
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import json
 import platform
@@ -387,7 +393,7 @@ def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: in
     from lit_meshwm.user_cli import apply_attack_file
 
     texts = make_messages(wm.codec(key), num_messages, seed, mesh.name)
-    cases, unmarked, wrong, embed_s, modes = [], [], [], [], set()
+    cases, unmarked, wrong, embed_s, distortion, modes = [], [], [], [], [], set()
     work = None
     if files_dir is not None:  # the user's file path end to end
         work = Path(files_dir) / mesh.name
@@ -406,6 +412,8 @@ def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: in
                 cases.append({"message": m, "attack": spec.key, **_failed(exc)})
             continue
         embed_s.append(time.perf_counter() - t0)
+        if work is None:
+            distortion.append(mesh_distortion(mesh.vertices, marked[0], mesh.faces))
         modes.add((wm.last_timings.get("mode"), int(wm.last_timings.get("network_vertices", 0))))
         for spec in attacks:
             case_seed = _seed("attack", seed, mesh.name, m, spec.key)
@@ -443,12 +451,31 @@ def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: in
         "embed_s": statistics.median(embed_s) if embed_s else None,
         "extract_s": statistics.median(extract_times) if extract_times else None,
         "messages": texts,
+        "distortion": {k: float(np.mean([d[k] for d in distortion])) for k in ("rms", "l_cur")} if distortion else None,
         "attacks": by_attack,
         "all_attacks": _rates(cases, METRICS),
         "false_positives": {"unmarked": _rates(unmarked, FP_METRICS), "wrong_key": _rates(wrong, FP_METRICS)},
         "cases": cases,
         "false_positive_cases": {"unmarked": unmarked, "wrong_key": wrong},
     }
+
+
+def mesh_distortion(vertices: np.ndarray, marked: np.ndarray, faces: np.ndarray) -> dict:
+    """What the watermark costs, in the unit cube of the original (longest bounding-box side 1):
+    ``rms`` = vertex RMS displacement, ``l_cur`` = the curvature-consistency term of the training
+    loss between the original and the watermarked mesh (the paper's l_cur metric)."""
+    import torch
+
+    from lit_meshwm.geometry import edges_from_faces
+    from lit_meshwm.losses.curvature import curvature_consistency
+
+    v = np.asarray(vertices, dtype=np.float64)
+    scale = float(np.ptp(v, axis=0).max())
+    d = (np.asarray(marked, dtype=np.float64) - v) / scale
+    pos, pos_w = torch.as_tensor(v / scale), torch.as_tensor(np.asarray(marked, dtype=np.float64) / scale)
+    face = torch.as_tensor(np.asarray(faces, dtype=np.int64).T.copy())
+    l_cur = curvature_consistency(pos, pos_w, face, edges_from_faces(face, len(v)))
+    return {"rms": float(np.sqrt((d**2).sum(1).mean())), "l_cur": float(l_cur)}
 
 
 def _fp_row(wm, mesh, read_key, text: str, m: int, key) -> dict:
@@ -520,7 +547,8 @@ def run_roundtrip(wm, meshes: Sequence[MeshCase], attacks: Optional[Sequence[Att
         "model": {"name": wm.name, "num_bits": wm.num_bits, "ecc_symbols": wm.ecc_symbols,
                   "text_capacity": int(codec.text_capacity), "proxy_threshold": wm.proxy_threshold,
                   "normalization": getattr(wm, "normalization", "bbox"),
-                  "proxy_vertices": wm.proxy_vertices},
+                  "proxy_vertices": wm.proxy_vertices, "proxy_smoothing": getattr(wm, "proxy_smoothing", None),
+                  "refine": dataclasses.asdict(wm.refine) if hasattr(wm, "refine") else None},
         "settings": {"messages_per_mesh": num_messages, "key": key if isinstance(key, (str, int)) else repr(key),
                      "wrong_keys": num_wrong_keys, "seed": seed, "files": bool(files), "target": TARGET,
                      "detect_fpr": 1e-6, "detect_blind_fpr": max(1e-6, codec.blind_pvalue(0))},
@@ -549,6 +577,11 @@ def _fmt_s(x: Optional[float]) -> str:
     return "-" if x is None else f"{x:.3f} s"
 
 
+def _distortion(mesh: dict, name: str) -> str:
+    d = mesh.get("distortion")
+    return "-" if not d else f"{d[name]:.4f}"
+
+
 def table_md(res: dict) -> str:
     """The markdown report: headline, attack table (rows = attacks, columns = groups), false positives, timings."""
     summ, model, st = res["summary"], res["model"], res["settings"]
@@ -559,6 +592,14 @@ def table_md(res: dict) -> str:
                  f"{st['messages_per_mesh']} texts per mesh (up to {model['text_capacity']} characters), "
                  f"{len(res['attacks'])} attacks, key {'set' if st['key'] is not None else 'none'}, seed {st['seed']}"
                  f"{', through files' if st['files'] else ''}; {res.get('elapsed_s', 0):.0f} s.")
+    refine = model.get("refine")
+    if refine is not None:
+        lines.append("Embedding: " + (f"informed, {refine['steps']} steps (lr {refine['lr']:g}, margin "
+                                      f"{refine['margin']:g}, w_curvature {refine['w_curvature']:g})"
+                                      if refine["steps"] else "one network pass (refine 0)")
+                     + f"; proxy smoothing {model.get('proxy_smoothing')}.")
+    if res.get("command"):
+        lines.append("Command: `" + " ".join(res["command"]) + "`")
     lines.append("")
     for g in groups + ["all"]:
         e, p, b = summ[g]["exact"], summ[g]["exact_paper_attacks"], summ[g]["exact_benchmark_attacks"]
@@ -589,13 +630,15 @@ def table_md(res: dict) -> str:
             r = summ[g]["false_positives"][kind]
             lines.append(f"| {kind.replace('_', ' ')} | {g} | {r['n']} | {_pct1(r['detected'])} | "
                          f"{_pct1(r['detected_blind'])} | {_pct1(r['decodes'])} | {_pct1(r['decodes_embedded'])} |")
-    lines += ["", "Per mesh (exact / bits / det over all its cases, %; times: median wall time of one call):", "",
-              "| mesh | group | vertices | faces | network sees | embed | extract | exact | bits | det |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+    lines += ["", "Per mesh (exact / bits / det over all its cases, %; times: median wall time of one call; vertex RMS "
+              "displacement and l_cur in the unit cube of the original, mean over its texts):", "",
+              "| mesh | group | vertices | faces | network sees | embed | extract | vertex RMS | l_cur | exact | bits | det |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in res["meshes"]:
         a = m["all_attacks"]
         lines.append(f"| {m['name']} | {m['group']} | {m['vertices']} | {m['faces']} | {m['mode']} "
                      f"{m['network_vertices']} v | {_fmt_s(m['embed_s'])} | {_fmt_s(m['extract_s'])} | "
+                     f"{_distortion(m, 'rms')} | {_distortion(m, 'l_cur')} | "
                      f"{_pct(a['exact'])} | {_pct1(a['bit_acc'])} | {_pct(a['detected'])} |")
     return "\n".join(lines) + "\n"
 
@@ -618,6 +661,11 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--files", action="store_true",
                    help="go through files: wm.embed(path, out=...), apply_attack_file, wm.extract(path)")
     p.add_argument("--seed", type=int, default=0, help="seed of the texts and attacks (default 0)")
+    p.add_argument("--refine", type=int, default=None, metavar="STEPS",
+                   help="informed-embedding steps (default: the model's; 0: the embedder's output alone)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=JSON", dest="settings",
+                   help="a lit_meshwm.load() setting, e.g. proxy_smoothing=0 or refine='{\"w_curvature\": 3}' "
+                        "(repeatable)")
     p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
     p.add_argument("--out", default="results/roundtrip", help="folder for roundtrip.json and table.md")
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -636,7 +684,16 @@ def main(argv: Optional[list[str]] = None) -> int:
         print(msg, file=sys.stderr, flush=True)
 
     t0 = time.perf_counter()
-    wm = lit_meshwm.load(args.model)
+    settings = {} if args.refine is None else {"refine": args.refine}
+    for item in args.settings:
+        name, sep, value = item.partition("=")
+        if not sep:
+            p.error(f"--set {item!r}: expected KEY=JSON")
+        try:
+            settings[name] = json.loads(value)
+        except json.JSONDecodeError:
+            settings[name] = value  # a bare string
+    wm = lit_meshwm.load(args.model, **settings)
     if args.meshes is None:
         shared = default_shared_meshes()
         real = load_mesh_files([str(shared)], args.limit) if shared.is_dir() else []

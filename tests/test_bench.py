@@ -16,3 +16,6 @@ def test_bench_quick_writes_every_field(tmp_path):
     assert res["graph_building"]["edges_from_faces_ms"] > 0
     (large,) = res["large"]
     assert large["num_vertices"] >= 1900 and large["embed_s"] > 0 and large["peak_rss_mb"] > 0
+    (api,) = res["api"]
+    assert api["num_vertices"] >= 5000 and api["network_vertices"] < api["num_vertices"]  # through the proxy
+    assert api["embed_s_refine"] > api["embed_s_refine0"] > 0 and api["refine_steps"] > 0 and api["extract_s"] > 0

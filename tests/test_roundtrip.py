@@ -49,6 +49,8 @@ def test_structure_and_false_positives(wm, mesh):
     assert set(m["attacks"]) == {"identity", "gaussian_noise=0.03"}
     assert len(m["cases"]) == 2 and all("error" not in c for c in m["cases"])
     assert len(m["messages"]) == 1 and 1 <= len(m["messages"][0]) <= wm.codec().text_capacity
+    d = m["distortion"]  # what the watermark costs, in the unit cube of the original
+    assert 0 < d["rms"] < 0.1 and d["l_cur"] >= 0
     for r in m["attacks"].values():
         assert r["n"] == 1
         _check_rates(r, rt.METRICS)
@@ -98,9 +100,12 @@ def test_cli_end_to_end(tmp_path, mesh):
     trimesh.Trimesh(mesh.vertices, mesh.faces, process=False).export(src)
     out = tmp_path / "out"
     code = cli_main(["roundtrip", "--meshes", str(src), "--procedural", "0", "--hands", "0", "--messages", "1",
-                     "--attacks", "identity,quantization=10", "--wrong_keys", "1", "--out", str(out)])
+                     "--attacks", "identity,quantization=10", "--wrong_keys", "1", "--out", str(out),
+                     "--refine", "3", "--set", "proxy_smoothing=2", "--set", 'refine={"steps": 4, "w_curvature": 1}'])
     assert code == 0
     res = json.loads((out / "roundtrip.json").read_text())
+    assert res["model"]["proxy_smoothing"] == 2.0  # --set wins over --refine
+    assert res["model"]["refine"]["steps"] == 4 and res["model"]["refine"]["w_curvature"] == 1
     assert [m["group"] for m in res["meshes"]] == ["real"]
     assert [a["key"] for a in res["attacks"]] == ["identity", "quantization=10"]
     assert res["summary"]["real"]["false_positives"]["unmarked"]["detected"] == 0
