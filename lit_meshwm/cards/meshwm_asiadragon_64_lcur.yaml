@@ -1,0 +1,82 @@
+name: meshwm_asiadragon_64_lcur
+description: 'Asiadragon stand-in model after the curvature stage: 93.2 % under the
+  attack layers on 50 test meshes at MRMS 0.0104, l_cur 0.0025 (paper: 95.22 %, 0.014,
+  0.001)'
+checkpoint: meshwm_asiadragon_64_lcur.pt
+sha256: 05c9c933fae350775ad257b86c84be4272274cca5e6b110a7801d8a7bfaf2269
+num_bits: 64
+model:
+  embedder:
+    class_path: lit_meshwm.models.MeshEmbedder
+    init_args:
+      num_bits: 64
+      hidden_channels: 64
+      num_blocks: 5
+      num_agg_blocks: 2
+      degree_norm: true
+      batch_norm: true
+      residual: true
+      offset_scale: 1.0
+      sparse: true
+      input_features: xyz+laplacian
+      message_mode: carrier
+      displacement_rms: 0.03
+      frame: world
+  extractor:
+    class_path: lit_meshwm.models.MeshExtractor
+    init_args:
+      num_bits: 64
+      hidden_channels: 64
+      num_blocks: 5
+      mlp_channels: null
+      degree_norm: true
+      batch_norm: true
+      sparse: true
+      input_features: xyz+laplacian
+      readout: correlation
+      correlate: laplacian
+      frame: world
+  share_features: false
+message: {}
+inference: {}
+training:
+  command: OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/asiadragon.yaml
+    --config conf/recipes/hand_fast.yaml --data.init_args.batch_size=16 --trainer.max_time
+    00:00:40:00 --trainer.default_root_dir runs/dragon_v3 --trainer.logger lightning.pytorch.loggers.CSVLogger
+    --trainer.logger.save_dir runs/dragon_v3 --trainer.logger.name stage1 && (the
+    same with --trainer.max_time 00:01:25:00 --ckpt_path runs/dragon_v3/stage1/version_0/checkpoints/last.ckpt)
+    && OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/asiadragon.yaml --config
+    conf/recipes/hand_fast.yaml --config conf/recipes/hand_curvature.yaml --data.init_args.batch_size=16
+    --model.init_args.init_from=runs/dragon_v3/stage1/version_1/checkpoints/last.ckpt
+    --model.init_args.loss.init_args.curvature_budget=0.001 --model.init_args.optimizer.init_args.lr=1e-4
+    --trainer.max_time 00:00:15:00 --trainer.default_root_dir runs/dragon_v4 --trainer.logger
+    lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir runs/dragon_v4 --trainer.logger.name
+    stage2
+  data: 'procedural Asiadragon stand-in (lit_meshwm.data.asiadragon_standin: tet meshes,
+    959 vertices, 10364 faces), 7503 train meshes, seed 0'
+  time: '100 min: stage 1 85 min (40 min, then resumed from its last.ckpt for 45 min;
+    7363 optimizer steps of 16 meshes), stage 2 15 min (1292 steps) from stage 1''s
+    final weights; the final stage-2 weights'
+  hardware: 2 CPU cores, 1 torch thread (OMP_NUM_THREADS=1), the other core running
+    other work; no GPU
+  per_epoch_metrics: docs/runs/meshwm_asiadragon_64_lcur_metrics.csv
+metrics:
+  hd: 0.04591952203207378
+  hd_vertex: 0.046400812429388365
+  mrms: 0.010422252598825975
+  l_cur: 0.0024653383479798555
+  snr_db: 20.263560162366783
+  bit_acc:
+    attack_layers: 0.9316875000000002
+    identity: 0.99
+    rotation: 0.8890625
+    gaussian_noise: 0.5528125
+    smoothing: 0.96625
+    crop: 0.9015625
+  evaluated_on: conf/asiadragon.yaml test split (50 stand-in meshes), python -m lit_meshwm
+    evaluate, seed 0
+source:
+  checkpoint: last.ckpt
+  epoch: 2
+  global_step: 1292
+  lightning_version: 2.6.6
