@@ -325,7 +325,7 @@ def smooth_field(field: np.ndarray, faces: np.ndarray, iterations: int, lam: flo
     A displacement carried from a proxy by Shepard interpolation has kinks at the proxy's spacing, and
     a dense mesh shows them as dents: with the default model on armadillo_remeshed (14.6k vertices, 2k
     proxy) l_cur reads 1.0 without smoothing and 0.015 after 20 steps. It costs bits: the proxy that
-    extraction rebuilds sees some of what is smoothed away (``docs/training.md`` has the table).
+    extraction rebuilds sees some of what is smoothed away (``docs/embedding.md`` has the table).
     """
     import scipy.sparse as sp
 
@@ -957,7 +957,7 @@ class MeshWatermarker:
         proxy_smoothing: On the proxy path, the carried displacement is smoothed over the full mesh for
             ``round(proxy_smoothing * vertices / proxy vertices)`` steps (at most 20; 0: off), see
             :func:`smooth_field`. Less smoothing reads more bits after re-proxying and dents the
-            surface more (measured in ``docs/training.md``).
+            surface more (measured in ``docs/embedding.md``).
         refine: Informed embedding (:mod:`lit_meshwm.refine`): the embedder's displacement is refined
             against the extractor for this many Adam steps under the training attack layers, with the
             curvature penalty and the same vertex RMS budget; an ``int`` (steps; 0 = the embedder's
@@ -1025,7 +1025,8 @@ class MeshWatermarker:
             else:
                 raise ValueError(f"refine: expected steps (int), a dict or a RefineConfig, got {refine!r}")
         except (TypeError, ValueError) as exc:
-            raise MeshWMError(f"refine: {exc}".replace("refine: refine: ", "refine: ")) from None
+            text = str(exc)
+            raise MeshWMError(text if text.startswith("refine") else f"refine: {text}") from None
         self._refine_attacks = [a.to(self.device) for a in paper_attacks()]
         self._net_frame = bbox_frame if normalization == "bbox" else moments_frame(self.moments_radius)
         self.last_timings: dict[str, float] = {}
@@ -1034,7 +1035,8 @@ class MeshWatermarker:
     def __repr__(self) -> str:
         return (f"MeshWatermarker(name={self.name!r}, num_bits={self.num_bits}, ecc_symbols={self.ecc_symbols}, "
                 f"proxy_threshold={self.proxy_threshold}, proxy_vertices={self.proxy_vertices}, "
-                f"normalization={self.normalization!r}, refine_steps={self.refine.steps}, device={self.device})")
+                f"proxy_smoothing={self.proxy_smoothing:g}, normalization={self.normalization!r}, "
+                f"refine_steps={self.refine.steps}, device={self.device})")
 
     # ---- messages -------------------------------------------------------------------------
 
@@ -1438,11 +1440,9 @@ def load(
         name_or_path: A card name (default :data:`lit_meshwm.hub.DEFAULT_MODEL`), a card ``.yaml``,
             or a Lightning ``.ckpt`` written by ``python -m lit_meshwm fit``.
         device: Torch device.
-        **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``,
-            ``proxy_vertices``, ``proxy_smoothing``, ``normalization``, ``moments_radius``, ``strength``, ``refine``,
-            ``ecc_symbols``,
-            ``alphabet``); the card's ``message`` and
-            ``inference`` sections are the defaults.
+        **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``, ``proxy_vertices``,
+            ``proxy_smoothing``, ``normalization``, ``moments_radius``, ``strength``, ``refine``, ``ecc_symbols``,
+            ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
 
     Raises:
         ModelLoadError: unknown name (the message lists the available cards), missing, corrupt or

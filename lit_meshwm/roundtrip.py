@@ -471,11 +471,10 @@ def mesh_distortion(vertices: np.ndarray, marked: np.ndarray, faces: np.ndarray)
 
     v = np.asarray(vertices, dtype=np.float64)
     scale = float(np.ptp(v, axis=0).max())
-    d = (np.asarray(marked, dtype=np.float64) - v) / scale
     pos, pos_w = torch.as_tensor(v / scale), torch.as_tensor(np.asarray(marked, dtype=np.float64) / scale)
     face = torch.as_tensor(np.asarray(faces, dtype=np.int64).T.copy())
     l_cur = curvature_consistency(pos, pos_w, face, edges_from_faces(face, len(v)))
-    return {"rms": float(np.sqrt((d**2).sum(1).mean())), "l_cur": float(l_cur)}
+    return {"rms": float((pos_w - pos).pow(2).sum(1).mean().sqrt()), "l_cur": float(l_cur)}
 
 
 def _fp_row(wm, mesh, read_key, text: str, m: int, key) -> dict:
