@@ -212,7 +212,8 @@ def embed_main(argv: list[str]) -> int:
         info = {"input": str(inp), "output": str(out), "model": wm.name, "num_bits": wm.num_bits,
                 "message": message if not hasattr(message, "tolist") else "".join(map(str, message.tolist())),
                 "key": key is not None, "mode": wm.last_timings.get("mode"),
-                "network_vertices": wm.last_timings.get("network_vertices"), "seconds": round(seconds, 3)}
+                "network_vertices": wm.last_timings.get("network_vertices"), "refine_steps": wm.refine.steps,
+                "seconds": round(seconds, 3)}
         if args.json:
             print(json.dumps(info))
         else:

@@ -61,7 +61,7 @@ def test_int_and_bits_messages_and_a_key_file(model, ball, tmp_path, capsys):
     assert embed_main([str(ball), str(tmp_path / "a.ply"), "--int", "123456", "--key-file", str(keyfile),
                        "--model", model["card"], "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
-    assert info["message"] == 123456 and info["key"] is True
+    assert info["message"] == 123456 and info["key"] is True and info["refine_steps"] == 100
     bits = "01" * 32
     assert embed_main([str(ball), str(tmp_path / "b.off"), "--bits", bits, "--model", model["card"]]) == 0
     capsys.readouterr()
