@@ -76,6 +76,7 @@ from typing import Any, Iterator, Optional, Sequence
 import numpy as np
 
 from lit_meshwm.errors import MeshWMError
+from lit_meshwm.api import most_confident
 
 __all__ = [
     "AttackSpec",
@@ -326,14 +327,14 @@ def _content_key(vertices: Any, faces: Any) -> bytes:
 @contextmanager
 def memoised_logits(wm) -> Iterator[dict]:
     """Memoise ``wm.extract_logits`` by mesh content while the block runs (extract / detect go through it)."""
-    cache: dict[bytes, np.ndarray] = {}
+    cache: dict[tuple, np.ndarray] = {}
     original = wm.extract_logits
 
-    def cached(vertices, faces, progress=None):
-        k = _content_key(vertices, faces)
-        if k not in cache:
-            cache[k] = original(vertices, faces, progress=progress)
-        return cache[k].copy()
+    def cached(vertices, faces, progress=None, search=None, poses=False):
+        k = (_content_key(vertices, faces), search)
+        if k not in cache:  # every pose once; extract picks the most confident as the API does
+            cache[k] = original(vertices, faces, progress=progress, search=search, poses=True)
+        return cache[k].copy() if poses else most_confident(cache[k]).copy()
 
     wm.extract_logits = cached
     try:

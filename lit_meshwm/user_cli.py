@@ -123,6 +123,8 @@ def _load(args: argparse.Namespace):
     from lit_meshwm.api import load
 
     kwargs = {name: getattr(args, name) for name in ("strength", "refine") if getattr(args, name, None) is not None}
+    if getattr(args, "rotation_search", True) is False:
+        kwargs["rotation_search"] = False
     return load(args.model, **kwargs)
 
 
@@ -246,6 +248,8 @@ def extract_main(argv: list[str]) -> int:
     p.add_argument("input", metavar="IN", help=f"mesh file ({_FORMATS})")
     _add_key(p)
     _add_model(p)
+    p.add_argument("--no-search", dest="rotation_search", action="store_false",
+                   help="read the mesh only as given (default: also in 52 slightly turned poses, see the README)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--int", dest="as_int", action="store_true", help="decode the payload as an integer ID")
     g.add_argument("--raw", action="store_true", help="print the raw payload bits (no error correction)")
@@ -303,6 +307,8 @@ def detect_main(argv: list[str]) -> int:
     p.add_argument("--fpr", type=float, default=None,
                    help="false-positive rate (default 1e-6 with a message; blind: the code's floor, 1.5e-5)")
     _add_model(p)
+    p.add_argument("--no-search", dest="rotation_search", action="store_false",
+                   help="read the mesh only as given (default: also in 52 slightly turned poses, see the README)")
     p.add_argument("--json", action="store_true", help="print JSON")
     _add_common(p)
 

@@ -124,11 +124,38 @@ def test_extract_returns_message_bits_confidence_and_logits(wm):
     json.dumps(res.to_dict())
 
 
-def test_detect_returns_a_detection_with_a_pvalue(wm):
+def test_detect_returns_a_detection_with_a_pvalue(wm, card):
+    from lit_meshwm.messages import detection_pvalue
+
     det = wm.detect(ico(), message="ACME-0042")
-    assert isinstance(det, Detection) and 0 <= det.pvalue <= 1 and det.threshold == 51 and det.fpr == 1e-6
+    assert isinstance(det, Detection) and 0 <= det.pvalue <= 1 and det.fpr == 1e-6
+    assert det.poses == 53 and det.threshold == 54  # 51 of 64 at 1e-6 / 53: the union bound over the poses
+    assert det.pvalue == pytest.approx(min(1.0, 53 * detection_pvalue(det.num_matching, 64)))
     assert not det.detected  # an unmarked mesh
     json.dumps(det.to_dict())
+    one = api.load(card, rotation_search=False).detect(ico(), message="ACME-0042")
+    assert one.poses == 1 and one.threshold == 51
+
+
+def test_the_rotation_search_reads_a_turned_mesh():
+    """With the shipped default model: a mesh turned by up to 15 degrees per axis reads nearly as well
+    as the mesh itself once extraction searches the poses, and clearly worse without."""
+    from lit_meshwm.attacks import rotation_matrices
+
+    wm_default = api.load()
+    m = ico(3)
+    x = m.vertices  # a lumpy ellipsoid: no symmetry for the poses to hide in
+    v = x * [1.0, 0.7, 0.55] * (1 + 0.25 * np.sin(2 * x[:, :1] + 1) * np.cos(3 * x[:, 1:2]) + 0.2 * x[:, 2:3] ** 2)
+    bits = wm_default.encode_message("ACME-0042")
+    v_w = wm_default.embed_bits(v, m.faces, bits)
+    rot = rotation_matrices(torch.tensor([[13.0, -11.0, 8.0]]) * np.pi / 180)[0].double().numpy()
+    turned = (v_w - v_w.mean(0)) @ rot.T + v_w.mean(0)
+    acc = {s: float(((wm_default.extract_logits(turned, m.faces, search=s) > 0) == bits).mean()) for s in (False, True)}
+    assert wm_default.last_timings["poses"] == 53
+    itself = {s: float(((wm_default.extract_logits(v_w, m.faces, search=s) > 0) == bits).mean()) for s in (False, True)}
+    assert acc[True] >= acc[False] + 0.15 and acc[True] >= itself[False] - 0.15
+    assert itself[True] == itself[False]  # the mesh as given: no other pose is clearly more confident
+    assert wm_default.extract_logits(turned, m.faces, poses=True).shape == (53, 64)
 
 
 def test_embedding_is_deterministic(wm):

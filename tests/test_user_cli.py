@@ -49,7 +49,12 @@ def test_embed_extract_detect_round_trip_exit_codes(model, ball, tmp_path, capsy
     assert code == (0 if res["ok"] else 1) and len(res["bits"]) == 64 and len(res["confidence"]) == 64
     code = detect_main([str(ball), "--key", "k", "--message", "ACME-0042", "--model", model["card"], "--json"])
     det = json.loads(capsys.readouterr().out)
-    assert code == 1 and not det["detected"] and det["threshold"] == 51 and det["fpr"] == 1e-6  # unmarked
+    assert code == 1 and not det["detected"] and det["fpr"] == 1e-6  # unmarked
+    assert det["poses"] == 53 and det["threshold"] == 54  # 51 of 64 at 1e-6, union bound over the poses
+    code = detect_main([str(ball), "--key", "k", "--message", "ACME-0042", "--model", model["card"], "--json",
+                        "--no-search"])
+    det = json.loads(capsys.readouterr().out)
+    assert code == 1 and det["poses"] == 1 and det["threshold"] == 51
     code = detect_main([str(ball), "--key", "k", "--model", model["card"]])
     text = capsys.readouterr().out
     assert code == 1 and text.startswith("detected: no") and "blind" in text and "1.5e-05" in text
