@@ -42,12 +42,18 @@ smoothed over the full mesh at about the proxy's spacing (:func:`smooth_field`: 
 kinks would otherwise show as dents). Extraction builds the proxy of the
 (attacked) mesh the same way and reads it.
 
+**Informed embedding and the rotation search.** ``embed`` refines the embedder's displacement against
+the extractor for ``refine`` steps (:mod:`lit_meshwm.refine`; ``refine=0``: one network pass, the
+paper's). ``extract`` and ``detect`` with a message also read the mesh in 52 slightly turned poses
+(``rotation_search``; :func:`most_confident` picks the pose). ``docs/embedding.md`` has the measurements.
+
 **Messages** go through :class:`lit_meshwm.messages.MessageCodec` (extended Reed-Solomon over
 GF(16); for 64 bits: 9 characters of ``A-Z 0-9 space - _ .`` or an integer below 2^48, 2 symbol
 errors corrected; raw bits for research use), whitened and permuted by ``key``.
 
 **Detection** (:meth:`MeshWatermarker.detect`). With the expected ``message``: a binomial test on
-matching bits, default ``fpr=1e-6`` (51 of 64 bits must match). Without it (blind): the extracted
+matching bits, default ``fpr=1e-6`` (51 of 64 bits must match in one pose; with the rotation search,
+54 in the best of its 53 poses, the p-value being multiplied by 53). Without it (blind, one pose): the extracted
 bits are decoded to the nearest code word and the p-value is the union bound over all code words
 (:meth:`MessageCodec.blind_pvalue`), which can never go below ``2^(D - L)`` (1.5e-5 with the
 default code: 48 data bits in 64). The blind test therefore runs at ``fpr = max(1e-6, floor)``
@@ -1462,8 +1468,9 @@ class MeshWatermarker:
         Args:
             mesh: Any type :meth:`embed` takes.
             key: The key used at embedding.
-            message: The expected message: binomial test on the ``L`` bits (FPR ``fpr``, default 1e-6:
-                51 of 64 bits). ``None``: blind test (decode, then the union bound over all code
+            message: The expected message: binomial test on the ``L`` bits of the best-matching pose,
+                corrected for the number of poses (FPR ``fpr``, default 1e-6: 54 of 64 bits with the
+                rotation search's 53 poses, 51 with one). ``None``: blind test on one pose (decode, then the union bound over all code
                 words), whose p-value cannot go below ``2^(D - L)`` (1.5e-5 with the default code).
             fpr: Target false-positive rate; default 1e-6 with a message and ``max(1e-6, floor)``
                 blind. A blind ``fpr`` below the floor raises :class:`MessageError`.
