@@ -326,8 +326,9 @@ def detect_main(argv: list[str]) -> int:
             how = (f"blind test, FPR {det.fpr:.2g}; pass --message for FPR 1e-6" if det.blind
                    else f"threshold {det.threshold} at FPR {det.fpr:.2g}")
             found = f", message {det.message!r}" if det.blind and det.detected and det.message is not None else ""
+            poses = f" in the best of {det.poses} poses" if det.poses > 1 else ""
             print(f"detected: {'yes' if det.detected else 'no'}  p-value {det.pvalue:.3g} "
-                  f"({det.num_matching}/{det.num_bits} bits match; {how}){found}")
+                  f"({det.num_matching}/{det.num_bits} bits match{poses}; {how}){found}")
         return EXIT_OK if det.detected else EXIT_NEGATIVE
 
     return _run("meshwm detect", p, argv, body)
