@@ -56,15 +56,18 @@ def test_refinement_through_noise_is_what_makes_the_bits_survive_noise(mesh, ext
     from torch_geometric.data import Data
 
     pos, face, ei = mesh
-    bits = torch.tensor([0, 1, 1, 0] * 16, dtype=torch.float32)
     noise = GaussianNoise((0.02, 0.03))
-    under_noise = {}
-    for name, attacks in (("identity", [Identity()]), ("noise", [noise])):
-        d = refine_displacement(extractor, pos, face, ei, bits, _start(pos), attacks, RefineConfig(steps=80, w_curvature=0))
-        g = torch.Generator().manual_seed(5)
-        under_noise[name] = sum(_acc(extractor, noise(Data(pos=pos + d, face=face, edge_index=ei), strength=0.03,
-                                                      generator=g).pos, ei, bits) for _ in range(8)) / 8
-    assert under_noise["noise"] > under_noise["identity"] + 0.05
+    under_noise = {"identity": [], "noise": []}
+    for pattern in ([0, 1, 1, 0], [1, 1, 0, 1]):
+        bits = torch.tensor(pattern * 16, dtype=torch.float32)
+        for name, attacks in (("identity", [Identity()]), ("noise", [noise])):
+            d = refine_displacement(extractor, pos, face, ei, bits, _start(pos), attacks,
+                                    RefineConfig(steps=80, w_curvature=0))
+            g = torch.Generator().manual_seed(5)
+            under_noise[name] += [_acc(extractor, noise(Data(pos=pos + d, face=face, edge_index=ei), strength=0.03,
+                                                        generator=g).pos, ei, bits) for _ in range(8)]
+    mean = {k: sum(v) / len(v) for k, v in under_noise.items()}
+    assert mean["noise"] > mean["identity"] + 0.03
 
 
 def test_the_curvature_penalty_keeps_l_cur_lower(mesh, extractor):

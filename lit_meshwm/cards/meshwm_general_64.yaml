@@ -1,8 +1,9 @@
 name: meshwm_general_64
-description: 'General model (fine-tuned from the Hand model on the procedural corpus for 30 min): weak,
-  70 % of the bits under the attack layers on unseen procedural meshes, 70 % without attack on five real meshes'
+description: 'General model (fine-tuned from the Hand model on the procedural corpus
+  for 88 min): 75.5 % of the bits under the attack layers in one network pass on unseen
+  procedural meshes; through the API (informed embedding, rotation search) see docs/embedding.md'
 checkpoint: meshwm_general_64.pt
-sha256: d7a24f4e4a564bc690a2412a62ab668a59293edeebea7cc7586ee527d709e5dc
+sha256: 00576e065b708102115811c8864ddb57bdbf48db2026d9ee62c0d869d2495f60
 num_bits: 64
 model:
   embedder:
@@ -44,30 +45,37 @@ training:
     2328 checkpoint> --trainer.max_time 00:00:30:00 --trainer.default_root_dir runs/general_ft
     --trainer.logger lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir
     runs/general_ft --trainer.logger.name general_ft --trainer.log_every_n_steps 10
+    && OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/general.yaml --config
+    conf/recipes/hand_fast.yaml --trainer.max_time 00:01:28:00 --trainer.default_root_dir
+    runs/general_ft --trainer.logger lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir
+    runs/general_ft --trainer.logger.name general_ft --trainer.log_every_n_steps 10
+    --ckpt_path runs/general_ft/general_ft/version_0/checkpoints/last.ckpt
   data: 'procedural general corpus (lit_meshwm.data.general: 11 families, 500-5000
     vertices, random orientations), 2000 train meshes, seed 0'
-  time: 30 min fine-tuning (1339 optimizer steps of 16 meshes; best validation at
-    step 1250), from the Hand model after 2328 steps (24 min)
+  time: '88 min of fine-tuning by Lightning''s Timer (3954 optimizer steps of 16 meshes),
+    from the Hand model after 2328 steps (24 min): 30 min, then resumed from that
+    run''s last.ckpt (which, written before the ModelCheckpoint fix, held its step-1250
+    weights) to 88 min; the final weights'
   hardware: 2 CPU cores, 1 torch thread (OMP_NUM_THREADS=1), the other core running
-    another training; no GPU
+    other work; no GPU
   per_epoch_metrics: docs/runs/meshwm_general_64_metrics.csv
 metrics:
-  hd: 0.05338565916431016
-  hd_vertex: 0.05571790956802406
-  mrms: 0.01703793218124557
-  l_cur: 0.06422690321511756
-  snr_db: 21.84640731109963
+  hd: 0.05140276948104873
+  hd_vertex: 0.05363597217420872
+  mrms: 0.016889993666758408
+  l_cur: 0.07135296340329898
+  snr_db: 21.846407282543463
   bit_acc:
-    attack_layers: 0.70215625
-    identity: 0.738125
-    rotation: 0.57015625
-    gaussian_noise: 0.5553125
-    smoothing: 0.73078125
-    crop: 0.70984375
+    attack_layers: 0.75465625
+    identity: 0.80328125
+    rotation: 0.5659375
+    gaussian_noise: 0.5903125
+    smoothing: 0.79671875
+    crop: 0.77953125
   evaluated_on: conf/general.yaml test split (100 procedural meshes), python -m lit_meshwm
     evaluate, seed 0
 source:
-  checkpoint: best-epoch=9-step=1250.ckpt
-  epoch: 9
-  global_step: 1250
+  checkpoint: last.ckpt
+  epoch: 31
+  global_step: 3954
   lightning_version: 2.6.6
