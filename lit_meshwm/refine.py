@@ -1,8 +1,8 @@
 """Informed embedding: refine the embedder's displacement against the fixed extractor, per mesh.
 
 The embedder is one forward pass that has to work for every mesh; on a mesh unlike its training data
-(another shape class, another pose) its displacement carries the message only weakly (the general
-model reads about 70 % of the bits). Because the extractor is differentiable, the displacement of
+(another shape class, another pose) its displacement carries the message only weakly (in one pass the
+general model reads about three bits in four). Because the extractor is differentiable, the displacement of
 *this* mesh can be improved at embedding time: a few Adam steps on the displacement field that push
 every bit's logit past a margin, each step read through one of the training attack layers (expectation
 over transformation), with the curvature-consistency term ``l_cur`` of the training loss as a penalty
