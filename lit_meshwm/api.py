@@ -339,23 +339,21 @@ def smooth_field(field: np.ndarray, faces: np.ndarray, iterations: int, lam: flo
     proxy) l_cur reads 1.0 without smoothing and 0.015 after 20 steps. It costs bits: the proxy that
     extraction rebuilds sees some of what is smoothed away (``docs/embedding.md`` has the table).
     """
-    import scipy.sparse as sp
+    import torch
+
+    from lit_meshwm.geometry import edges_from_faces, mean_adjacency
 
     iterations = int(min(max(iterations, 0), MAX_SMOOTH_ITERATIONS))
     if iterations == 0 or len(faces) == 0:
         return field
     n = len(field)
-    i = faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1)
-    j = faces[:, [1, 0, 2, 1, 0, 2]].reshape(-1)
-    adj = sp.csr_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
-    adj.data[:] = 1.0  # duplicate edges summed: back to 0/1
-    deg = np.asarray(adj.sum(1)).ravel()
-    mean = sp.diags(np.where(deg > 0, 1.0 / np.maximum(deg, 1), 0.0)) @ adj
-    keep = (deg > 0)[:, None]
-    out = np.asarray(field, dtype=np.float64)
+    edge_index = edges_from_faces(torch.as_tensor(np.asarray(faces, dtype=np.int64).T.copy()), n)
+    mean = mean_adjacency(edge_index, n, dtype=torch.float64)  # (n, n) CSR, rows average the neighbours
+    keep = torch.bincount(edge_index[0], minlength=n).gt(0).unsqueeze(1)  # (n, 1): vertices with neighbours
+    out = torch.as_tensor(np.asarray(field, dtype=np.float64))
     for _ in range(iterations):
-        out = np.where(keep, (1.0 - lam) * out + lam * (mean @ out), out)
-    return out
+        out = torch.where(keep, (1.0 - lam) * out + lam * (mean @ out), out)
+    return out.numpy()
 
 
 def transfer_displacement(
@@ -1482,17 +1480,13 @@ class MeshWatermarker:
         if message is not None:
             expected = self.encode_message(message, key)
             fpr = DEFAULT_FPR if fpr is None else float(fpr)
-            if not 0 < fpr <= 1:
-                raise MessageError(f"fpr must be in (0, 1], got {fpr}")
-            from lit_meshwm.messages import detection_pvalue, detection_threshold
+            from lit_meshwm.messages import detect as binomial_detect
 
-            poses = self._logits_of(mesh, progress, poses=True)  # (K, L)
-            num_matching = int(((poses > 0) == (expected > 0)).sum(1).max())  # the best pose
-            k = len(poses)
-            pvalue = min(1.0, k * detection_pvalue(num_matching, self.num_bits))
-            threshold = detection_threshold(self.num_bits, fpr / k)
+            poses = self._logits_of(mesh, progress, poses=True)  # (K, L): the union bound is over K
+            res = binomial_detect(poses, expected, fpr)
             shown = message if isinstance(message, (str, int)) else None
-            return Detection(pvalue <= fpr, pvalue, num_matching, threshold, self.num_bits, fpr, False, shown, k)
+            return Detection(res.detected, res.pvalue, res.num_matching, res.threshold, self.num_bits, fpr, False,
+                             shown, len(poses))
         floor = codec.blind_pvalue(0)
         fpr = max(DEFAULT_FPR, floor) if fpr is None else float(fpr)
         codec.blind_threshold(fpr)  # raises (before any work) when fpr is below the floor

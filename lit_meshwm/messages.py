@@ -354,23 +354,27 @@ def detect(scores: Any, expected_bits: Any, fpr: float = 1e-6) -> DetectionResul
     key application preserves the number of matches.
 
     Args:
-        scores: Extracted bits or logits (``> 0`` means 1), shape ``(L,)``.
+        scores: Extracted bits or logits (``> 0`` means 1), shape ``(L,)``, or ``(K, L)`` for ``K``
+            reads of the same mesh (e.g. the poses of a rotation search): the best-matching read
+            counts and its tail is multiplied by ``K`` (union bound), so the FPR still holds.
         expected_bits: The embedded bits, shape ``(L,)``.
         fpr: Target false-positive rate.
 
     Returns:
-        A :class:`DetectionResult`; for ``L = 64`` and ``fpr=1e-6`` detection needs 51 matches.
+        A :class:`DetectionResult`; for ``L = 64`` and ``fpr=1e-6`` detection needs 51 matches
+        (54 in the best of ``K = 53`` reads).
     """
     arr, is_soft = _as_bits_or_scores(scores, "scores")
-    if arr.ndim != 1:
-        raise MessageError(f"scores: expected shape (L,), got {arr.shape}")
-    expected, expected_soft = _as_bits_or_scores(expected_bits, "expected_bits", arr.shape[0])
+    if arr.ndim not in (1, 2):
+        raise MessageError(f"scores: expected shape (L,) or (K, L), got {arr.shape}")
+    arr = arr.reshape(-1, arr.shape[-1])  # (K, L)
+    expected, expected_soft = _as_bits_or_scores(expected_bits, "expected_bits", arr.shape[1])
     if expected_soft or expected.ndim != 1:
         raise MessageError("expected_bits: expected integer or bool bits of shape (L,)")
-    num_bits = arr.shape[0]
-    threshold = detection_threshold(num_bits, fpr)
-    num_matching = int((_hard(arr, is_soft) == expected).sum())
-    pvalue = detection_pvalue(num_matching, num_bits)
+    num_reads, num_bits = arr.shape
+    threshold = detection_threshold(num_bits, _check_fpr(fpr) / num_reads)
+    num_matching = int((_hard(arr, is_soft) == expected).sum(1).max())
+    pvalue = min(1.0, num_reads * detection_pvalue(num_matching, num_bits))
     return DetectionResult(num_matching >= threshold, pvalue, num_matching, threshold)
 
 
