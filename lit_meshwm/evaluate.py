@@ -2,6 +2,7 @@
 
     python -m lit_meshwm evaluate --config conf/hand.yaml --ckpt_path CKPT --out results/hand
     python -m lit_meshwm evaluate --config conf/hand.yaml --methods model,bin,lm,laplacian --ckpt_path CKPT --out DIR
+    python -m lit_meshwm evaluate --config conf/asiadragon.yaml --ckpt_path meshwm_asiadragon_64_lcur --refine 100 --out DIR
 
 Every method sees the same test meshes, messages and attack randomness (seeded per mesh, attack and
 strength). As in the paper, attacks act on the normalised watermarked mesh and the extractor reads the
@@ -10,11 +11,17 @@ moves, costs the demo model ~5 points: measured 60.6 % -> 55.8 % identity on 10 
 distortion numbers are comparable with the paper's Table 1. Outputs: ``metrics.json`` (one method) or
 ``metrics.json`` with ``methods`` (several) plus ``<method>/metrics.json``, ``curves.csv``, one PNG per
 attack family and ``table.md``. Two runs give identical JSON except for the timing fields.
+
+``--refine STEPS`` evaluates the model with informed embedding (:mod:`lit_meshwm.refine`, the user API's
+default): per mesh, the embedder's displacement is refined against the fixed extractor through the
+training attack layers (seeded draws, independent of the evaluation's attack draws), with the ``l_cur``
+penalty and the vertex-RMS budget; extraction is unchanged and blind. Embed times then include it.
 """
 from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import hashlib
 import json
 import logging
@@ -183,6 +190,10 @@ def table_md(results: list[dict], common: dict) -> str:
         "HD: symmetric surface Hausdorff (METRO-style, sampled); MRMS: max one-sided RMS surface distance; both on",
         "unit-cube meshes. Accuracy: mean over the five attack layers at strengths drawn from their training ranges.",
         "",
+        *([f"Embedding of the model: informed, {common['refine']['steps']} steps "
+           f"(lr {common['refine']['lr']:g}, margin {common['refine']['margin']:g}, "
+           f"w_curvature {common['refine']['w_curvature']:g}): its displacement refined against its extractor; "
+           "embed time includes it.", ""] if common.get("refine") else []),
         "| method | HD | MRMS | l_cur | accuracy (%) | embed (s) | extract (s) |",
         "|---|---|---|---|---|---|---|",
     ]
@@ -215,6 +226,30 @@ def load_test_meshes(config: str, extra: Sequence[str] = ()) -> tuple[list[Data]
     return [dm.splits["test"][i] for i in range(len(dm.splits["test"]))], dm
 
 
+def refine_config(steps: int, settings: Sequence[str] = ()):
+    """The :class:`~lit_meshwm.refine.RefineConfig` of ``--refine STEPS --refine_set KEY=VALUE ...``
+    (``None`` for 0 steps without settings)."""
+    from lit_meshwm.refine import RefineConfig
+
+    if steps == 0 and not settings:
+        return None
+    fields = {f.name for f in dataclasses.fields(RefineConfig)}
+    kwargs = {}
+    for item in settings:
+        key, sep, value = item.partition("=")
+        if not sep or key not in fields or key == "steps":
+            raise MeshWMError(f"--refine_set: expected KEY=VALUE with KEY in "
+                              f"{', '.join(sorted(fields - {'steps'}))}, got {item!r}")
+        try:
+            kwargs[key] = int(value) if key == "seed" else float(value)
+        except ValueError:
+            raise MeshWMError(f"--refine_set {key}: expected a number, got {value!r}") from None
+    try:
+        return RefineConfig(steps=steps, **kwargs)
+    except ValueError as exc:
+        raise MeshWMError(f"--refine: {exc}") from None
+
+
 def main(argv: Optional[list[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="python -m lit_meshwm evaluate", description=__doc__.split("\n\n")[0])
     p.add_argument("--config", required=True, help="dataset config (its test split is evaluated)")
@@ -228,6 +263,11 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--strength", type=float, default=None,
                    help="embed at this vertex RMS displacement instead of the model's (models trained with "
                         "displacement_rms: trades imperceptibility for robustness without retraining)")
+    p.add_argument("--refine", type=int, default=0, metavar="STEPS",
+                   help="informed embedding (what `meshwm embed` does): refine the model's displacement for "
+                        "STEPS Adam steps against its extractor (default 0: the paper's one network pass)")
+    p.add_argument("--refine_set", action="append", default=[], metavar="KEY=VALUE",
+                   help="a RefineConfig setting for --refine (lr, margin, w_curvature, seed), repeatable")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num_samples", type=int, default=20000, help="surface samples for HD / MRMS")
     p.add_argument("--threads", type=int, default=1,
@@ -248,7 +288,8 @@ def main(argv: Optional[list[str]] = None) -> int:
         torch.manual_seed(args.seed)
         system = lightning_main(["--config", args.config, "--trainer.logger=false", *args.data], run=False).model
     names = [n.strip() for n in names]
-    model = build_method("model", ckpt_path=args.ckpt_path, system=system) if "model" in names else None
+    refine = refine_config(args.refine, args.refine_set)
+    model = build_method("model", ckpt_path=args.ckpt_path, system=system, refine=refine) if "model" in names else None
     if args.strength is not None:
         embedder = model.watermarker.embedder if model is not None else None
         if embedder is None or getattr(embedder, "displacement_rms", None) is None or not args.strength > 0:
@@ -274,6 +315,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         "seed": args.seed,
         "num_samples": args.num_samples,
         "strength": args.strength,
+        "refine": dataclasses.asdict(refine) if refine is not None and "model" in names else None,
     }
     write_outputs(Path(args.out), results, grid, common)
     for r in results:

@@ -29,19 +29,45 @@ class WatermarkMethod:
 
 
 class ModelMethod(WatermarkMethod):
-    """A trained :class:`~lit_meshwm.models.Watermarker` (eval mode, no gradients)."""
+    """A trained :class:`~lit_meshwm.models.Watermarker` (eval mode).
 
-    def __init__(self, watermarker, name: str = "model"):
+    Args:
+        watermarker: The model.
+        name: Its name in tables.
+        refine: Informed embedding (:mod:`lit_meshwm.refine`, what the user API does by default): the
+            embedder's displacement is refined against the unchanged extractor through the training
+            attack layers. ``None`` or 0 steps: the paper's one network pass. Extraction reads the mesh
+            as it is (no re-normalisation), as evaluation does, so the refinement uses the same frame.
+    """
+
+    def __init__(self, watermarker, name: str = "model", refine=None):
         self.watermarker = watermarker.eval()
         self.name, self.num_bits = name, watermarker.num_bits
+        self.refine = refine if refine is not None and refine.steps else None
+        self._refine_attacks = None
 
-    @torch.inference_mode()
     def embed(self, mesh: Data, msg: Tensor) -> Tensor:
-        return self.watermarker.embed(mesh, msg)
+        with torch.no_grad():
+            pos_w = self.watermarker.embed(mesh, msg)
+        if self.refine is None:
+            return pos_w
+        from lit_meshwm.attacks import paper_attacks
+        from lit_meshwm.refine import refine_displacement
+
+        if self._refine_attacks is None:
+            self._refine_attacks = paper_attacks()
+        disp = refine_displacement(self.watermarker.extractor, mesh.pos, mesh.face, mesh.edge_index, msg,
+                                   pos_w - mesh.pos, self._refine_attacks, self.refine, frame=_as_read)
+        return mesh.pos + disp
 
     @torch.inference_mode()
     def extract(self, mesh: Data) -> Tensor:
         return self.watermarker.extract(mesh)
+
+
+def _as_read(pos: Tensor) -> Tensor:
+    """Evaluation's extraction frame: the mesh as it is."""
+    return pos
 
 
 class BaselineMethod(WatermarkMethod):
@@ -81,8 +107,11 @@ def load_system(ckpt_path: str):
         raise MeshWMError(f"{ckpt_path}: not a lit_meshwm checkpoint ({type(exc).__name__}: {exc})"[:300]) from None
 
 
-def build_method(name: str, ckpt_path: Optional[str] = None, system=None, num_bits: int = 64) -> WatermarkMethod:
-    """``"model"`` (from ``ckpt_path`` or a given ``system``), or a baseline name (``bin``, ``lm``, ``laplacian``)."""
+def build_method(name: str, ckpt_path: Optional[str] = None, system=None, num_bits: int = 64,
+                 refine=None) -> WatermarkMethod:
+    """``"model"`` (from ``ckpt_path`` or a given ``system``; ``refine``: a
+    :class:`~lit_meshwm.refine.RefineConfig` for informed embedding), or a baseline name (``bin``, ``lm``,
+    ``laplacian``)."""
     if name == "model":
         if system is None:
             if not ckpt_path:
@@ -92,9 +121,9 @@ def build_method(name: str, ckpt_path: Optional[str] = None, system=None, num_bi
                 from lit_meshwm.models import Watermarker
 
                 embedder, extractor = load_card(ckpt_path).build()
-                return ModelMethod(Watermarker(embedder, extractor), name="model")
+                return ModelMethod(Watermarker(embedder, extractor), name="model", refine=refine)
             system = load_system(ckpt_path)
-        return ModelMethod(system.watermarker)
+        return ModelMethod(system.watermarker, refine=refine)
     from lit_meshwm.baselines import BASELINES, build_baseline
 
     if name not in BASELINES:

@@ -85,3 +85,31 @@ def test_strength_needs_a_model_with_a_displacement_budget(debug_ckpt, tmp_path,
     assert _run(tmp_path, "--ckpt_path", debug_ckpt, "--strength", "0.01") == 2  # the debug model has none
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "displacement_rms" in err[0]
+
+
+def test_informed_embedding_reads_more_bits_and_is_recorded(tmp_path):
+    def run(out, *extra):  # the shipped Hand model on 2 test meshes
+        return main(["evaluate", "--config", str(ROOT / "conf/hand.yaml"), "--ckpt_path", "meshwm_hand_64_lcur",
+                     "--out", str(tmp_path / out), "--limit", "2", "--attacks", "rotation", "--num_samples", "1000",
+                     "--no_progress", *extra])
+
+    assert run("plain") == 0
+    for out in ("a", "b"):
+        assert run(out, "--refine", "20", "--refine_set", "w_curvature=5") == 0
+    plain, a, b = (json.loads((tmp_path / d / "metrics.json").read_text()) for d in ("plain", "a", "b"))
+    assert plain["refine"] is None
+    assert a["refine"] == {"steps": 20, "lr": 0.002, "margin": 3.0, "w_curvature": 5.0, "seed": 0}
+    assert a["bit_acc"]["attack_layers"] > plain["bit_acc"]["attack_layers"]
+    assert a["bit_acc"]["identity"] == 1.0
+    assert a["mrms"] <= plain["mrms"] * 1.05  # projected back to the network's vertex-RMS budget
+    a.pop("embed_s"), a.pop("extract_s"), b.pop("embed_s"), b.pop("extract_s")
+    assert a == b  # the refinement's attack draws are seeded
+    assert "informed, 20 steps" in (tmp_path / "a/table.md").read_text()
+
+
+@pytest.mark.parametrize("setting", ["steps=3", "margin", "lr=fast", "speed=2", "lr=-1"])
+def test_bad_refine_setting_is_one_line_and_exit_2(debug_ckpt, tmp_path, capsys, setting):
+    assert _run(tmp_path, "--ckpt_path", debug_ckpt, "--refine", "5", "--refine_set", setting) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "refine" in err[0]
+    assert not (tmp_path / "metrics.json").exists()
