@@ -99,6 +99,7 @@ DEFAULT_PROXY_THRESHOLD = 5000
 DEFAULT_PROXY_VERTICES = 2000
 DEFAULT_REFINE_STEPS = 100
 DEFAULT_PROXY_SMOOTHING = 1.0
+DEFAULT_CURVATURE_REPAIR = 50
 CLUSTER_THRESHOLD = 200_000
 PROGRESS_THRESHOLD = 200_000
 SINGLE_THREAD_VERTICES = 20_000
@@ -981,6 +982,10 @@ class MeshWatermarker:
             ``round(proxy_smoothing * vertices / proxy vertices)`` steps (at most 20; 0: off), see
             :func:`smooth_field`. Less smoothing reads more bits after re-proxying and dents the
             surface more (measured in ``docs/embedding.md``).
+        curvature_repair: On the proxy path (meshes of ``proxy_threshold`` to ``CLUSTER_THRESHOLD``
+            vertices), this many Adam steps of :func:`lit_meshwm.refine.repair_curvature` on the full
+            mesh take the kinks out of the carried displacement, in place of ``proxy_smoothing`` (0: off,
+            smoothing instead). Above ``CLUSTER_THRESHOLD`` vertices neither runs (cost).
         refine: Informed embedding (:mod:`lit_meshwm.refine`): the embedder's displacement is refined
             against the extractor for this many Adam steps under the training attack layers, with the
             curvature penalty and the same vertex RMS budget; an ``int`` (steps; 0 = the embedder's
@@ -1012,6 +1017,7 @@ class MeshWatermarker:
         moments_radius: float = 0.3,
         strength: Optional[float] = None,
         proxy_smoothing: float = DEFAULT_PROXY_SMOOTHING,
+        curvature_repair: int = DEFAULT_CURVATURE_REPAIR,
         refine: Union[int, dict, "RefineConfig"] = DEFAULT_REFINE_STEPS,
         rotation_search: bool = True,
         device: Any = "cpu",
@@ -1036,6 +1042,10 @@ class MeshWatermarker:
         if not float(proxy_smoothing) >= 0:
             raise MeshWMError(f"proxy_smoothing must be >= 0, got {proxy_smoothing}")
         self.proxy_smoothing = float(proxy_smoothing)
+        if isinstance(curvature_repair, bool) or not isinstance(curvature_repair, (int, np.integer)) \
+                or curvature_repair < 0:
+            raise MeshWMError(f"curvature_repair must be a number of steps >= 0, got {curvature_repair!r}")
+        self.curvature_repair = int(curvature_repair)
         if normalization not in ("bbox", "moments") or not float(moments_radius) > 0:
             raise MeshWMError(f"normalization must be 'bbox' or 'moments' (moments_radius > 0), got {normalization!r}")
         self.normalization, self.moments_radius = normalization, float(moments_radius)
@@ -1065,7 +1075,7 @@ class MeshWatermarker:
     def __repr__(self) -> str:
         return (f"MeshWatermarker(name={self.name!r}, num_bits={self.num_bits}, ecc_symbols={self.ecc_symbols}, "
                 f"proxy_threshold={self.proxy_threshold}, proxy_vertices={self.proxy_vertices}, "
-                f"proxy_smoothing={self.proxy_smoothing:g}, normalization={self.normalization!r}, "
+                f"proxy_smoothing={self.proxy_smoothing:g}, curvature_repair={self.curvature_repair}, normalization={self.normalization!r}, "
                 f"refine_steps={self.refine.steps}, rotation_search={self.rotation_search}, device={self.device})")
 
     # ---- messages -------------------------------------------------------------------------
@@ -1245,13 +1255,32 @@ class MeshWatermarker:
             full = np.where((net.inverse >= 0)[:, None], disp[np.maximum(net.inverse, 0)], 0.0)  # (V, 3)
         elif net.anchors is None:
             field = transfer_displacement(net.points, net.pos, disp)  # (P, 3) at the merged vertices
-            field = smooth_field(field, net.point_faces, round(self.proxy_smoothing * len(net.points) / len(net.pos)))
+            if self.curvature_repair:
+                field = self._repair(net.points, net.point_faces, field)
+            else:
+                field = smooth_field(field, net.point_faces,
+                                     round(self.proxy_smoothing * len(net.points) / len(net.pos)))
             full = field[np.maximum(net.inverse, 0)]
             full[net.inverse < 0] = 0.0
         else:
             full = transfer_displacement(net.points, net.pos, disp, anchors=net.anchors, anchor_of=net.anchor_of)
         full[~net.referenced] = 0.0
         return full
+
+    def _repair(self, points: np.ndarray, faces: np.ndarray, field: np.ndarray) -> np.ndarray:
+        """:func:`lit_meshwm.refine.repair_curvature` of a field ``(P, 3)`` on the mesh ``(points, faces)``."""
+        import torch
+
+        from lit_meshwm.geometry import edges_from_faces
+        from lit_meshwm.refine import repair_curvature
+
+        pos = torch.as_tensor(np.asarray(points, dtype=np.float64), device=self.device)
+        face = torch.as_tensor(np.asarray(faces, dtype=np.int64).T.copy(), device=self.device)
+        with self._threads_for(len(points)):
+            out = repair_curvature(pos, face, edges_from_faces(face, len(points)),
+                                   torch.as_tensor(field, dtype=torch.float64, device=self.device),
+                                   steps=self.curvature_repair)
+        return out.cpu().numpy()
 
     def extract_logits(self, vertices: Any, faces: Any, progress: Optional[bool] = None, *,
                        search: Optional[bool] = None, poses: bool = False) -> np.ndarray:
@@ -1512,7 +1541,8 @@ def load(
             or a Lightning ``.ckpt`` written by ``python -m lit_meshwm fit``.
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``, ``proxy_vertices``,
-            ``proxy_smoothing``, ``normalization``, ``moments_radius``, ``strength``, ``refine``, ``ecc_symbols``,
+            ``proxy_smoothing``, ``curvature_repair``, ``normalization``, ``moments_radius``, ``strength``,
+            ``refine``, ``ecc_symbols``,
             ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
 
     Raises:
@@ -1527,8 +1557,8 @@ def load(
     for key_ in ("ecc_symbols", "alphabet"):
         if key_ in card.message:
             settings[key_] = card.message[key_]
-    for key_ in ("proxy_threshold", "proxy_vertices", "proxy_smoothing", "normalization", "moments_radius", "strength",
-                 "refine"):
+    for key_ in ("proxy_threshold", "proxy_vertices", "proxy_smoothing", "curvature_repair", "normalization",
+                 "moments_radius", "strength", "refine"):
         if key_ in card.inference:
             settings[key_] = card.inference[key_]
     settings.update(kwargs)

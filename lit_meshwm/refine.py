@@ -28,7 +28,7 @@ from torch_geometric.data import Data
 
 from lit_meshwm.losses.curvature import vertex_curvature
 
-__all__ = ["RefineConfig", "bbox_frame", "moments_frame", "refine_displacement"]
+__all__ = ["RefineConfig", "bbox_frame", "moments_frame", "refine_displacement", "repair_curvature"]
 
 
 @dataclass(frozen=True)
@@ -138,3 +138,62 @@ def refine_displacement(
         for p in params:
             p.requires_grad_(True)
     return delta.detach()
+
+
+def repair_curvature(
+    pos: Tensor,
+    face: Tensor,
+    edge_index: Tensor,
+    displacement: Tensor,
+    steps: int = 50,
+    lr: float = 0.04,
+    weight: float = 1.0,
+) -> Tensor:
+    """A displacement near ``displacement`` that changes the mesh's curvature far less.
+
+    Minimises ``weight * l_cur(pos, pos + d) + mean |d - d0|^2 / mean |d0|^2`` over ``d`` with Adam,
+    from ``d = d0``, then scales ``d`` down to ``d0``'s vertex RMS if it grew. Meant for a displacement
+    interpolated onto a mesh denser than the one it was computed on: its kinks at the coarse spacing
+    become dents at the fine one, which the fidelity term (relative, so scale free) does not need.
+    Measured with the default model on the three real meshes above 5000 vertices (proxy path, one
+    message): l_cur 1.57 / 0.96 / 0.72 -> 0.0030 / 0.0019 / 0.0029 after 50 steps, at about the same
+    bits read after re-proxying (``docs/embedding.md``). Cost: one forward/backward of ``l_cur`` per
+    step, about 0.15 s at 50k vertices on one thread.
+
+    Args:
+        pos: ``(N, 3)`` the mesh; face ``(3, F)``; edge_index ``(2, E)`` both directions.
+        displacement: ``(N, 3)`` the starting displacement ``d0``.
+        steps: Adam steps (0: ``d0`` unchanged).
+        lr: Adam learning rate as a fraction of ``d0``'s vertex RMS (scale free; 0.04 is about 1e-3 in
+            the unit cube for the 0.03 budget), decayed linearly to 0.
+        weight: Weight of ``l_cur`` against the fidelity term.
+
+    Returns:
+        ``(N, 3)`` displacement, detached, vertex RMS <= that of ``d0``; ``d0`` itself when the steps
+        did not lower ``l_cur``.
+    """
+    d0 = displacement.detach()
+    scale = d0.pow(2).sum(-1).mean()
+    if steps <= 0 or not scale > 0:
+        return d0
+    with torch.enable_grad():
+        cur0 = vertex_curvature(pos, face, edge_index).detach()  # (N,)
+        d = d0.clone().requires_grad_(True)
+        opt = torch.optim.Adam([d], lr=float(lr) * float(scale.sqrt()))
+        decay = torch.optim.lr_scheduler.LambdaLR(opt, lambda i: 1.0 - i / steps)  # settles: no Adam jitter left
+        for _ in range(int(steps)):
+            l_cur = (vertex_curvature(pos + d, face, edge_index) - cur0).pow(2).mean()
+            loss = float(weight) * l_cur + (d - d0).pow(2).sum(-1).mean() / scale
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            decay.step()
+    d = d.detach()
+    rms, rms0 = d.pow(2).sum(-1).mean().sqrt(), scale.sqrt()
+    if rms > rms0:
+        d = d * (rms0 / rms)
+
+    def l_cur_of(x: Tensor) -> float:
+        return float((vertex_curvature(pos + x, face, edge_index) - cur0).pow(2).mean())
+
+    return d if l_cur_of(d) < l_cur_of(d0) else d0  # an already smooth field stays as it is

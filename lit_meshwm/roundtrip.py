@@ -548,6 +548,7 @@ def run_roundtrip(wm, meshes: Sequence[MeshCase], attacks: Optional[Sequence[Att
                   "text_capacity": int(codec.text_capacity), "proxy_threshold": wm.proxy_threshold,
                   "normalization": getattr(wm, "normalization", "bbox"),
                   "proxy_vertices": wm.proxy_vertices, "proxy_smoothing": getattr(wm, "proxy_smoothing", None),
+                  "curvature_repair": getattr(wm, "curvature_repair", None),
                   "refine": dataclasses.asdict(wm.refine) if hasattr(wm, "refine") else None},
         "settings": {"messages_per_mesh": num_messages, "key": key if isinstance(key, (str, int)) else repr(key),
                      "wrong_keys": num_wrong_keys, "seed": seed, "files": bool(files), "target": TARGET,
@@ -597,7 +598,8 @@ def table_md(res: dict) -> str:
         lines.append("Embedding: " + (f"informed, {refine['steps']} steps (lr {refine['lr']:g}, margin "
                                       f"{refine['margin']:g}, w_curvature {refine['w_curvature']:g})"
                                       if refine["steps"] else "one network pass (refine 0)")
-                     + f"; proxy smoothing {model.get('proxy_smoothing')}.")
+                     + (f"; proxy: curvature repair, {model['curvature_repair']} steps."
+                        if model.get("curvature_repair") else f"; proxy smoothing {model.get('proxy_smoothing')}."))
     if res.get("command"):
         lines.append("Command: `" + " ".join(res["command"]) + "`")
     lines.append("")

@@ -385,12 +385,59 @@ def test_proxy_smoothing_lowers_the_curvature_change_of_the_full_mesh(card):
     m = ico(4)  # 2562 vertices through a 160-vertex proxy
     lcur = {}
     for k in (0.0, 3.0):
-        wm_k = api.load(card, proxy_threshold=300, proxy_vertices=160, proxy_smoothing=k, refine=0)
+        wm_k = api.load(card, proxy_threshold=300, proxy_vertices=160, proxy_smoothing=k, curvature_repair=0, refine=0)
         v_w, _ = wm_k.embed((m.vertices, m.faces), "HI")
         lcur[k] = mesh_distortion(m.vertices, v_w, m.faces)["l_cur"]
     assert lcur[3.0] < 0.5 * lcur[0.0]
     with pytest.raises(api.MeshWMError, match="proxy_smoothing"):
         api.load(card, proxy_smoothing=-1)
+
+
+def test_curvature_repair_removes_the_dents_of_the_carried_displacement():
+    from lit_meshwm.roundtrip import mesh_distortion
+
+    m = ico(4)  # 2562 vertices through a 600-vertex proxy, with the shipped default model
+    settings = {"raw": {"curvature_repair": 0, "proxy_smoothing": 0}, "smoothed": {"curvature_repair": 0},
+                "repaired": {}}  # the default repairs (and smoothing does not run then)
+    l_cur, rms, bits = {}, {}, {}
+    for name, kwargs in settings.items():
+        wm_k = api.load(proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False, **kwargs)
+        assert wm_k.curvature_repair == (50 if name == "repaired" else 0)
+        runs = []
+        for text in ("HI", "ACME-0042"):
+            v_w, _ = wm_k.embed((m.vertices, m.faces), text, key="k")
+            read = wm_k.extract_logits(v_w, m.faces) > 0
+            runs.append((mesh_distortion(m.vertices, v_w, m.faces), np.mean(read == wm_k.encode_message(text, key="k"))))
+        l_cur[name] = np.mean([d["l_cur"] for d, _ in runs])
+        rms[name] = np.mean([d["rms"] for d, _ in runs])
+        bits[name] = np.mean([b for _, b in runs])
+    assert l_cur["repaired"] < 0.1 * l_cur["raw"] and l_cur["repaired"] < l_cur["smoothed"]
+    assert rms["repaired"] <= rms["raw"] * (1 + 1e-9)  # never above the carried field's budget
+    assert bits["repaired"] >= bits["smoothed"] - 0.05 and bits["repaired"] > 0.6  # reads like the smoothed mark
+    for bad in (-1, 2.5, True):
+        with pytest.raises(api.MeshWMError, match="curvature_repair"):
+            api.load(curvature_repair=bad)
+
+
+def test_repair_curvature_keeps_a_smooth_field_and_its_budget():
+    import torch
+
+    from lit_meshwm.geometry import edges_from_faces
+    from lit_meshwm.losses.curvature import curvature_consistency
+    from lit_meshwm.refine import repair_curvature
+
+    m = ico(3)
+    pos = torch.as_tensor(np.asarray(m.vertices))
+    face = torch.as_tensor(np.asarray(m.faces).T.copy())
+    ei = edges_from_faces(face, len(pos))
+    shift = torch.tensor([[0.01, -0.02, 0.03]], dtype=pos.dtype).expand_as(pos)  # a translation: no l_cur
+    assert torch.allclose(repair_curvature(pos, face, ei, shift), shift, atol=1e-6)
+    rough = 0.01 * torch.randn(pos.shape, generator=torch.Generator().manual_seed(0), dtype=pos.dtype)
+    fixed = repair_curvature(pos, face, ei, rough)
+    assert curvature_consistency(pos, pos + fixed, face, ei) < 0.5 * curvature_consistency(pos, pos + rough, face, ei)
+    assert fixed.pow(2).sum(1).mean() <= rough.pow(2).sum(1).mean() * (1 + 1e-9)
+    assert repair_curvature(pos, face, ei, rough, steps=0) is not None
+    assert torch.equal(repair_curvature(pos, face, ei, rough, steps=0), rough)
 
 
 def test_very_large_meshes_are_clustered_before_simplification(card, monkeypatch):
