@@ -75,6 +75,28 @@ metrics:
     crop: 0.9015625
   evaluated_on: conf/asiadragon.yaml test split (50 stand-in meshes), python -m lit_meshwm
     evaluate, seed 0
+  informed_embedding:
+    # the same networks with the API's default embedding: the embedder's displacement refined for
+    # 100 Adam steps against the fixed extractor (lit_meshwm.refine); extraction unchanged, blind
+    command: python -m lit_meshwm evaluate --config conf/asiadragon.yaml --ckpt_path meshwm_asiadragon_64_lcur --refine 100 --limit 50
+      --out DIR
+    hd: 0.05149217137602827
+    mrms: 0.010678021587218709
+    l_cur: 0.0009354056591768414
+    bit_acc:
+      attack_layers: 0.9815
+      identity: 1.0
+      rotation: 0.978125
+      gaussian_noise: 0.656875
+      smoothing: 1.0
+      crop: 0.9934375
+    hardest_settings:
+      rotation_30: 0.71125
+      gaussian_noise_0.03: 0.656875
+      smoothing_0.8: 0.9196875
+      crop_0.3: 0.645625
+    embed_s: 2.943
+    embed_s_note: median per mesh, one torch thread, the other core busy (one pass 0.01 s)
 source:
   checkpoint: last.ckpt
   epoch: 2

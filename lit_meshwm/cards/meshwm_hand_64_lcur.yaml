@@ -74,6 +74,28 @@ metrics:
     crop: 0.9175
   evaluated_on: conf/hand.yaml test split (50 stand-in meshes), python -m lit_meshwm
     evaluate, seed 0
+  informed_embedding:
+    # the same networks with the API's default embedding: the embedder's displacement refined for
+    # 100 Adam steps against the fixed extractor (lit_meshwm.refine); extraction unchanged, blind
+    command: python -m lit_meshwm evaluate --config conf/hand.yaml --ckpt_path meshwm_hand_64_lcur --refine 100
+      --out DIR
+    hd: 0.06984090760150989
+    mrms: 0.01216238978153603
+    l_cur: 0.0023491113719982344
+    bit_acc:
+      attack_layers: 0.9869375000000001
+      identity: 1.0
+      rotation: 0.9434375
+      gaussian_noise: 0.7121875
+      smoothing: 1.0
+      crop: 0.9834375
+    hardest_settings:
+      rotation_30: 0.63
+      gaussian_noise_0.03: 0.7121875
+      smoothing_0.8: 0.91375
+      crop_0.3: 0.6334375
+    embed_s: 2.39
+    embed_s_note: median per mesh, one torch thread, the other core busy (one pass 0.01 s)
 source:
   checkpoint: last.ckpt
   epoch: 17
