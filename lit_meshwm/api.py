@@ -980,8 +980,8 @@ class MeshWatermarker:
             Higher is more robust and more visible.
         proxy_smoothing: On the proxy path, the carried displacement is smoothed over the full mesh for
             ``round(proxy_smoothing * vertices / proxy vertices)`` steps (at most 20; 0: off), see
-            :func:`smooth_field`. Less smoothing reads more bits after re-proxying and dents the
-            surface more (measured in ``docs/embedding.md``).
+            :func:`smooth_field`, when ``curvature_repair`` is 0. Less smoothing reads more bits after
+            re-proxying and dents the surface more (measured in ``docs/embedding.md``).
         curvature_repair: On the proxy path (meshes of ``proxy_threshold`` to ``CLUSTER_THRESHOLD``
             vertices), this many Adam steps of :func:`lit_meshwm.refine.repair_curvature` on the full
             mesh take the kinks out of the carried displacement, in place of ``proxy_smoothing`` (0: off,
@@ -1075,7 +1075,8 @@ class MeshWatermarker:
     def __repr__(self) -> str:
         return (f"MeshWatermarker(name={self.name!r}, num_bits={self.num_bits}, ecc_symbols={self.ecc_symbols}, "
                 f"proxy_threshold={self.proxy_threshold}, proxy_vertices={self.proxy_vertices}, "
-                f"proxy_smoothing={self.proxy_smoothing:g}, curvature_repair={self.curvature_repair}, normalization={self.normalization!r}, "
+                f"proxy_smoothing={self.proxy_smoothing:g}, curvature_repair={self.curvature_repair}, "
+                f"normalization={self.normalization!r}, "
                 f"refine_steps={self.refine.steps}, rotation_search={self.rotation_search}, device={self.device})")
 
     # ---- messages -------------------------------------------------------------------------
@@ -1542,8 +1543,7 @@ def load(
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``, ``proxy_vertices``,
             ``proxy_smoothing``, ``curvature_repair``, ``normalization``, ``moments_radius``, ``strength``,
-            ``refine``, ``ecc_symbols``,
-            ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
+            ``refine``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
 
     Raises:
         ModelLoadError: unknown name (the message lists the available cards), missing, corrupt or

@@ -228,10 +228,14 @@ def load_test_meshes(config: str, extra: Sequence[str] = ()) -> tuple[list[Data]
 
 def refine_config(steps: int, settings: Sequence[str] = ()):
     """The :class:`~lit_meshwm.refine.RefineConfig` of ``--refine STEPS --refine_set KEY=VALUE ...``
-    (``None`` for 0 steps without settings)."""
+    (``None`` for 0 steps: one network pass)."""
     from lit_meshwm.refine import RefineConfig
 
-    if steps == 0 and not settings:
+    if steps < 0:
+        raise MeshWMError(f"--refine: expected a number of steps >= 0, got {steps}")
+    if steps == 0:
+        if settings:
+            raise MeshWMError("--refine_set needs --refine STEPS (> 0)")
         return None
     fields = {f.name for f in dataclasses.fields(RefineConfig)}
     kwargs = {}

@@ -113,3 +113,10 @@ def test_bad_refine_setting_is_one_line_and_exit_2(debug_ckpt, tmp_path, capsys,
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "refine" in err[0]
     assert not (tmp_path / "metrics.json").exists()
+
+
+@pytest.mark.parametrize("args", [["--refine", "-3"], ["--refine_set", "lr=0.01"]])
+def test_refine_settings_need_steps(debug_ckpt, tmp_path, capsys, args):
+    assert _run(tmp_path, "--ckpt_path", debug_ckpt, *args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--refine" in err[0]
