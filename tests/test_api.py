@@ -158,6 +158,22 @@ def test_the_rotation_search_reads_a_turned_mesh():
     assert wm_default.extract_logits(turned, m.faces, poses=True).shape == (53, 64)
 
 
+@pytest.mark.parametrize("normalization", ["bbox", "moments"])
+def test_every_searched_pose_is_framed_on_its_own(card, normalization):
+    wm_n = api.load(card, normalization=normalization, moments_radius=0.3)
+    pts = torch.randn(4, 50, 3, generator=torch.Generator().manual_seed(0), dtype=torch.float64)
+    pts = pts * torch.tensor([1.0, 2.0, 3.0, 0.5]).view(4, 1, 1).double() + 5.0  # other scales and centres
+    framed = wm_n._pose_frame(pts)
+    if normalization == "bbox":
+        lo, hi = framed.min(1).values, framed.max(1).values
+        assert torch.allclose((lo + hi) / 2, torch.zeros(4, 3, dtype=torch.float64), atol=1e-12)
+        assert torch.allclose((hi - lo).max(-1).values, torch.ones(4, dtype=torch.float64))
+    else:
+        assert torch.allclose(framed.mean(1), torch.zeros(4, 3, dtype=torch.float64), atol=1e-12)
+        assert torch.allclose(framed.pow(2).sum(-1).mean(1).sqrt(), torch.full((4,), 0.3, dtype=torch.float64))
+    assert torch.allclose(wm_n._pose_frame(framed), framed)  # a framed pose stays as it is
+
+
 def test_embedding_is_deterministic(wm):
     m = ico()
     assert np.array_equal(wm.embed(m, "HI", key=3).vertices, wm.embed(m, "HI", key=3).vertices)
