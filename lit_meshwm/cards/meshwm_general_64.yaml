@@ -1,9 +1,10 @@
 name: meshwm_general_64
 description: 'General model (fine-tuned from the Hand model on the procedural corpus
-  for 88 min): 75.5 % of the bits under the attack layers in one network pass on unseen
-  procedural meshes; through the API (informed embedding, rotation search) see docs/embedding.md'
+  for 195 min): 79.5 % of the bits under the attack layers in one network pass on
+  unseen procedural meshes; through the API (informed embedding, rotation search)
+  see docs/embedding.md'
 checkpoint: meshwm_general_64.pt
-sha256: 00576e065b708102115811c8864ddb57bdbf48db2026d9ee62c0d869d2495f60
+sha256: 79d4ef20e5ec2d5576d1cc259b93d82bbb1fa9f835ac646b06e6eaff062851cc
 num_bits: 64
 model:
   embedder:
@@ -49,33 +50,38 @@ training:
     conf/recipes/hand_fast.yaml --trainer.max_time 00:01:28:00 --trainer.default_root_dir
     runs/general_ft --trainer.logger lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir
     runs/general_ft --trainer.logger.name general_ft --trainer.log_every_n_steps 10
-    --ckpt_path runs/general_ft/general_ft/version_0/checkpoints/last.ckpt
+    --ckpt_path runs/general_ft/general_ft/version_0/checkpoints/last.ckpt && OMP_NUM_THREADS=1
+    python -m lit_meshwm fit --config conf/general.yaml --config conf/recipes/hand_fast.yaml
+    --trainer.max_time 00:03:15:00 --trainer.default_root_dir runs/general_ft --trainer.logger
+    lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir runs/general_ft
+    --trainer.logger.name general_ft --trainer.log_every_n_steps 10 --ckpt_path runs/general_ft/general_ft/version_1/checkpoints/last.ckpt
   data: 'procedural general corpus (lit_meshwm.data.general: 11 families, 500-5000
     vertices, random orientations), 2000 train meshes, seed 0'
-  time: '88 min of fine-tuning by Lightning''s Timer (3954 optimizer steps of 16 meshes),
-    from the Hand model after 2328 steps (24 min): 30 min, then resumed from that
+  time: '195 min of fine-tuning by Lightning''s Timer (8308 optimizer steps of 16
+    meshes), from the Hand model after 2328 steps (24 min): 30 min, resumed from that
     run''s last.ckpt (which, written before the ModelCheckpoint fix, held its step-1250
-    weights) to 88 min; the final weights'
+    weights) to 88 min, then resumed from the 88-minute run''s last.ckpt to 195 min;
+    the final weights'
   hardware: 2 CPU cores, 1 torch thread (OMP_NUM_THREADS=1), the other core running
     other work; no GPU
   per_epoch_metrics: docs/runs/meshwm_general_64_metrics.csv
 metrics:
-  hd: 0.05140276948104873
-  hd_vertex: 0.05363597217420872
-  mrms: 0.016889993666758408
-  l_cur: 0.07135296340329898
-  snr_db: 21.846407282543463
+  hd: 0.05292848503251113
+  hd_vertex: 0.055382241992591494
+  mrms: 0.017290078612113305
+  l_cur: 0.0770684744265974
+  snr_db: 21.846407636510616
   bit_acc:
-    attack_layers: 0.75465625
-    identity: 0.80328125
-    rotation: 0.5659375
-    gaussian_noise: 0.5903125
-    smoothing: 0.79671875
-    crop: 0.77953125
+    attack_layers: 0.7950312500000003
+    identity: 0.85625
+    rotation: 0.60046875
+    gaussian_noise: 0.56640625
+    smoothing: 0.84734375
+    crop: 0.8259375
   evaluated_on: conf/general.yaml test split (100 procedural meshes), python -m lit_meshwm
     evaluate, seed 0
 source:
   checkpoint: last.ckpt
-  epoch: 31
-  global_step: 3954
+  epoch: 66
+  global_step: 8308
   lightning_version: 2.6.6
