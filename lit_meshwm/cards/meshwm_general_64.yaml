@@ -80,6 +80,28 @@ metrics:
     crop: 0.8259375
   evaluated_on: conf/general.yaml test split (100 procedural meshes), python -m lit_meshwm
     evaluate, seed 0
+  informed_embedding:
+    # the same networks with the API's default embedding: the embedder's displacement refined for
+    # 100 Adam steps against the fixed extractor (lit_meshwm.refine); extraction unchanged, blind, one pose
+    command: python -m lit_meshwm evaluate --config conf/general.yaml --ckpt_path meshwm_general_64
+      --attacks paper --refine 100 --out DIR
+    hd: 0.06139180507684809
+    mrms: 0.01207005601933588
+    l_cur: 0.004227650912556369
+    bit_acc:
+      attack_layers: 0.9400624999999999
+      identity: 0.99046875
+      rotation: 0.71796875
+      gaussian_noise: 0.62921875
+      smoothing: 0.989375
+      crop: 0.9784375
+    hardest_settings:
+      rotation_30: 0.59828125
+      gaussian_noise_0.03: 0.62921875
+      smoothing_0.8: 0.8575
+      crop_0.3: 0.7640625
+    embed_s: 2.317
+    embed_s_note: median per mesh, one torch thread, the other core busy (one pass 0.01 s)
 source:
   checkpoint: last.ckpt
   epoch: 66
