@@ -139,6 +139,11 @@ class Extraction:
         logits: Payload-domain logits (key removed: ``> 0`` means payload bit 1), shape ``(L,)``.
         num_bit_errors: Bits the decoder corrected (0 when not ``ok``).
         value: The packed integer of the code word (texts are packed integers too), or ``None``.
+        chance: When ``ok``, how often random bits decode to *some* code word within that many bit
+            corrections (:meth:`~lit_meshwm.messages.MessageCodec.blind_pvalue`): 1.5e-5 with none,
+            1e-3 with one, 0.03 with two, for the default code. A large value means the text may be
+            chance; :meth:`MeshWatermarker.detect` with the expected message is the ownership test
+            (measured: 15-20 % of unmarked meshes decode to some text, none is detected).
     """
 
     message: Union[str, int, np.ndarray, None]
@@ -148,6 +153,7 @@ class Extraction:
     logits: np.ndarray
     num_bit_errors: int = 0
     value: Optional[int] = None
+    chance: Optional[float] = None
 
     def to_dict(self) -> dict:
         """JSON-ready dict (bits as a 0/1 string)."""
@@ -159,6 +165,7 @@ class Extraction:
             "ok": bool(self.ok),
             "value": self.value,
             "num_bit_errors": int(self.num_bit_errors),
+            "chance": self.chance,
             "bits": "".join(map(str, self.bits.tolist())),
             "mean_confidence": float(self.confidence.mean()),
             "confidence": [round(float(c), 4) for c in self.confidence],
@@ -1495,7 +1502,8 @@ class MeshWatermarker:
         res = codec.decode_text(logits) if kind == "text" else codec.decode_int(logits)
         message = (res.text if kind == "text" else res.value) if res.ok else None
         return Extraction(message, bool(res.ok), res.bits, confidence, payload,
-                          num_bit_errors=res.num_bit_errors if res.ok else 0, value=res.value if res.ok else None)
+                          num_bit_errors=res.num_bit_errors if res.ok else 0, value=res.value if res.ok else None,
+                          chance=codec.blind_pvalue(res.num_bit_errors) if res.ok else None)
 
     def detect(
         self,

@@ -21,6 +21,7 @@ logger = logging.getLogger(__name__)
 __all__ = ["attack_main", "detect_main", "embed_main", "extract_main"]
 
 EXIT_OK, EXIT_NEGATIVE, EXIT_BAD_INPUT = 0, 1, 2
+CHANCE_WARNING = 1e-3  # extract: say that a text decoded this close to a random word may be chance
 _FORMATS = "OBJ, PLY, OFF, STL, GLB"
 
 
@@ -269,7 +270,11 @@ def extract_main(argv: list[str]) -> int:
             print("".join(map(str, res.bits.tolist())))
         elif res.ok:
             print(f"message: {res.message!r} (decoded cleanly, {res.num_bit_errors} bit(s) corrected, "
-                  f"mean confidence {res.confidence.mean():.2f})")
+                  f"mean confidence {res.confidence.mean():.2f}; random bits decode this close with "
+                  f"probability {res.chance:.2g})")
+            if res.chance > CHANCE_WARNING:
+                print(f"note: that could be chance; `meshwm detect {args.input} --message TEXT` tests "
+                      "whether this mark is yours", file=sys.stderr)
         else:
             print(f"no message: the extracted bits are not a code word (mean confidence "
                   f"{res.confidence.mean():.2f}); not watermarked, another key or model, or too damaged")

@@ -251,3 +251,24 @@ def test_spot_through_the_cli_keeps_its_file_structure(model, tmp_path, capsys):
     assert [x for x in a if not x.startswith(b"v ")] == [y for y in b if not y.startswith(b"v ")]
     assert sum(x.startswith(b"v ") for x in b) == 2930
     assert detect_main([str(out), "--key", "k", "-m", "ACME-0042", "--model", model["card"]]) in (0, 1)
+
+
+def test_extract_says_how_likely_a_clean_decode_is_by_chance(tmp_path, capsys, monkeypatch):
+    import trimesh
+
+    from lit_meshwm import user_cli
+
+    src, out = tmp_path / "ico.obj", tmp_path / "ico_wm.obj"
+    trimesh.creation.icosphere(subdivisions=3).export(src)
+    assert embed_main([str(src), str(out), "--message", "HI", "--key", "k", "-q"]) == 0  # the shipped default model
+    capsys.readouterr()
+    assert extract_main([str(out), "--key", "k", "--json", "-q"]) == 0
+    res = json.loads(capsys.readouterr().out)
+    from lit_meshwm.messages import MessageCodec
+
+    assert res["message"] == "HI" and res["chance"] == MessageCodec(key="k").blind_pvalue(res["num_bit_errors"])
+    monkeypatch.setattr(user_cli, "CHANCE_WARNING", -1.0)  # every decode "could be chance" now
+    assert extract_main([str(out), "--key", "k", "-q"]) == 0
+    captured = capsys.readouterr()
+    assert "message: 'HI'" in captured.out and "probability" in captured.out
+    assert "could be chance" in captured.err and "meshwm detect" in captured.err
