@@ -155,10 +155,11 @@ def repair_curvature(
     from ``d = d0``, then scales ``d`` down to ``d0``'s vertex RMS if it grew. Meant for a displacement
     interpolated onto a mesh denser than the one it was computed on: its kinks at the coarse spacing
     become dents at the fine one, which the fidelity term (relative, so scale free) does not need.
-    Measured with the default model on the three real meshes above 5000 vertices (proxy path, one
-    message): l_cur 1.57 / 0.96 / 0.72 -> 0.0030 / 0.0019 / 0.0029 after 50 steps, at about the same
-    bits read after re-proxying (``docs/embedding.md``). Cost: one forward/backward of ``l_cur`` per
-    step, about 0.15 s at 50k vertices on one thread.
+    Measured through the API (88-minute general model, proxy path, 3 texts each) on the three real
+    meshes above 5000 vertices: l_cur 0.48 / 0.092 / 0.15 after the smoothing used before (1.5 / 1.0 /
+    0.7 unsmoothed) -> 0.0048 / 0.0023 / 0.0030, with 3.7 points more bits than smoothed
+    (``docs/embedding.md``). Cost: one forward/backward of ``l_cur`` per step, about 0.19 s at 100k
+    vertices on one thread.
 
     Args:
         pos: ``(N, 3)`` the mesh; face ``(3, F)``; edge_index ``(2, E)`` both directions.

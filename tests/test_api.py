@@ -452,7 +452,6 @@ def test_repair_curvature_keeps_a_smooth_field_and_its_budget():
     fixed = repair_curvature(pos, face, ei, rough)
     assert curvature_consistency(pos, pos + fixed, face, ei) < 0.5 * curvature_consistency(pos, pos + rough, face, ei)
     assert fixed.pow(2).sum(1).mean() <= rough.pow(2).sum(1).mean() * (1 + 1e-9)
-    assert repair_curvature(pos, face, ei, rough, steps=0) is not None
     assert torch.equal(repair_curvature(pos, face, ei, rough, steps=0), rough)
 
 
