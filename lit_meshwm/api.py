@@ -1323,13 +1323,7 @@ class MeshWatermarker:
         another bounding box, so without this the pose that undoes an attack rotation is read at
         another scale and centre. Measured on 8 procedural and 2 real meshes (2 texts, 2 draws):
         rotation 15 deg 89.8 -> 93.9 % of the bits, exact texts 48 -> 55 %; identity unchanged."""
-        if self.normalization == "bbox":
-            lo, hi = turned.min(1, keepdim=True).values, turned.max(1, keepdim=True).values  # (k, 1, 3)
-            scale = (hi - lo).max(-1, keepdim=True).values.clamp(min=1e-12)  # (k, 1, 1)
-            return (turned - (lo + hi) / 2) / scale
-        center = turned.mean(1, keepdim=True)  # (k, 1, 3)
-        radius = (turned - center).pow(2).sum(-1).mean(1, keepdim=True).sqrt().unsqueeze(-1).clamp(min=1e-12)
-        return (turned - center) * (self.moments_radius / radius)
+        return self._net_frame(turned)
 
     def _rotation_scan(self, pos, edge_index):
         """Logits ``(K, L)`` of the mesh turned about its centroid (row 0: not turned): a coarse grid of

@@ -57,20 +57,23 @@ class RefineConfig:
 
 
 def bbox_frame(pos: Tensor) -> Tensor:
-    """``pos`` moved to its bounding-box centre and scaled to longest side 1 (frame held constant)."""
+    """``pos (..., N, 3)`` moved to its bounding-box centre and scaled to longest side 1, each mesh of a
+    leading batch on its own (frame held constant)."""
     with torch.no_grad():
-        lo, hi = pos.min(0).values, pos.max(0).values
-        center, scale = (lo + hi) / 2, (hi - lo).max().clamp(min=1e-12)
+        lo, hi = pos.min(-2, keepdim=True).values, pos.max(-2, keepdim=True).values  # (..., 1, 3)
+        center, scale = (lo + hi) / 2, (hi - lo).amax(-1, keepdim=True).clamp(min=1e-12)  # (..., 1, 1)
     return (pos - center) / scale
 
 
 def moments_frame(radius: float) -> Callable[[Tensor], Tensor]:
-    """``pos`` moved to its centroid and scaled to RMS radius ``radius`` (frame held constant)."""
+    """``pos (..., N, 3)`` moved to its centroid and scaled to RMS radius ``radius``, each mesh of a
+    leading batch on its own (frame held constant)."""
 
     def frame(pos: Tensor) -> Tensor:
         with torch.no_grad():
-            center = pos.mean(0)
-            scale = (pos - center).pow(2).sum(-1).mean().sqrt().clamp(min=1e-12) / radius
+            center = pos.mean(-2, keepdim=True)  # (..., 1, 3)
+            rms = (pos - center).pow(2).sum(-1, keepdim=True).mean(-2, keepdim=True).sqrt()  # (..., 1, 1)
+            scale = rms.clamp(min=1e-12) / radius
         return (pos - center) / scale
 
     return frame
