@@ -28,19 +28,22 @@ recomputed); GLB keeps the scene, materials and UVs. Other formats or format cha
 ``trimesh`` export.
 
 **UV seams.** Files load with ``process=False``, so a vertex split along a UV seam appears several
-times. The network sees the surface merged by position (seams closed) and every copy of a vertex
+times. The network sees the surface merged by position (seams closed; :func:`merge_seams`, which keeps
+apart coincident vertices that share an edge, as quantisation makes them) and every copy of a vertex
 gets the same displacement, so seams never open.
 
 **Any size** (linear cost). Up to ``proxy_threshold`` (default 5000) distinct vertices the network
-runs on the mesh itself. Above it, it runs on a proxy of ``proxy_vertices`` (default 2000)
-vertices made by quadric decimation (``fast_simplification``); above ``CLUSTER_THRESHOLD`` (200k)
-vertices a uniform vertex clustering (grid cells chosen for ~12 x ``proxy_vertices`` clusters) runs
-first, so decimation stays cheap. The proxy's displacement field is carried to every vertex by
-Shepard interpolation over its ``k`` nearest proxy vertices (``scipy.spatial.cKDTree``; the
-neighbour sets are found per cluster on the clustered path) and, below ``CLUSTER_THRESHOLD``,
-smoothed over the full mesh at about the proxy's spacing (:func:`smooth_field`: the interpolant's
-kinks would otherwise show as dents). Extraction builds the proxy of the
-(attacked) mesh the same way and reads it.
+runs on the mesh itself. Above it, it runs on a proxy of ``proxy_vertices`` (default 2000) vertices
+made by :func:`lit_meshwm.coarsen.coarsen_mesh`: clusters of vertices chosen from the connectivity
+alone (never the positions), each proxy vertex its cluster's mean. Extraction builds the proxy of the
+(attacked) mesh the same way, so for every attack that moves vertices without re-meshing it reads the
+very clusters the message was embedded on (a quadric decimation, used before, re-decimated the
+watermarked mesh differently and read 0-2 % of the texts back without any attack on real meshes of
+7k-50k vertices; ``docs/embedding.md``). The proxy's displacement field is carried to every vertex by
+Shepard interpolation over its ``k`` nearest proxy vertices (``scipy.spatial.cKDTree``) and, below
+``CLUSTER_THRESHOLD`` (200k) vertices, its kinks are taken out by the curvature repair
+(:func:`lit_meshwm.refine.repair_curvature`); above it a uniform vertex clustering (grid cells for ~12 x
+``proxy_vertices`` clusters) only shares the neighbour look-ups of the interpolation (cost).
 
 **Informed embedding and the rotation search.** ``embed`` refines the embedder's displacement against
 the extractor for ``refine`` steps (:mod:`lit_meshwm.refine`; ``refine=0``: one network pass, the
@@ -75,6 +78,7 @@ from typing import Any, Iterator, Literal, Optional, Sequence, Union
 
 import numpy as np
 
+from lit_meshwm.coarsen import coarsen_mesh
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.messages import Key, MessageCodec, MessageError
 
@@ -236,6 +240,38 @@ def merge_by_position(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return v[first[order]], rank[inverse.ravel()]
 
 
+def merge_seams(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`merge_by_position` of the copies of a vertex along a UV seam (or in a triangle soup) only.
+
+    Such copies never share an edge, and their neighbours along the seam are copies too. Vertices that an
+    attack snapped together (quantisation: two vertices in one grid cell) are usually joined by an edge,
+    or alone with no coincident neighbour: they stay apart, so the network's graph, and the proxy's
+    clusters (:mod:`lit_meshwm.coarsen`), are those of the mesh before the attack.
+
+    Returns:
+        ``(unique (U, 3) float64, inverse (V,) int64)``, unique vertices in order of first occurrence.
+    """
+    merged, inverse = merge_by_position(vertices)
+    if len(merged) == len(vertices) or len(faces) == 0:
+        return merged, inverse
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    e = np.concatenate([e, e[:, ::-1]])  # (6F, 2) both directions
+    ga, gb = inverse[e[:, 0]], inverse[e[:, 1]]
+    multi = np.bincount(inverse, minlength=len(merged)) > 1  # (U,) groups of several copies
+    seam = np.zeros(len(merged), dtype=bool)
+    seam[ga[multi[gb] & (ga != gb)]] = True  # a neighbour is a copied vertex too
+    seam[ga[(ga == gb) & (e[:, 0] != e[:, 1])]] = False  # an edge inside the group: snapped neighbours
+    if seam[multi].all():
+        return merged, inverse
+    key = np.where(seam[inverse], inverse, len(merged) + np.arange(len(vertices)))
+    _, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    order = np.argsort(first, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    v = np.ascontiguousarray(vertices, dtype=np.float64) + 0.0
+    return v[first[order]], rank[inv.ravel()]
+
+
 def _drop_degenerate(faces: np.ndarray) -> np.ndarray:
     """Faces with three distinct indices."""
     keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
@@ -294,29 +330,6 @@ def cluster_vertices(
     s = np.sort(cf, axis=1)
     _, keep = np.unique((s[:, 0] * n + s[:, 1]) * n + s[:, 2], return_index=True)
     return cpos, cf[np.sort(keep)], inverse
-
-
-def simplify_proxy(pos: np.ndarray, faces: np.ndarray, target_vertices: int) -> tuple[np.ndarray, np.ndarray]:
-    """Quadric decimation to about ``target_vertices`` vertices (``2 * target_vertices`` faces).
-
-    Returns ``(proxy_pos (n, 3) float64, proxy_faces (m, 3) int64)``, compacted, without degenerate faces.
-    """
-    import fast_simplification
-
-    target_faces = 2 * int(target_vertices)
-    if len(faces) > target_faces:
-        try:
-            pos, faces = fast_simplification.simplify(
-                np.ascontiguousarray(pos, dtype=np.float64), np.ascontiguousarray(faces, dtype=np.int64),
-                target_count=target_faces,
-            )
-        except Exception as exc:
-            raise MeshInputError(f"mesh simplification for the proxy failed ({type(exc).__name__}: {exc})") from None
-    faces = _drop_degenerate(np.asarray(faces, dtype=np.int64))
-    if len(faces) == 0:
-        raise MeshInputError("mesh simplification for the proxy left no faces")
-    pos, faces, _ = _compact(np.asarray(pos, dtype=np.float64), faces)
-    return pos, faces
 
 
 def shepard_weights(dist: np.ndarray) -> np.ndarray:
@@ -1157,7 +1170,7 @@ class MeshWatermarker:
         center, scale = self._frame(vertices, referenced)
         x = (vertices - center) / scale  # (V, 3) unit cube
         if len(x) <= CLUSTER_THRESHOLD:
-            merged, inverse = merge_by_position(x)
+            merged, inverse = merge_seams(x, faces)
             mfaces = inverse[faces]
             good = _drop_degenerate(mfaces)
             zero_area, non_manifold = _count_problems(merged, good) if len(good) else (0, 0)
@@ -1170,24 +1183,30 @@ class MeshWatermarker:
             pos, mfaces, new_id = _compact(merged, good)
             if len(pos) < 4:
                 raise MeshInputError(f"mesh: only {len(pos)} distinct vertices in faces (need at least 4)")
+            first = np.full(len(merged), np.iinfo(np.int64).max)
+            np.minimum.at(first, inverse, np.arange(len(inverse)))  # each merged vertex's index in the input
             inverse = new_id[inverse]  # full vertex -> compacted merged vertex (-1: in no face)
             stages.step("merge")
             if len(pos) <= self.proxy_threshold:
                 return _NetMesh(pos, mfaces, center, scale, "direct", inverse=inverse, referenced=referenced)
-            proxy, pfaces = simplify_proxy(pos, mfaces, self.proxy_vertices)
+            proxy, pfaces, _ = coarsen_mesh(pos, mfaces, self.proxy_vertices, order=first[new_id >= 0])
             stages.step("proxy")
             return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=inverse, points=pos, referenced=referenced,
                             point_faces=mfaces)
-        bad = len(faces) - len(_drop_degenerate(faces))
-        if bad:
-            logger.warning("mesh has %d degenerate faces (repeated vertices): watermarking anyway", bad)
-        target = min(12 * self.proxy_vertices, max(len(x) // 4, self.proxy_vertices))
-        cpos, cfaces, cluster_of = cluster_vertices(x, faces, target)
-        stages.step("cluster")
-        proxy, pfaces = simplify_proxy(cpos, cfaces, self.proxy_vertices)
+        good = _drop_degenerate(faces)
+        if len(faces) - len(good):
+            logger.warning("mesh has %d degenerate faces (repeated vertices): watermarking anyway",
+                           len(faces) - len(good))
+        if len(good) == 0:
+            raise MeshInputError("mesh: every face is degenerate (repeated vertices)")
+        pos, cfaces, new_id = _compact(x, good)
+        proxy, pfaces, _ = coarsen_mesh(pos, cfaces, self.proxy_vertices, order=np.nonzero(new_id >= 0)[0])
         stages.step("proxy")
+        target = min(12 * self.proxy_vertices, max(len(x) // 4, self.proxy_vertices))
+        anchors, _, anchor_of = cluster_vertices(x, faces, target)  # shared neighbour look-ups of the transfer
+        stages.step("cluster")
         return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=np.arange(len(x)), points=x,
-                        anchors=cpos, anchor_of=cluster_of, referenced=referenced)
+                        anchors=anchors, anchor_of=anchor_of, referenced=referenced)
 
     @contextmanager
     def _threads_for(self, num_vertices: int) -> Iterator[None]:

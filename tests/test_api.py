@@ -365,6 +365,45 @@ def _split_seam(m):
     return np.concatenate([v, v[seam]]), f, seam
 
 
+def test_merge_seams_closes_seams_and_soups_but_not_vertices_an_attack_snapped_together():
+    m = ico(3)
+    v, f, seam = _split_seam(m)
+    merged, inverse = api.merge_seams(v, f)
+    assert len(merged) == len(m.vertices) and np.array_equal(inverse[len(m.vertices):], seam)
+    soup = m.vertices[m.faces].reshape(-1, 3)  # a triangle soup (STL): every corner its own vertex
+    assert len(api.merge_seams(soup, np.arange(len(soup)).reshape(-1, 3))[0]) == len(m.vertices)
+    snapped = m.vertices.copy()
+    a, b = m.faces[0, :2]  # two neighbours in one quantisation cell
+    snapped[b] = snapped[a]
+    assert len(api.merge_seams(snapped, m.faces)[0]) == len(m.vertices)  # joined by an edge: kept apart
+    c = np.setdiff1d(np.arange(len(snapped)), m.faces[np.isin(m.faces, a).any(1)].ravel())[0]  # not a neighbour of a
+    lone = m.vertices.copy()
+    lone[c] = lone[a]  # coincident, not neighbours, no coincident neighbour: kept apart too
+    assert len(api.merge_seams(lone, m.faces)[0]) == len(m.vertices)
+    assert len(api.merge_by_position(lone)[0]) == len(m.vertices) - 1
+
+
+def test_extraction_rebuilds_the_embedding_proxy_and_reads_the_text(card):
+    from lit_meshwm.roundtrip import AttackSpec, attack_arrays
+
+    wm_k = api.load(proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False)
+    m = ico(4)  # 2562 vertices through a 600-vertex proxy, with the shipped default model
+    v_w, _ = wm_k.embed((m.vertices, m.faces), "ACME-0042", key="k")
+
+    def net(vertices):
+        return wm_k._net_mesh(vertices, np.asarray(m.faces), wm_k._stages(len(vertices), False, 4, "test"))
+
+    before = net(np.asarray(m.vertices))
+    snapped = v_w.copy()
+    snapped[m.faces[::500, 1]] = snapped[m.faces[::500, 0]]  # neighbours snapped together, as quantisation may
+    for attacked in (v_w, attack_arrays(v_w, m.faces, AttackSpec("quantization", 8.0), seed=0)[0], snapped):
+        after = net(attacked)
+        assert np.array_equal(after.faces, before.faces) and len(after.pos) == len(before.pos) == 600
+    assert np.abs(net(v_w).pos - before.pos).max() < 0.2  # the same clusters, moved by the mark
+    res = wm_k.extract((v_w, m.faces), key="k")
+    assert res.ok and res.message == "ACME-0042"
+
+
 def test_uv_seam_copies_move_together(wm):
     v, f, seam = _split_seam(ico(3))
     v_w, _ = wm.embed((v, f), "HI")
@@ -455,7 +494,7 @@ def test_repair_curvature_keeps_a_smooth_field_and_its_budget():
     assert torch.equal(repair_curvature(pos, face, ei, rough, steps=0), rough)
 
 
-def test_very_large_meshes_are_clustered_before_simplification(card, monkeypatch):
+def test_very_large_meshes_share_the_transfer_look_ups_per_grid_cluster(card, monkeypatch):
     monkeypatch.setattr(api, "CLUSTER_THRESHOLD", 1000)
     wm_small = api.load(card, proxy_threshold=300, proxy_vertices=100)
     m = ico(4)  # 2562 vertices
