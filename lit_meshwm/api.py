@@ -430,8 +430,9 @@ class _NetMesh:
 
     ``pos`` is in the full mesh's unit-cube frame (``(x - center) / scale``). ``mode == "direct"``:
     full vertex ``i`` is network vertex ``inverse[i]`` (-1: referenced by no face). ``"proxy"``:
-    ``pos`` is a decimated proxy; the field is interpolated at ``points`` (merged vertices, or with
-    ``anchors`` the full vertices themselves) and ``inverse`` maps full vertices to ``points``.
+    ``pos`` is the coarsened proxy; the field is interpolated at ``points`` (the merged vertices, faces
+    ``point_faces``) and ``inverse`` maps full vertices to ``points``; ``clustered``: above
+    ``CLUSTER_THRESHOLD`` vertices (no curvature repair, shared neighbour look-ups).
     """
 
     pos: np.ndarray
@@ -441,8 +442,7 @@ class _NetMesh:
     mode: str
     inverse: Optional[np.ndarray] = None
     points: Optional[np.ndarray] = None
-    anchors: Optional[np.ndarray] = None
-    anchor_of: Optional[np.ndarray] = None
+    clustered: bool = False
     referenced: Optional[np.ndarray] = None
     point_faces: Optional[np.ndarray] = None
 
@@ -1169,44 +1169,30 @@ class MeshWatermarker:
         referenced[faces.ravel()] = True
         center, scale = self._frame(vertices, referenced)
         x = (vertices - center) / scale  # (V, 3) unit cube
-        if len(x) <= CLUSTER_THRESHOLD:
-            merged, inverse = merge_seams(x, faces)
-            mfaces = inverse[faces]
-            good = _drop_degenerate(mfaces)
-            zero_area, non_manifold = _count_problems(merged, good) if len(good) else (0, 0)
-            num_bad = len(mfaces) - len(good) + zero_area
-            if len(good) == 0:
-                raise MeshInputError("mesh: every face is degenerate (repeated vertices)")
-            if num_bad or non_manifold:
-                logger.warning("mesh has %d degenerate faces and %d non-manifold edges: watermarking anyway "
-                               "(degenerate faces are ignored; robustness may suffer)", num_bad, non_manifold)
-            pos, mfaces, new_id = _compact(merged, good)
-            if len(pos) < 4:
-                raise MeshInputError(f"mesh: only {len(pos)} distinct vertices in faces (need at least 4)")
-            first = np.full(len(merged), np.iinfo(np.int64).max)
-            np.minimum.at(first, inverse, np.arange(len(inverse)))  # each merged vertex's index in the input
-            inverse = new_id[inverse]  # full vertex -> compacted merged vertex (-1: in no face)
-            stages.step("merge")
-            if len(pos) <= self.proxy_threshold:
-                return _NetMesh(pos, mfaces, center, scale, "direct", inverse=inverse, referenced=referenced)
-            proxy, pfaces, _ = coarsen_mesh(pos, mfaces, self.proxy_vertices, order=first[new_id >= 0])
-            stages.step("proxy")
-            return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=inverse, points=pos, referenced=referenced,
-                            point_faces=mfaces)
-        good = _drop_degenerate(faces)
-        if len(faces) - len(good):
-            logger.warning("mesh has %d degenerate faces (repeated vertices): watermarking anyway",
-                           len(faces) - len(good))
+        merged, inverse = merge_seams(x, faces)
+        mfaces = inverse[faces]
+        good = _drop_degenerate(mfaces)
         if len(good) == 0:
             raise MeshInputError("mesh: every face is degenerate (repeated vertices)")
-        pos, cfaces, new_id = _compact(x, good)
-        proxy, pfaces, _ = coarsen_mesh(pos, cfaces, self.proxy_vertices, order=np.nonzero(new_id >= 0)[0])
+        clustered = len(merged) > CLUSTER_THRESHOLD
+        zero_area, non_manifold = (0, 0) if clustered else _count_problems(merged, good)  # (cost above it)
+        num_bad = len(mfaces) - len(good) + zero_area
+        if num_bad or non_manifold:
+            logger.warning("mesh has %d degenerate faces and %d non-manifold edges: watermarking anyway "
+                           "(degenerate faces are ignored; robustness may suffer)", num_bad, non_manifold)
+        pos, mfaces, new_id = _compact(merged, good)
+        if len(pos) < 4:
+            raise MeshInputError(f"mesh: only {len(pos)} distinct vertices in faces (need at least 4)")
+        first = np.full(len(merged), np.iinfo(np.int64).max)
+        np.minimum.at(first, inverse, np.arange(len(inverse)))  # each merged vertex's index in the input
+        inverse = new_id[inverse]  # full vertex -> compacted merged vertex (-1: in no face)
+        stages.step("merge")
+        if len(pos) <= self.proxy_threshold:
+            return _NetMesh(pos, mfaces, center, scale, "direct", inverse=inverse, referenced=referenced)
+        proxy, pfaces, _ = coarsen_mesh(pos, mfaces, self.proxy_vertices, order=first[new_id >= 0])
         stages.step("proxy")
-        target = min(12 * self.proxy_vertices, max(len(x) // 4, self.proxy_vertices))
-        anchors, _, anchor_of = cluster_vertices(x, faces, target)  # shared neighbour look-ups of the transfer
-        stages.step("cluster")
-        return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=np.arange(len(x)), points=x,
-                        anchors=anchors, anchor_of=anchor_of, referenced=referenced)
+        return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=inverse, points=pos, referenced=referenced,
+                        point_faces=mfaces, clustered=clustered)
 
     @contextmanager
     def _threads_for(self, num_vertices: int) -> Iterator[None]:
@@ -1280,17 +1266,20 @@ class MeshWatermarker:
         """The network mesh's displacement ``(n, 3)`` carried to every vertex of the full mesh ``(V, 3)``."""
         if net.mode == "direct":
             full = np.where((net.inverse >= 0)[:, None], disp[np.maximum(net.inverse, 0)], 0.0)  # (V, 3)
-        elif net.anchors is None:
-            field = transfer_displacement(net.points, net.pos, disp)  # (P, 3) at the merged vertices
-            if self.curvature_repair:
-                field = self._repair(net.points, net.point_faces, field)
-            else:
-                field = smooth_field(field, net.point_faces,
-                                     round(self.proxy_smoothing * len(net.points) / len(net.pos)))
+        else:
+            if not net.clustered:
+                field = transfer_displacement(net.points, net.pos, disp)  # (P, 3) at the merged vertices
+                if self.curvature_repair:
+                    field = self._repair(net.points, net.point_faces, field)
+                else:
+                    field = smooth_field(field, net.point_faces,
+                                         round(self.proxy_smoothing * len(net.points) / len(net.pos)))
+            else:  # neighbour sets looked up once per grid cluster of ~12 x proxy_vertices
+                target = min(12 * self.proxy_vertices, max(len(net.points) // 4, self.proxy_vertices))
+                anchors, _, anchor_of = cluster_vertices(net.points, net.point_faces, target)
+                field = transfer_displacement(net.points, net.pos, disp, anchors=anchors, anchor_of=anchor_of)
             full = field[np.maximum(net.inverse, 0)]
             full[net.inverse < 0] = 0.0
-        else:
-            full = transfer_displacement(net.points, net.pos, disp, anchors=net.anchors, anchor_of=net.anchor_of)
         full[~net.referenced] = 0.0
         return full
 

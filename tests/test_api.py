@@ -496,13 +496,17 @@ def test_repair_curvature_keeps_a_smooth_field_and_its_budget():
 
 def test_very_large_meshes_share_the_transfer_look_ups_per_grid_cluster(card, monkeypatch):
     monkeypatch.setattr(api, "CLUSTER_THRESHOLD", 1000)
+    calls = []
+    cluster = api.cluster_vertices
+    monkeypatch.setattr(api, "cluster_vertices", lambda *a, **k: calls.append(len(a[0])) or cluster(*a, **k))
     wm_small = api.load(card, proxy_threshold=300, proxy_vertices=100)
     m = ico(4)  # 2562 vertices
     v_w, _ = wm_small.embed((m.vertices, m.faces), "HI")
-    assert "cluster" in wm_small.last_timings and wm_small.last_timings["mode"] == "proxy"
+    assert calls == [2562] and wm_small.last_timings["mode"] == "proxy"
     assert np.isfinite(v_w).all() and np.linalg.norm(v_w - m.vertices, axis=1).max() < 0.2
-    wm_small.extract((v_w, m.faces))
-    assert "cluster" in wm_small.last_timings
+    soup = v_w[m.faces].reshape(-1, 3)  # a triangle soup of 7680 vertices: merged, so the same proxy
+    wm_small.extract((soup, np.arange(len(soup)).reshape(-1, 3)))
+    assert calls == [2562] and wm_small.last_timings["network_vertices"] == 100  # extraction needs no look-ups
 
 
 def test_transferred_displacement_is_exact_at_proxy_vertices_and_bounded_between():
