@@ -47,7 +47,8 @@ Shepard interpolation over its ``k`` nearest proxy vertices (``scipy.spatial.cKD
 
 **Informed embedding and the rotation search.** ``embed`` refines the embedder's displacement against
 the extractor for ``refine`` steps (:mod:`lit_meshwm.refine`; ``refine=0``: one network pass, the
-paper's). ``extract`` and ``detect`` with a message also read the mesh in 52 slightly turned poses
+paper's), reads the watermarked mesh back as extraction will, and refines again while a bit reads wrong
+(``refine_retries`` more rounds at most). ``extract`` and ``detect`` with a message also read the mesh in 52 slightly turned poses
 (``rotation_search``; :func:`most_confident` picks the pose). ``docs/embedding.md`` has the measurements.
 
 **Messages** go through :class:`lit_meshwm.messages.MessageCodec` (extended Reed-Solomon over
@@ -65,6 +66,7 @@ code word; an explicit ``fpr`` below the floor is an error. Pass the message for
 """
 from __future__ import annotations
 
+import dataclasses
 import gc
 import logging
 import math
@@ -102,6 +104,7 @@ DEFAULT_FPR = 1e-6
 DEFAULT_PROXY_THRESHOLD = 5000
 DEFAULT_PROXY_VERTICES = 2000
 DEFAULT_REFINE_STEPS = 100
+DEFAULT_REFINE_RETRIES = 2
 DEFAULT_PROXY_SMOOTHING = 1.0
 DEFAULT_CURVATURE_REPAIR = 50
 CLUSTER_THRESHOLD = 200_000
@@ -445,6 +448,9 @@ class _NetMesh:
     clustered: bool = False
     referenced: Optional[np.ndarray] = None
     point_faces: Optional[np.ndarray] = None
+    rep: Optional[np.ndarray] = None
+    labels: Optional[np.ndarray] = None
+    look_ups: Optional[tuple] = None  # (anchors, anchor_of) of the clustered transfer, made once
 
 
 class _Stages:
@@ -462,9 +468,9 @@ class _Stages:
 
     def step(self, name: str) -> None:
         now = time.perf_counter()
-        self.timings[name] = now - self._t
+        self.timings[name] = self.timings.get(name, 0.0) + now - self._t  # a repeated stage adds up
         self._t = now
-        if self._bar is not None:
+        if self._bar is not None and self._bar.n < self._bar.total:
             self._bar.set_postfix_str(name, refresh=False)
             self._bar.update(1)
 
@@ -1011,6 +1017,10 @@ class MeshWatermarker:
             curvature penalty and the same vertex RMS budget; an ``int`` (steps; 0 = the embedder's
             output as is, the paper's pipeline), a ``dict`` of :class:`~lit_meshwm.refine.RefineConfig`
             fields or a ``RefineConfig``. Costs ``steps`` forward/backward passes of the extractor.
+        refine_retries: After refinement, the watermarked mesh is read back as extraction reads it (one
+            pose, same merge and proxy clusters); while a bit reads wrong, up to this many more rounds of
+            ``refine`` steps run from where the last stopped (new attack draws, the same budget). Most
+            meshes read right after the first round and pay one network pass.
         rotation_search: Extraction reads the mesh in 53 poses (rotations of up to ~14 degrees per
             axis about its centroid) and keeps the most confident one if it is clearly more confident
             than the mesh as given (:func:`most_confident`); detection with a message
@@ -1039,6 +1049,7 @@ class MeshWatermarker:
         proxy_smoothing: float = DEFAULT_PROXY_SMOOTHING,
         curvature_repair: int = DEFAULT_CURVATURE_REPAIR,
         refine: Union[int, dict, "RefineConfig"] = DEFAULT_REFINE_STEPS,
+        refine_retries: int = DEFAULT_REFINE_RETRIES,
         rotation_search: bool = True,
         device: Any = "cpu",
     ):
@@ -1086,6 +1097,9 @@ class MeshWatermarker:
         except (TypeError, ValueError) as exc:
             text = str(exc)
             raise MeshWMError(text if text.startswith("refine") else f"refine: {text}") from None
+        if isinstance(refine_retries, bool) or not isinstance(refine_retries, (int, np.integer)) or refine_retries < 0:
+            raise MeshWMError(f"refine_retries must be a number of rounds >= 0, got {refine_retries!r}")
+        self.refine_retries = int(refine_retries)
         self.rotation_search = bool(rotation_search)
         self._refine_attacks = [a.to(self.device) for a in paper_attacks()]
         self._net_frame = bbox_frame if normalization == "bbox" else moments_frame(self.moments_radius)
@@ -1097,7 +1111,8 @@ class MeshWatermarker:
                 f"proxy_threshold={self.proxy_threshold}, proxy_vertices={self.proxy_vertices}, "
                 f"proxy_smoothing={self.proxy_smoothing:g}, curvature_repair={self.curvature_repair}, "
                 f"normalization={self.normalization!r}, "
-                f"refine_steps={self.refine.steps}, rotation_search={self.rotation_search}, device={self.device})")
+                f"refine_steps={self.refine.steps}, refine_retries={self.refine_retries}, "
+                f"rotation_search={self.rotation_search}, device={self.device})")
 
     # ---- messages -------------------------------------------------------------------------
 
@@ -1187,12 +1202,13 @@ class MeshWatermarker:
         np.minimum.at(first, inverse, np.arange(len(inverse)))  # each merged vertex's index in the input
         inverse = new_id[inverse]  # full vertex -> compacted merged vertex (-1: in no face)
         stages.step("merge")
+        rep = first[new_id >= 0]  # a full vertex of each network (merged) vertex
         if len(pos) <= self.proxy_threshold:
-            return _NetMesh(pos, mfaces, center, scale, "direct", inverse=inverse, referenced=referenced)
-        proxy, pfaces, _ = coarsen_mesh(pos, mfaces, self.proxy_vertices, order=first[new_id >= 0])
+            return _NetMesh(pos, mfaces, center, scale, "direct", inverse=inverse, referenced=referenced, rep=rep)
+        proxy, pfaces, labels = coarsen_mesh(pos, mfaces, self.proxy_vertices, order=rep)
         stages.step("proxy")
         return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=inverse, points=pos, referenced=referenced,
-                        point_faces=mfaces, clustered=clustered)
+                        point_faces=mfaces, clustered=clustered, rep=rep, labels=labels)
 
     @contextmanager
     def _threads_for(self, num_vertices: int) -> Iterator[None]:
@@ -1251,16 +1267,42 @@ class MeshWatermarker:
                 with torch.no_grad():
                     disp_t = self.embedder(pos, edge_index, msg) - pos  # (n, 3)
                 stages.step("network")
-                if self.refine.steps:
-                    disp_t = refine_displacement(self.extractor, pos, face, edge_index, msg, disp_t,
-                                                 self._refine_attacks, self.refine, frame=self._net_frame)
-                    stages.step("refine")
-            out = v + self._carry(net, disp_t.double().cpu().numpy()) * net.scale  # (V, 3) in the input's units
-            stages.step("transfer")
+                budget = float(disp_t.pow(2).sum(-1).mean().sqrt())
+                rounds = 0
+                while True:
+                    if self.refine.steps:
+                        config = dataclasses.replace(self.refine, seed=self.refine.seed + rounds)
+                        disp_t = refine_displacement(self.extractor, pos, face, edge_index, msg, disp_t,
+                                                     self._refine_attacks, config, frame=self._net_frame,
+                                                     budget=budget)
+                        stages.step("refine")
+                    out = v + self._carry(net, disp_t.double().cpu().numpy()) * net.scale  # (V, 3) input's units
+                    stages.step("transfer")
+                    if not self.refine.steps or rounds >= self.refine_retries:
+                        break
+                    wrong = int(((self._read_back(net, out, edge_index) > 0) != bits.astype(bool)).sum())
+                    if wrong == 0:
+                        break
+                    rounds += 1
         finally:
             stages.close()
-        self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos)}
+        self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos),
+                             "refine_rounds": rounds + 1 if self.refine.steps else 0}
         return out
+
+    def _read_back(self, net: _NetMesh, out: np.ndarray, edge_index) -> np.ndarray:
+        """Logits ``(L,)`` of the watermarked mesh ``out (V, 3)`` read as :meth:`extract_logits` reads it
+        in one pose (its own frame; the merge and the proxy clusters of ``net``, which it shares)."""
+        import torch
+
+        from lit_meshwm.coarsen import cluster_mean
+
+        center, scale = self._frame(out, net.referenced)
+        x = (out[net.rep] - center) / scale  # (P, 3) the network (merged) vertices
+        pos = x if net.mode == "direct" else cluster_mean(x, net.labels)
+        with torch.inference_mode():
+            return self.extractor(torch.as_tensor(pos, dtype=torch.float32, device=self.device),
+                                  edge_index).reshape(-1).double().cpu().numpy()
 
     def _carry(self, net: _NetMesh, disp: np.ndarray) -> np.ndarray:
         """The network mesh's displacement ``(n, 3)`` carried to every vertex of the full mesh ``(V, 3)``."""
@@ -1275,9 +1317,12 @@ class MeshWatermarker:
                     field = smooth_field(field, net.point_faces,
                                          round(self.proxy_smoothing * len(net.points) / len(net.pos)))
             else:  # neighbour sets looked up once per grid cluster of ~12 x proxy_vertices
-                target = min(12 * self.proxy_vertices, max(len(net.points) // 4, self.proxy_vertices))
-                anchors, _, anchor_of = cluster_vertices(net.points, net.point_faces, target)
-                field = transfer_displacement(net.points, net.pos, disp, anchors=anchors, anchor_of=anchor_of)
+                if net.look_ups is None:
+                    target = min(12 * self.proxy_vertices, max(len(net.points) // 4, self.proxy_vertices))
+                    anchors, _, anchor_of = cluster_vertices(net.points, net.point_faces, target)
+                    net.look_ups = (anchors, anchor_of)
+                field = transfer_displacement(net.points, net.pos, disp, anchors=net.look_ups[0],
+                                              anchor_of=net.look_ups[1])
             full = field[np.maximum(net.inverse, 0)]
             full[net.inverse < 0] = 0.0
         full[~net.referenced] = 0.0
@@ -1583,7 +1628,7 @@ def load(
         if key_ in card.message:
             settings[key_] = card.message[key_]
     for key_ in ("proxy_threshold", "proxy_vertices", "proxy_smoothing", "curvature_repair", "normalization",
-                 "moments_radius", "strength", "refine"):
+                 "moments_radius", "strength", "refine", "refine_retries"):
         if key_ in card.inference:
             settings[key_] = card.inference[key_]
     settings.update(kwargs)

@@ -218,9 +218,13 @@ def test_strength_sets_the_displacement_budget_of_models_that_have_one(wm):
     m = ico()
     scale = float(np.ptp(m.vertices, axis=0).max())
     for strength in (0.01, 0.02):
-        out = MeshWatermarker(emb, wm.extractor, strength=strength).embed(m, "HI").vertices
+        out = MeshWatermarker(emb, wm.extractor, strength=strength, refine_retries=0).embed(m, "HI").vertices
         rms = np.sqrt(((out - m.vertices) ** 2).sum(1).mean()) / scale  # unit-cube units
         assert rms == pytest.approx(strength, rel=1e-3)
+        retried = MeshWatermarker(emb, wm.extractor, strength=strength)  # this untrained pair never reads right
+        out = retried.embed(m, "HI").vertices
+        assert retried.last_timings["refine_rounds"] == 3  # so every retry ran, within the same budget
+        assert np.sqrt(((out - m.vertices) ** 2).sum(1).mean()) / scale <= strength * (1 + 1e-3)
     with pytest.raises(api.MeshWMError, match="strength"):
         MeshWatermarker(wm.embedder, wm.extractor, strength=0.01)  # trained without a budget
 
@@ -249,6 +253,21 @@ def test_refine_zero_is_the_embedder_alone_and_refinement_is_read_better(card):
 
 
 # ---- messages, keys, detection (oracle extractor) -------------------------------------------
+
+
+def test_refinement_retries_until_the_mesh_reads_back_right():
+    wm_k = api.load(refine=20, rotation_search=False)  # the shipped default model, short rounds
+    rounds = []
+    for text in ("HI", "ACME-0042", "ZZ-TOP 9"):
+        bits = wm_k.encode_message(text, key="k")
+        v_w = wm_k.embed_bits(ico(3).vertices, ico(3).faces, bits)
+        rounds.append(wm_k.last_timings["refine_rounds"])
+        right = bool(((wm_k.extract_logits(v_w, ico(3).faces) > 0) == bits).all())
+        assert right or rounds[-1] == 1 + wm_k.refine_retries  # it stops only when the read is right
+    assert api.load(refine=20, refine_retries=0).refine_retries == 0
+    for bad in (-1, 1.5, True):
+        with pytest.raises(api.MeshWMError, match="refine_retries"):
+            api.load(refine_retries=bad)
 
 
 def test_text_int_and_raw_bits_come_back_through_the_codec(wm):
