@@ -27,7 +27,6 @@ import numpy as np
 
 __all__ = ["cluster_mean", "coarsen_labels", "coarsen_mesh", "vertex_names"]
 
-SIZE_W = 1.0
 _HASH_BITS = 40  # integer hashes below 2^40: sums over a vertex's neighbours stay exact in float64
 _NAME_ROUNDS = 8  # Weisfeiler-Lehman rounds (measured: 93-100 % of the vertices of the real meshes are named
 # uniquely after 6 rounds, except mirror-symmetric ones)
@@ -85,12 +84,12 @@ def coarsen_labels(
     target: int,
     names: Optional[np.ndarray] = None,
     order: Optional[np.ndarray] = None,
-    rounds: int = 4,
+    passes: int = 4,
 ) -> np.ndarray:
     """Cluster labels ``(N,)`` in ``0 .. C-1`` with ``C = target`` clusters (more when the mesh has more
     connected components than ``target``; ``C = N`` when ``N <= target``), from connectivity only.
 
-    Each level matches neighbouring clusters along locally dominant edges (``rounds`` passes) and merges
+    Each level matches neighbouring clusters along locally dominant edges (``passes`` passes) and merges
     each matched pair; an edge's weight prefers the pair of smallest total size (balanced clusters), then a
     hash of the two clusters' names (the smallest name of their vertices). The last level stops at
     ``target`` clusters.
@@ -114,11 +113,11 @@ def coarsen_labels(
     while cur > target and len(u):
         lo, hi = np.minimum(names[u], names[v]), np.maximum(names[u], names[v])
         tie = _hash01(_mix(np.minimum(order[u], order[v])) ^ np.maximum(order[u], order[v]).astype(np.uint64))
-        w = -SIZE_W * (size[u] + size[v]) + 0.5 * _hash01(_mix(lo) ^ hi.astype(np.uint64)) + 1e-9 * tie  # (E,)
+        w = -(size[u] + size[v]) + 0.5 * _hash01(_mix(lo) ^ hi.astype(np.uint64)) + 1e-9 * tie  # (E,)
         matched = np.zeros(cur, dtype=bool)
         partner = np.arange(cur)
         need, done = cur - int(target), 0
-        for _ in range(int(rounds)):
+        for _ in range(int(passes)):
             idx = np.nonzero(~matched[u] & ~matched[v])[0]
             if len(idx) == 0 or done >= need:
                 break
