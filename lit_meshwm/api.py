@@ -1613,7 +1613,7 @@ def load(
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``, ``proxy_vertices``,
             ``proxy_smoothing``, ``curvature_repair``, ``normalization``, ``moments_radius``, ``strength``,
-            ``refine``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
+            ``refine``, ``refine_retries``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
 
     Raises:
         ModelLoadError: unknown name (the message lists the available cards), missing, corrupt or
