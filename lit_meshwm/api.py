@@ -80,7 +80,7 @@ from typing import Any, Iterator, Literal, Optional, Sequence, Union
 
 import numpy as np
 
-from lit_meshwm.coarsen import coarsen_mesh
+from lit_meshwm.coarsen import cluster_faces, cluster_mean, coarsen_mesh
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.messages import Key, MessageCodec, MessageError
 
@@ -326,13 +326,8 @@ def cluster_vertices(
     key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
     _, inverse = np.unique(key, return_inverse=True)
     inverse = inverse.ravel()
-    n = int(inverse.max()) + 1
-    counts = np.bincount(inverse, minlength=n).astype(np.float64)
-    cpos = np.stack([np.bincount(inverse, weights=pos[:, i], minlength=n) for i in range(3)], 1) / counts[:, None]
-    cf = _drop_degenerate(inverse[faces])
-    s = np.sort(cf, axis=1)
-    _, keep = np.unique((s[:, 0] * n + s[:, 1]) * n + s[:, 2], return_index=True)
-    return cpos, cf[np.sort(keep)], inverse
+    cpos = cluster_mean(np.asarray(pos, dtype=np.float64), inverse)
+    return cpos, cluster_faces(faces, inverse, len(cpos)), inverse
 
 
 def shepard_weights(dist: np.ndarray) -> np.ndarray:
@@ -1294,8 +1289,6 @@ class MeshWatermarker:
         """Logits ``(L,)`` of the watermarked mesh ``out (V, 3)`` read as :meth:`extract_logits` reads it
         in one pose (its own frame; the merge and the proxy clusters of ``net``, which it shares)."""
         import torch
-
-        from lit_meshwm.coarsen import cluster_mean
 
         center, scale = self._frame(out, net.referenced)
         x = (out[net.rep] - center) / scale  # (P, 3) the network (merged) vertices

@@ -25,7 +25,7 @@ from typing import Optional
 
 import numpy as np
 
-__all__ = ["cluster_mean", "coarsen_labels", "coarsen_mesh", "vertex_names"]
+__all__ = ["cluster_faces", "cluster_mean", "coarsen_labels", "coarsen_mesh", "vertex_names"]
 
 _HASH_BITS = 40  # integer hashes below 2^40: sums over a vertex's neighbours stay exact in float64
 _NAME_ROUNDS = 8  # Weisfeiler-Lehman rounds (measured: 93-100 % of the vertices of the real meshes are named
@@ -169,12 +169,18 @@ def coarsen_mesh(
     faces = np.asarray(faces, dtype=np.int64)
     labels = coarsen_labels(faces, len(pos), target, order=order)
     cpos = cluster_mean(np.asarray(pos, dtype=np.float64), labels)
-    c = len(cpos)
+    return cpos, cluster_faces(faces, labels, len(cpos)), labels
+
+
+def cluster_faces(faces: np.ndarray, labels: np.ndarray, num_clusters: int) -> np.ndarray:
+    """The faces ``(F, 3)`` mapped to clusters: those whose three vertices fall in three clusters, each
+    once (in order of first appearance) -> ``(F', 3)`` int64."""
+    c = int(num_clusters)
     cf = labels[faces]
     cf = cf[(cf[:, 0] != cf[:, 1]) & (cf[:, 1] != cf[:, 2]) & (cf[:, 0] != cf[:, 2])]
     s = np.sort(cf, axis=1)
     _, keep = np.unique((s[:, 0] * c + s[:, 1]) * c + s[:, 2], return_index=True)
-    return cpos, cf[np.sort(keep)], labels
+    return cf[np.sort(keep)]
 
 
 def cluster_mean(values: np.ndarray, labels: np.ndarray) -> np.ndarray:
