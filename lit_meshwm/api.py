@@ -115,6 +115,10 @@ MAX_SMOOTH_ITERATIONS = 20
 ROTATION_COARSE_DEG = (-10.0, 0.0, 10.0)
 ROTATION_FINE_DEG = (-4.0, 0.0, 4.0)
 POSE_MARGIN = 1.2
+# attacks that informed embedding also reads through extraction's own pipeline (``attack_views``):
+# (family, strength, side) of lit_meshwm.attacks' Cropping / Simplification
+ATTACK_VIEWS = (("crop", 0.8, False), ("crop", 0.8, True), ("simplification", 0.1, False),
+                ("simplification", 0.3, False))
 _CHUNK = 1 << 16
 
 PathLike = Union[str, os.PathLike]
@@ -1021,6 +1025,12 @@ class MeshWatermarker:
             than the mesh as given (:func:`most_confident`); detection with a message
             takes the best-matching pose and corrects its p-value for the 53 tries (union bound).
             Blind detection reads the mesh as given. ``False``: one pose (53x cheaper).
+        attack_views: Informed embedding also reads the mesh, in turn with the attack layers, as
+            extraction would read it after each attack of ``ATTACK_VIEWS`` (cropping to 80 % from
+            either side, 10 and 30 % simplification): the unwatermarked mesh attacked, merged and (on
+            the proxy path) re-coarsened from scratch, as :class:`lit_meshwm.refine.LinearView`\ s
+            whose positions follow the displacement through the vertices each one was made of. Not
+            above ``CLUSTER_THRESHOLD`` vertices (cost). ``False``: the attack layers alone.
         device: Torch device of the networks (``"cpu"``, ``"cuda"``).
 
     Attributes:
@@ -1046,6 +1056,7 @@ class MeshWatermarker:
         refine: Union[int, dict, "RefineConfig"] = DEFAULT_REFINE_STEPS,
         refine_retries: int = DEFAULT_REFINE_RETRIES,
         rotation_search: bool = True,
+        attack_views: bool = True,
         device: Any = "cpu",
     ):
         import torch
@@ -1096,6 +1107,7 @@ class MeshWatermarker:
             raise MeshWMError(f"refine_retries must be a number of rounds >= 0, got {refine_retries!r}")
         self.refine_retries = int(refine_retries)
         self.rotation_search = bool(rotation_search)
+        self.attack_views = bool(attack_views)
         self._refine_attacks = [a.to(self.device) for a in paper_attacks()]
         self._net_frame = bbox_frame if normalization == "bbox" else moments_frame(self.moments_radius)
         self.last_timings: dict[str, float] = {}
@@ -1107,7 +1119,7 @@ class MeshWatermarker:
                 f"proxy_smoothing={self.proxy_smoothing:g}, curvature_repair={self.curvature_repair}, "
                 f"normalization={self.normalization!r}, "
                 f"refine_steps={self.refine.steps}, refine_retries={self.refine_retries}, "
-                f"rotation_search={self.rotation_search}, device={self.device})")
+                f"rotation_search={self.rotation_search}, attack_views={self.attack_views}, device={self.device})")
 
     # ---- messages -------------------------------------------------------------------------
 
@@ -1263,13 +1275,14 @@ class MeshWatermarker:
                     disp_t = self.embedder(pos, edge_index, msg) - pos  # (n, 3)
                 stages.step("network")
                 budget = float(disp_t.pow(2).sum(-1).mean().sqrt())
+                views = self._attack_views(net) if self.refine.steps else []
                 rounds = 0
                 while True:
                     if self.refine.steps:
                         config = dataclasses.replace(self.refine, seed=self.refine.seed + rounds)
                         disp_t = refine_displacement(self.extractor, pos, face, edge_index, msg, disp_t,
                                                      self._refine_attacks, config, frame=self._net_frame,
-                                                     budget=budget)
+                                                     budget=budget, views=views)
                         stages.step("refine")
                     out = v + self._carry(net, disp_t.double().cpu().numpy()) * net.scale  # (V, 3) input's units
                     stages.step("transfer")
@@ -1284,6 +1297,67 @@ class MeshWatermarker:
         self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos),
                              "refine_rounds": rounds + 1 if self.refine.steps else 0}
         return out
+
+    def _attack_views(self, net: _NetMesh) -> list:
+        """:class:`lit_meshwm.refine.LinearView` of each ``ATTACK_VIEWS`` attack (see ``attack_views``).
+
+        The attack acts on the merged full mesh (unit cube, unwatermarked); :meth:`_net_mesh` then builds
+        what extraction reads of the result (its own frame, merge and proxy). A view position moves
+        with the mean displacement of the input vertices it was made of: an attacked vertex with those
+        kept or collapsed into it, a proxy vertex with its cluster's, a full vertex with its proxy
+        cluster's (the carried field, to first order)."""
+        import scipy.sparse as sp
+        import torch
+
+        from lit_meshwm.attacks.crop import crop_mask
+        from lit_meshwm.attacks.topology import simplify_with_map
+        from lit_meshwm.geometry import edges_from_faces
+        from lit_meshwm.refine import LinearView
+
+        if not self.attack_views or net.clustered:
+            return []
+        proxy = net.mode == "proxy"
+        x, fx = (net.points, net.point_faces) if proxy else (net.pos, net.faces)  # (P, 3), (F, 3)
+        x = np.round(x, 6)  # the same views in any frame: ties in the crop and the collapses break alike
+        n_x, n = len(x), len(net.pos)
+
+        def averaging(rows: np.ndarray, cols: np.ndarray, shape: tuple) -> "sp.csr_matrix":
+            """Row-normalised 0/1 matrix: each row the mean of its columns."""
+            counts = np.bincount(rows, minlength=shape[0]).clip(min=1)
+            return sp.csr_matrix((1.0 / counts[rows], (rows, cols)), shape=shape)
+
+        to_net = averaging(np.arange(n_x), net.labels if proxy else np.arange(n_x), (n_x, n))  # (P, n)
+        pos = torch.as_tensor(net.pos, dtype=torch.float32, device=self.device)
+        views = []
+        for family, strength, side in ATTACK_VIEWS:
+            if family == "crop":
+                keep = crop_mask(torch.as_tensor(x), strength, side).numpy()
+                new_id = np.cumsum(keep) - 1
+                xa, fa = x[keep], new_id[fx[keep[fx].all(1)]]
+                made_of = averaging(np.arange(len(xa)), np.flatnonzero(keep), (len(xa), n_x))
+            else:
+                xa, fa, mapping = simplify_with_map(x, fx, strength)
+                made_of = averaging(mapping, np.arange(n_x), (len(xa), n_x))
+            level = logger.level
+            logger.setLevel(logging.ERROR)  # its mesh warnings are the input's
+            try:
+                read = self._net_mesh(xa, fa, _Stages(0, False, ""))
+            except MeshInputError:
+                continue
+            finally:
+                logger.setLevel(level)
+            used = np.flatnonzero(read.inverse >= 0)  # attacked vertices in a face
+            member = read.inverse[used]
+            if read.mode == "proxy":
+                member = read.labels[member]
+            jac = averaging(member, used, (len(read.pos), len(xa))) @ made_of @ to_net / read.scale  # (M, n)
+            jac = jac.tocoo()
+            views.append(LinearView(
+                pos, torch.as_tensor(read.pos, dtype=torch.float32, device=self.device),
+                torch.sparse_coo_tensor(np.vstack([jac.row, jac.col]), jac.data, jac.shape,
+                                        dtype=torch.float32, device=self.device, check_invariants=False).coalesce(),
+                edges_from_faces(torch.as_tensor(read.faces.T.copy(), device=self.device), len(read.pos))))
+        return views
 
     def _read_back(self, net: _NetMesh, out: np.ndarray, edge_index) -> np.ndarray:
         """Logits ``(L,)`` of the watermarked mesh ``out (V, 3)`` read as :meth:`extract_logits` reads it
@@ -1606,7 +1680,7 @@ def load(
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``, ``proxy_vertices``,
             ``proxy_smoothing``, ``curvature_repair``, ``normalization``, ``moments_radius``, ``strength``,
-            ``refine``, ``refine_retries``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
+            ``refine``, ``refine_retries``, ``attack_views``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
 
     Raises:
         ModelLoadError: unknown name (the message lists the available cards), missing, corrupt or
@@ -1621,7 +1695,7 @@ def load(
         if key_ in card.message:
             settings[key_] = card.message[key_]
     for key_ in ("proxy_threshold", "proxy_vertices", "proxy_smoothing", "curvature_repair", "normalization",
-                 "moments_radius", "strength", "refine", "refine_retries"):
+                 "moments_radius", "strength", "refine", "refine_retries", "attack_views"):
         if key_ in card.inference:
             settings[key_] = card.inference[key_]
     settings.update(kwargs)

@@ -28,7 +28,7 @@ from torch_geometric.data import Data
 
 from lit_meshwm.losses.curvature import vertex_curvature
 
-__all__ = ["RefineConfig", "bbox_frame", "moments_frame", "refine_displacement", "repair_curvature"]
+__all__ = ["LinearView", "RefineConfig", "bbox_frame", "moments_frame", "refine_displacement", "repair_curvature"]
 
 
 @dataclass(frozen=True)
@@ -90,6 +90,7 @@ def refine_displacement(
     config: RefineConfig = RefineConfig(),
     frame: Callable[[Tensor], Tensor] = bbox_frame,
     budget: Optional[float] = None,
+    views: Sequence[Callable[[Tensor], tuple[Tensor, Tensor]]] = (),
 ) -> Tensor:
     """Refined displacement ``(N, 3)`` of one mesh.
 
@@ -102,11 +103,15 @@ def refine_displacement(
         config: See :class:`RefineConfig`.
         frame: How extraction re-normalises an (attacked) mesh before reading it.
         budget: Vertex RMS the displacement is projected back to (default: the starting one's).
+        views: Attacked readings that the attack layers cannot model, each a callable ``pos_w (N, 3)
+            -> (pos (M, 3), edge_index (2, E'))`` already in the frame extraction reads it in (e.g.
+            :class:`LinearView`); the steps go through the attacks, then the views, in turn.
 
     Returns:
         ``(N, 3)`` displacement with vertex RMS <= ``budget``, detached.
     """
-    if config.steps == 0 or not attacks:
+    readings = [*attacks, *views]
+    if config.steps == 0 or not readings:
         return displacement.detach()
     sign = (2.0 * bits.reshape(-1) - 1.0).to(pos)  # (L,)
     if budget is None:
@@ -121,11 +126,14 @@ def refine_displacement(
             delta = displacement.detach().clone().requires_grad_(True)
             opt = torch.optim.Adam([delta], lr=float(config.lr))
             for step in range(int(config.steps)):
-                attack = attacks[step % len(attacks)]
                 pos_w = pos + delta
-                mesh = attack(Data(pos=pos_w, face=face, edge_index=edge_index, num_nodes=pos.size(0)),
-                              generator=generator)
-                logits = extractor(frame(mesh.pos), mesh.edge_index).reshape(-1)  # (L,)
+                if step % len(readings) < len(attacks):
+                    attack = readings[step % len(readings)]
+                    mesh = attack(Data(pos=pos_w, face=face, edge_index=edge_index, num_nodes=pos.size(0)),
+                                  generator=generator)
+                    logits = extractor(frame(mesh.pos), mesh.edge_index).reshape(-1)  # (L,)
+                else:
+                    logits = extractor(*readings[step % len(readings)](pos_w)).reshape(-1)  # (L,)
                 loss = F.softplus(float(config.margin) - sign * logits).mean()
                 if config.w_curvature:
                     l_cur = (vertex_curvature(pos_w, face, edge_index) - cur0).pow(2).mean()
@@ -141,6 +149,22 @@ def refine_displacement(
         for p in params:
             p.requires_grad_(True)
     return delta.detach()
+
+
+class LinearView:
+    """An attacked reading of the mesh, linear in its displacement: ``pos_w -> base + J (pos_w - pos)``.
+
+    For attacks whose effect on what extraction reads is a re-meshing (cropping or simplifying a large
+    mesh, after which extraction rebuilds its proxy from scratch): ``base (M, 3)`` is what extraction
+    reads of the attacked *unwatermarked* mesh, ``J (M, N)`` (sparse) how its positions follow the
+    network mesh's displacement, ``edge_index (2, E')`` its edges.
+    """
+
+    def __init__(self, pos: Tensor, base: Tensor, jacobian: Tensor, edge_index: Tensor):
+        self.pos, self.base, self.jacobian, self.edge_index = pos, base, jacobian, edge_index
+
+    def __call__(self, pos_w: Tensor) -> tuple[Tensor, Tensor]:
+        return self.base + torch.sparse.mm(self.jacobian, pos_w - self.pos), self.edge_index
 
 
 def repair_curvature(

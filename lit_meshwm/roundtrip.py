@@ -364,6 +364,7 @@ def _read(wm, mesh, key, text: str) -> dict:
         "num_matching": int(det.num_matching),
         "pvalue": float(det.pvalue),
         "mean_confidence": float(ext.confidence.mean()),
+        "logits": [round(float(x), 4) for x in ext.logits],  # payload domain: decoders can be compared offline
         "extract_s": t_extract,
     }
 

@@ -423,6 +423,37 @@ def test_extraction_rebuilds_the_embedding_proxy_and_reads_the_text(card):
     assert res.ok and res.message == "ACME-0042"
 
 
+@pytest.mark.parametrize("proxy", [False, True], ids=["direct", "proxy"])
+def test_attack_views_read_the_attacked_mesh_as_extraction_builds_it(card, proxy):
+    from lit_meshwm.attacks.crop import crop_mask
+
+    wm_v = api.load(card, proxy_threshold=300 if proxy else 5000, proxy_vertices=150)
+    m = ico(3)  # 642 vertices
+    v, f = np.asarray(m.vertices), np.asarray(m.faces)
+    net = wm_v._net_mesh(v, f, wm_v._stages(len(v), False, 4, "test"))
+    views = wm_v._attack_views(net)
+    assert len(views) == len(api.ATTACK_VIEWS) == 4
+    pos = torch.as_tensor(net.pos, dtype=torch.float32)
+    x = np.round((v - net.center) / net.scale, 6)  # the unit cube, where the attacks act (as in `roundtrip`)
+    for (family, strength, side), view in zip(api.ATTACK_VIEWS, views):
+        if family == "crop":
+            keep = crop_mask(torch.as_tensor(x), strength, side).numpy()
+            attacked, faces = x[keep], (np.cumsum(keep) - 1)[f[keep[f].all(1)]]
+        else:
+            from lit_meshwm.attacks.topology import simplify_with_map
+
+            attacked, faces, _ = simplify_with_map(x, f, strength)
+        read = wm_v._net_mesh(attacked, faces, wm_v._stages(len(attacked), False, 4, "test"))
+        base, edge_index = view(pos)
+        assert torch.allclose(base, torch.as_tensor(read.pos, dtype=torch.float32), atol=1e-6)
+        assert edge_index.shape[0] == 2 and int(edge_index.max()) == len(read.pos) - 1
+        # a shift of the whole network mesh moves every view vertex by it, in the view's frame
+        moved, _ = view(pos + torch.tensor([0.01, 0.0, 0.0]))
+        shift = torch.tensor([0.01 / read.scale, 0.0, 0.0])
+        assert torch.allclose(moved - base, shift.expand_as(base), atol=1e-5)
+    assert api.load(card, attack_views=False)._attack_views(net) == []
+
+
 def test_uv_seam_copies_move_together(wm):
     v, f, seam = _split_seam(ico(3))
     v_w, _ = wm.embed((v, f), "HI")

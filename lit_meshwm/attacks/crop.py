@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 
 import torch
+from torch import Tensor
 
 from lit_meshwm.attacks.base import Attack, _rand, keep_vertices
 
@@ -36,21 +37,26 @@ class Cropping(Attack):
         ptr = torch.cat([batch.new_zeros(1), torch.cumsum(torch.bincount(batch, minlength=num_graphs), 0)])
         for g in range(num_graphs):
             lo_i, hi_i = int(ptr[g]), int(ptr[g + 1])
-            n = hi_i - lo_i
-            if n == 0:
-                continue
-            p = pos[lo_i:hi_i]
-            lo, hi = p.min(0).values, p.max(0).values
-            p = (p - (lo + hi) / 2) / (hi - lo).max().clamp(min=1e-12)  # (n, 3) in the unit cube
-            norm = p.norm(dim=-1)
-            neg, posi = (p < 0).all(-1), (p > 0).all(-1)
-            s = p.sum(-1)
-            a = p[torch.where(neg, norm, -1.0).argmax()] if neg.any() else p[s.argmin()]
-            b = p[torch.where(posi, norm, -1.0).argmax()] if posi.any() else p[s.argmax()]
-            t = (p - a) @ (b - a)  # (n,) position along the line
-            if flip[g]:
-                t = -t
-            k = min(n, max(1, math.ceil(float(strength[g]) * n - 1e-6)))
-            idx = torch.topk(t, k, largest=False).indices
-            keep[lo_i + idx] = True
+            if hi_i > lo_i:
+                keep[lo_i:hi_i] = crop_mask(pos[lo_i:hi_i], float(strength[g]), bool(flip[g]))
         return keep_vertices(mesh, keep)
+
+
+def crop_mask(pos: Tensor, keep: float, flip: bool = False) -> Tensor:
+    """``(n,)`` bool: the vertices of one mesh ``pos (n, 3)`` that :class:`Cropping` keeps at ratio
+    ``keep`` on the side ``flip`` (see the class docstring)."""
+    n = pos.size(0)
+    lo, hi = pos.min(0).values, pos.max(0).values
+    p = (pos - (lo + hi) / 2) / (hi - lo).max().clamp(min=1e-12)  # (n, 3) in the unit cube
+    norm = p.norm(dim=-1)
+    neg, posi = (p < 0).all(-1), (p > 0).all(-1)
+    s = p.sum(-1)
+    a = p[torch.where(neg, norm, -1.0).argmax()] if neg.any() else p[s.argmin()]
+    b = p[torch.where(posi, norm, -1.0).argmax()] if posi.any() else p[s.argmax()]
+    t = (p - a) @ (b - a)  # (n,) position along the line
+    if flip:
+        t = -t
+    k = min(n, max(1, math.ceil(keep * n - 1e-6)))
+    mask = torch.zeros(n, dtype=torch.bool, device=pos.device)
+    mask[torch.topk(t, k, largest=False).indices] = True
+    return mask

@@ -1,11 +1,12 @@
 """Topology-changing attacks of the benchmark: quadric simplification and subdivision.
 
-They run per mesh in numpy (``fast_simplification``, ``trimesh.remesh``), so they are
-**not differentiable** (``differentiable = False``: evaluation only) and return new meshes:
+They run per mesh in numpy (``fast_simplification``, ``trimesh.remesh``) and return new meshes:
 ``pos`` in the input's dtype and device (no gradient), new ``face``, ``edge_index`` rebuilt with
 :func:`lit_meshwm.geometry.edges_from_faces` (sorted by row), and, for a PyG ``Batch``, rebuilt
 ``batch``, ``ptr`` and slice bookkeeping (so ``to_data_list()`` still splits the meshes). Both are
-deterministic; the ``generator`` is unused.
+deterministic; the ``generator`` is unused. Subdivision is **not differentiable** (``differentiable =
+False``: evaluation only); simplification passes a straight-through gradient (each kept vertex moves
+with the mean of the input vertices collapsed into it), enough for informed embedding to aim at it.
 """
 from __future__ import annotations
 
@@ -82,7 +83,10 @@ class Simplification(Attack):
     r"""Quadric edge-collapse simplification removing a fraction ``ratio`` of each mesh's faces
     (``fast_simplification.simplify(points, triangles, target_reduction=ratio)``; the benchmark grid
     is 10, 30, 50, 70, 90 %). The collapse reaches the target up to a few faces (each collapse of an
-    interior edge removes two). ``ratio = 0`` is the identity. Not differentiable.
+    interior edge removes two). ``ratio = 0`` is the identity. The output positions are
+``fast_simplification``'s; when ``pos`` requires a gradient, each output vertex also carries
+``mean(pos_i - pos_i.detach())`` over the input vertices ``i`` collapsed into it (the collapse map of
+:func:`simplify_with_map`): a straight-through estimate, so that informed embedding can aim at it.
 
     Args:
         ratio (tuple[float, float]): range of the removed face fraction, in ``[0, 1)``.
@@ -90,7 +94,6 @@ class Simplification(Attack):
         agg (float): ``fast_simplification``'s aggressiveness. (default: ``7.0``)
     """
 
-    differentiable = False
     changes_topology = True
     strength_name = "ratio"
 
@@ -101,20 +104,49 @@ class Simplification(Attack):
         self.agg = float(agg)
 
     def _simplify(self, verts: np.ndarray, faces: np.ndarray, ratio: float) -> MeshArrays:
-        if not 0.0 <= ratio < 1.0:
-            raise ValueError(f"Simplification: ratio must lie in [0, 1), got {ratio}")
-        if ratio == 0.0 or len(faces) == 0:
-            return verts, faces
-        import fast_simplification
-
-        points, tris = fast_simplification.simplify(verts, faces, target_reduction=ratio, agg=self.agg)
-        return np.asarray(points), np.asarray(tris, dtype=np.int64)
+        points, tris, _ = simplify_with_map(verts, faces, ratio, self.agg, with_map=False)
+        return points, tris
 
     def apply(self, mesh, strength, batch, num_graphs, generator):
-        return map_meshes(mesh, self._simplify, strength)
+        if not mesh.pos.requires_grad:
+            return map_meshes(mesh, self._simplify, strength)
+        results = [simplify_with_map(v, f, float(r), self.agg)
+                   for (v, f), r in zip(split_meshes(mesh), strength.tolist())]
+        out = merge_meshes(mesh, [(p, t) for p, t, _ in results])
+        offsets = np.cumsum([0] + [len(p) for p, _, _ in results])
+        index = torch.as_tensor(np.concatenate([m + o for (_, _, m), o in zip(results, offsets)]),
+                                device=mesh.pos.device)  # (N,) input vertex -> output vertex
+        delta = mesh.pos - mesh.pos.detach()  # (N, 3): zero, with the gradient
+        total = torch.zeros_like(out.pos).index_add(0, index, delta)
+        count = torch.zeros(out.pos.size(0), dtype=delta.dtype, device=delta.device)
+        count = count.index_add(0, index, torch.ones_like(index, dtype=delta.dtype)).clamp(min=1)
+        out.pos = out.pos + total / count[:, None]
+        return out
 
     def extra_repr(self) -> str:
         return f"ratio={self.range}"
+
+
+def simplify_with_map(verts: np.ndarray, faces: np.ndarray, ratio: float, agg: float = 7.0,
+                      with_map: bool = True) -> tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]:
+    """``(points (V', 3), triangles (F', 3), collapse map (V,) or None)`` of the quadric simplification
+    removing ``ratio`` of the faces: ``map[i]`` is the output vertex that input vertex ``i`` was
+    collapsed into (``fast_simplification.replay_simplification``; ``with_map=False`` skips it)."""
+    if not 0.0 <= ratio < 1.0:
+        raise ValueError(f"Simplification: ratio must lie in [0, 1), got {ratio}")
+    verts = np.asarray(verts, dtype=np.float64)
+    if ratio == 0.0 or len(faces) == 0:
+        return verts, np.asarray(faces, dtype=np.int64), np.arange(len(verts)) if with_map else None
+    import fast_simplification
+
+    if not with_map:
+        points, tris = fast_simplification.simplify(verts, faces, target_reduction=ratio, agg=agg)
+        return np.asarray(points, dtype=np.float64), np.asarray(tris, dtype=np.int64), None
+    _, _, collapses = fast_simplification.simplify(verts, faces, target_reduction=ratio, agg=agg,
+                                                   return_collapses=True)
+    points, tris, mapping = fast_simplification.replay_simplification(verts, faces, collapses)
+    return (np.asarray(points, dtype=np.float64), np.asarray(tris, dtype=np.int64),
+            np.asarray(mapping, dtype=np.int64))
 
 
 SCHEMES = ("midpoint", "loop")

@@ -3,7 +3,7 @@ import pytest
 import torch
 from torch_geometric.data import Batch
 
-from lit_meshwm.attacks.topology import Simplification, Subdivision, merge_meshes, split_meshes
+from lit_meshwm.attacks.topology import Simplification, Subdivision, merge_meshes, simplify_with_map, split_meshes
 from lit_meshwm.data import mesh_to_data, synthetic
 from lit_meshwm.geometry import edges_from_faces
 
@@ -91,7 +91,24 @@ def test_input_untouched_dtype_and_device_kept(attack, device, two_mesh_batch):
     assert all(torch.equal(a, b) for a, b in zip((mesh.pos, mesh.face, mesh.edge_index, mesh.batch), before))
     assert out.pos.dtype == torch.float64 and out.pos.device == mesh.pos.device
     assert out.face.device == mesh.pos.device and out.batch.device == mesh.pos.device
-    assert not attack.differentiable and attack.changes_topology
+    assert attack.differentiable == isinstance(attack, Simplification) and attack.changes_topology
+
+
+def test_simplification_gradient_is_the_mean_over_each_collapse(two_mesh_batch):
+    mesh = two_mesh_batch.clone()
+    mesh.pos = mesh.pos.double().requires_grad_(True)
+    out = Simplification()(mesh, strength=0.3)
+    plain = Simplification()(two_mesh_batch.clone(), strength=0.3)
+    assert out.pos.size(0) == plain.pos.size(0) and torch.allclose(out.pos.detach().float(), plain.pos, atol=1e-5)
+    weights = torch.randn(out.pos.size(0), 3, dtype=torch.float64)
+    (out.pos * weights).sum().backward()
+    # each input vertex's gradient: the weight of the output vertex it collapsed into / that collapse's size
+    verts, faces = split_meshes(two_mesh_batch)[0]
+    _, _, mapping = simplify_with_map(verts, faces, float(torch.tensor(0.3)))  # the strength as the layer sees it
+    count = np.bincount(mapping)
+    n0 = len(verts)
+    expected = weights[: count.size].numpy()[mapping] / count[mapping][:, None]
+    assert np.allclose(mesh.pos.grad[:n0].numpy(), expected)
 
 
 def test_single_mesh_output_has_no_batch_and_drops_a_cached_adjacency(icosphere):
