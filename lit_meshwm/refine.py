@@ -4,8 +4,9 @@ The embedder is one forward pass that has to work for every mesh; on a mesh unli
 (another shape class, another pose) its displacement carries the message only weakly (in one pass the
 general model reads about three bits in four). Because the extractor is differentiable, the displacement of
 *this* mesh can be improved at embedding time: a few Adam steps on the displacement field that push
-every bit's logit past a margin, each step read through one of the training attack layers (expectation
-over transformation), with the curvature-consistency term ``l_cur`` of the training loss as a penalty
+every bit's logit past a margin, each step read through one of the training attack layers or of the
+attack views (:class:`LinearView`: what extraction rebuilds after a crop or a simplification;
+expectation over transformation), with the curvature-consistency term ``l_cur`` of the training loss as a penalty
 and the vertex RMS of the displacement projected back to its budget after every step. The extractor
 stays blind and unchanged; only the embedding costs more (about 20-40 ms per step on a 2000-vertex
 mesh, one CPU thread). This is the per-image optimisation of Fernandez et al. ("Watermarking images in

@@ -1,7 +1,7 @@
 """Topology-changing attacks of the benchmark: quadric simplification and subdivision.
 
 They run per mesh in numpy (``fast_simplification``, ``trimesh.remesh``) and return new meshes:
-``pos`` in the input's dtype and device (no gradient), new ``face``, ``edge_index`` rebuilt with
+``pos`` in the input's dtype and device, new ``face``, ``edge_index`` rebuilt with
 :func:`lit_meshwm.geometry.edges_from_faces` (sorted by row), and, for a PyG ``Batch``, rebuilt
 ``batch``, ``ptr`` and slice bookkeeping (so ``to_data_list()`` still splits the meshes). Both are
 deterministic; the ``generator`` is unused. Subdivision is **not differentiable** (``differentiable =
@@ -84,9 +84,9 @@ class Simplification(Attack):
     (``fast_simplification.simplify(points, triangles, target_reduction=ratio)``; the benchmark grid
     is 10, 30, 50, 70, 90 %). The collapse reaches the target up to a few faces (each collapse of an
     interior edge removes two). ``ratio = 0`` is the identity. The output positions are
-``fast_simplification``'s; when ``pos`` requires a gradient, each output vertex also carries
-``mean(pos_i - pos_i.detach())`` over the input vertices ``i`` collapsed into it (the collapse map of
-:func:`simplify_with_map`): a straight-through estimate, so that informed embedding can aim at it.
+    ``fast_simplification``'s; when ``pos`` requires a gradient, each output vertex also carries
+    ``mean(pos_i - pos_i.detach())`` over the input vertices ``i`` collapsed into it (the collapse map
+    of :func:`simplify_with_map`): a straight-through estimate, so that informed embedding can aim at it.
 
     Args:
         ratio (tuple[float, float]): range of the removed face fraction, in ``[0, 1)``.
