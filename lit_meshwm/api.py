@@ -33,7 +33,7 @@ apart coincident vertices that share an edge, as quantisation makes them) and ev
 gets the same displacement, so seams never open.
 
 **Any size** (linear cost). Up to ``proxy_threshold`` (default 5000) distinct vertices the network
-runs on the mesh itself. Above it, it runs on a proxy of ``proxy_vertices`` (default 2000) vertices
+runs on the mesh itself. Above it, it runs on a proxy of ``proxy_vertices`` (default 5000) vertices
 made by :func:`lit_meshwm.coarsen.coarsen_mesh`: clusters of vertices chosen from the connectivity
 alone (never the positions), each proxy vertex its cluster's mean. Extraction builds the proxy of the
 (attacked) mesh the same way, so for every attack that moves vertices without re-meshing it reads the
@@ -102,7 +102,7 @@ __all__ = [
 
 DEFAULT_FPR = 1e-6
 DEFAULT_PROXY_THRESHOLD = 5000
-DEFAULT_PROXY_VERTICES = 2000
+DEFAULT_PROXY_VERTICES = 5000
 DEFAULT_REFINE_STEPS = 100
 DEFAULT_REFINE_RETRIES = 2
 DEFAULT_PROXY_SMOOTHING = 1.0

@@ -734,7 +734,7 @@ def test_spot_round_trip_keeps_faces_uvs_and_vertex_order(wm, tmp_path):
 @pytest.mark.skipif(not (MESHES / "armadillo_remeshed.obj").is_file(), reason="../shared/meshes is absent")
 def test_a_real_mesh_above_the_threshold_uses_the_proxy(wm, tmp_path):
     out = wm.embed(MESHES / "armadillo_remeshed.obj", "HI", out=tmp_path / "arma.obj")
-    assert wm.last_timings["mode"] == "proxy" and wm.last_timings["network_vertices"] <= 2100
+    assert wm.last_timings["mode"] == "proxy" and wm.last_timings["network_vertices"] <= 1.05 * api.DEFAULT_PROXY_VERTICES
     assert trimesh.load(out, process=False).vertices.shape == (14587, 3)
 
 
