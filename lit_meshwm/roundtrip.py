@@ -8,8 +8,9 @@
 Issue #8's acceptance check: "embed a text, apply each of the paper's attacks at its training strength
 and the benchmark's milder ones, extract: the text comes back exactly in >= 95 % of cases;
 unwatermarked meshes and wrong keys are reported as not detected". This is a benchmark, not a test:
-it prints tables, writes ``roundtrip.json`` (everything, per mesh and per case) and ``table.md``, and
-exits 0 whatever the numbers are.
+it prints tables, writes ``roundtrip.json`` (everything, per mesh and per case, with each read's
+payload logits, so that decoders can be compared offline) and ``table.md``, and exits 0 whatever the
+numbers are.
 
 **Meshes.** ``--meshes`` files and folders (default: every mesh in ``../shared/meshes`` next to the
 repository, if that folder exists; smallest file first), the *real* group; plus the *procedural*
