@@ -48,6 +48,12 @@ def test_structure_and_false_positives(wm, mesh):
     (m,) = res["meshes"]
     assert set(m["attacks"]) == {"identity", "gaussian_noise=0.03"}
     assert len(m["cases"]) == 2 and all("error" not in c for c in m["cases"])
+    from lit_meshwm.messages import remove_key
+
+    payload = remove_key(wm.encode_message(m["messages"][0], KEY), KEY)
+    for c in m["cases"]:  # the payload logits: their signs are the bits that bit_acc scored
+        assert len(c["logits"]) == wm.num_bits
+        assert np.isclose(np.mean((np.asarray(c["logits"]) > 0) == payload), c["bit_acc"])
     assert len(m["messages"]) == 1 and 1 <= len(m["messages"][0]) <= wm.codec().text_capacity
     d = m["distortion"]  # what the watermark costs, in the unit cube of the original
     assert 0 < d["rms"] < 0.1 and d["l_cur"] >= 0
