@@ -1186,7 +1186,7 @@ class MeshWatermarker:
             raise MeshInputError("mesh: all vertices coincide (zero-size bounding box)")
         return center, scale
 
-    def _net_mesh(self, vertices: np.ndarray, faces: np.ndarray, stages: _Stages) -> _NetMesh:
+    def _net_mesh(self, vertices: np.ndarray, faces: np.ndarray, stages: _Stages, warn: bool = True) -> _NetMesh:
         referenced = np.zeros(len(vertices), dtype=bool)
         referenced[faces.ravel()] = True
         center, scale = self._frame(vertices, referenced)
@@ -1199,7 +1199,7 @@ class MeshWatermarker:
         clustered = len(merged) > CLUSTER_THRESHOLD
         zero_area, non_manifold = (0, 0) if clustered else _count_problems(merged, good)  # (cost above it)
         num_bad = len(mfaces) - len(good) + zero_area
-        if num_bad or non_manifold:
+        if warn and (num_bad or non_manifold):
             logger.warning("mesh has %d degenerate faces and %d non-manifold edges: watermarking anyway "
                            "(degenerate faces are ignored; robustness may suffer)", num_bad, non_manifold)
         pos, mfaces, new_id = _compact(merged, good)
@@ -1338,14 +1338,10 @@ class MeshWatermarker:
             else:
                 xa, fa, mapping = simplify_with_map(x, fx, strength)
                 made_of = averaging(mapping, np.arange(n_x), (len(xa), n_x))
-            level = logger.level
-            logger.setLevel(logging.ERROR)  # its mesh warnings are the input's
-            try:
-                read = self._net_mesh(xa, fa, _Stages(0, False, ""))
+            try:  # quiet: its mesh warnings are the input's, already given
+                read = self._net_mesh(xa, fa, _Stages(0, False, ""), warn=False)
             except MeshInputError:
                 continue
-            finally:
-                logger.setLevel(level)
             used = np.flatnonzero(read.inverse >= 0)  # attacked vertices in a face
             member = read.inverse[used]
             if read.mode == "proxy":
