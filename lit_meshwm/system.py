@@ -42,6 +42,8 @@ class LitMeshWatermark(pl.LightningModule):
         warmup_steps (int): optimizer steps trained without attacks before the attack layers start
             (a recipe option; 0 = the paper).
         val_seed (int): seed of validation messages and attack strengths (identical every epoch).
+        reframe_attacked (bool): extract every attacked mesh in its own unit cube, as the user API
+            does (see :class:`~lit_meshwm.models.Watermarker`), in training and validation.
         init_from (str, optional): start from the embedder and extractor weights of a card name, card
             ``.yaml`` or Lightning ``.ckpt`` of the same architecture (fine-tuning on other data; unlike
             ``fit --ckpt_path`` it restores no optimiser state, step or epoch).
@@ -61,6 +63,7 @@ class LitMeshWatermark(pl.LightningModule):
         warmup_steps: int = 0,
         val_seed: int = 0,
         init_from: Optional[str] = None,
+        reframe_attacked: bool = False,
     ):
         super().__init__()
         # Under LightningCLI the hyper-parameters saved are the config of every injected module, so
@@ -71,7 +74,8 @@ class LitMeshWatermark(pl.LightningModule):
             self.save_hyperparameters()
         attacks = list(paper_attacks() if attacks is None else attacks)
         self.attack_layers = RandomAttack(attacks, attack_weights) if attacks else None
-        self.watermarker = Watermarker(embedder, extractor, self.attack_layers, share_features=share_features)
+        self.watermarker = Watermarker(embedder, extractor, self.attack_layers, share_features=share_features,
+                                       reframe_attacked=reframe_attacked)
         self.loss = loss if loss is not None else WatermarkLoss()
         self.optimizer, self.lr_scheduler = optimizer, lr_scheduler
         self.scheduler_interval = scheduler_interval
@@ -153,7 +157,7 @@ class LitMeshWatermark(pl.LightningModule):
         losses = self.loss(self.watermarker.extract(mesh_w), msg, batch.pos, pos_w, batch.face, batch.edge_index)
         accs = []
         for attack in self.val_attacks:
-            logits = self.watermarker.extract(attack(mesh_w, generator=gen))
+            logits = self.watermarker.extract(self.watermarker.reframe(attack(mesh_w, generator=gen)))
             acc = bit_accuracy(logits, msg)
             accs.append(acc)
             self.log(f"{stage}/bit_acc/{attack.name}", acc, batch_size=bsz, on_epoch=True, sync_dist=True)

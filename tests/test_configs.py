@@ -29,7 +29,7 @@ def test_demo_overlay_composes_with_hand(tmp_path):
     assert any(type(c).__name__ == 'Timer' for c in cli.trainer.callbacks)
 
 
-@pytest.mark.parametrize("overlay", ["principal_frame.yaml", "hand_curvature.yaml"])
+@pytest.mark.parametrize("overlay", ["principal_frame.yaml", "hand_curvature.yaml", "reframe.yaml"])
 def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
     cli = lightning_main(["--config", str(ROOT / "conf/hand.yaml"), "--config", str(ROOT / "conf/recipes/hand_fast.yaml"),
                           "--config", str(ROOT / "conf/recipes" / overlay), "--trainer.logger=false",
@@ -39,5 +39,7 @@ def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
     if overlay == "hand_curvature.yaml":
         assert model.loss.w_curvature == 20.0 and model.loss.curvature_budget == 0.002
         assert model.warmup_steps == 0
+    elif overlay == "reframe.yaml":
+        assert model.watermarker.reframe_attacked
     else:
         assert model.embedder.frame == model.extractor.frame == "principal"

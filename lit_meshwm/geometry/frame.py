@@ -1,4 +1,4 @@
-"""A per-mesh canonical frame (centroid, principal axes, RMS radius): pose and scale invariance."""
+"""Per-mesh frames: the canonical one (centroid, principal axes, RMS radius) and the unit cube."""
 from __future__ import annotations
 
 from typing import Optional
@@ -52,3 +52,18 @@ def vectors_from_frame(vec: Tensor, frame: tuple[Tensor, Tensor, Tensor], batch:
     """Canonical displacement vectors ``(N, 3)`` -> world vectors ``s R v`` (no translation)."""
     _, rot, s = frame
     return torch.einsum("nj,nij->ni", vec, rot[batch]) * s[batch].unsqueeze(-1)
+
+
+def unit_cube_frame(pos: Tensor, batch: Optional[Tensor] = None, num_graphs: Optional[int] = None) -> Tensor:
+    """``pos (N, 3)`` of every mesh of a batch moved to its own bounding-box centre and scaled to
+    longest side 1, the frame held constant (no gradient through it): what the user API does to a
+    mesh before reading it, and :func:`lit_meshwm.refine.bbox_frame` for batches."""
+    if batch is None:
+        batch = pos.new_zeros(pos.size(0), dtype=torch.long)
+        num_graphs = 1
+    num_graphs = num_graphs if num_graphs is not None else int(batch.max()) + 1
+    with torch.no_grad():
+        lo = scatter(pos, batch, 0, dim_size=num_graphs, reduce="min")  # (B, 3)
+        hi = scatter(pos, batch, 0, dim_size=num_graphs, reduce="max")
+        center, scale = (lo + hi) / 2, (hi - lo).amax(-1).clamp(min=1e-12)  # (B, 3), (B,)
+    return (pos - center[batch]) / scale[batch].unsqueeze(-1)

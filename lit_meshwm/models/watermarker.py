@@ -8,6 +8,7 @@ from torch import Tensor, nn
 from torch_geometric.data import Data
 
 from lit_meshwm.attacks import Attack, RandomAttack, graph_ids, replace
+from lit_meshwm.geometry import unit_cube_frame
 from lit_meshwm.models.embedder import MeshEmbedder
 from lit_meshwm.models.extractor import MeshExtractor
 
@@ -25,6 +26,10 @@ class Watermarker(nn.Module):
             extractor must read attacked meshes whose statistics (and BatchNorm moments) differ from
             the clean inputs of the embedder, and separate weights train faster here. ``True`` ties
             them for the literal reading. (default: ``False``)
+        reframe_attacked (bool): bring every attacked mesh to its own unit cube (bounding box) before
+            extraction, as the user API reads a mesh; without it the extractor reads an attacked mesh in
+            the frame of the original (a crop keeps its place and scale), which a blind reader cannot
+            know. (default: ``False``, the paper)
     """
 
     def __init__(
@@ -33,6 +38,7 @@ class Watermarker(nn.Module):
         extractor: MeshExtractor,
         attack: Optional[Union[RandomAttack, Attack]] = None,
         share_features: bool = False,
+        reframe_attacked: bool = False,
     ):
         super().__init__()
         if embedder.num_bits != extractor.num_bits:
@@ -44,6 +50,14 @@ class Watermarker(nn.Module):
         if share_features:
             self.extractor.features = self.embedder.features
         self.num_bits = embedder.num_bits
+        self.reframe_attacked = bool(reframe_attacked)
+
+    def reframe(self, mesh: Data) -> Data:
+        """``mesh`` in its own unit cube when ``reframe_attacked``, else ``mesh`` itself."""
+        if not self.reframe_attacked:
+            return mesh
+        batch, num_graphs = graph_ids(mesh)
+        return replace(mesh, pos=unit_cube_frame(mesh.pos, batch, num_graphs))
 
     def embed(self, mesh: Data, msg: Tensor) -> Tensor:
         """``pos_w (N, 3)`` of ``mesh`` carrying ``msg (B, L)``."""
@@ -81,6 +95,8 @@ class Watermarker(nn.Module):
             mesh_atk, name = attack(mesh_w, strength=strength, generator=generator), attack.name
         if hasattr(mesh_atk, "adj") and mesh_atk.pos.size(0) != mesh.pos.size(0):
             mesh_atk.adj = None  # a cached adjacency is stale after a topology change
+        if attack is not None:
+            mesh_atk = self.reframe(mesh_atk)
         msg_logits = self.extract(mesh_atk)  # (B, L)
         return {
             "pos": mesh.pos,

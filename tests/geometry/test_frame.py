@@ -3,7 +3,7 @@ import torch
 from scipy.spatial.transform import Rotation
 
 from helpers import assert_close
-from lit_meshwm.geometry.frame import principal_frame, to_frame, vectors_from_frame
+from lit_meshwm.geometry.frame import principal_frame, to_frame, unit_cube_frame, vectors_from_frame
 
 
 def _cloud(seed):
@@ -39,3 +39,20 @@ def test_frame_carries_no_gradient():
     assert not (c.requires_grad or r.requires_grad or s.requires_grad)
     to_frame(p, (c, r, s), torch.zeros(400, dtype=torch.long)).sum().backward()
     assert p.grad is not None
+
+
+def test_unit_cube_frame_puts_each_mesh_of_a_batch_in_its_own_box_without_gradient_through_it():
+    from lit_meshwm.refine import bbox_frame
+
+    a, b = _cloud(0), 5.0 * _cloud(1) + 3.0
+    pos = torch.cat([a, b]).requires_grad_(True)
+    batch = torch.cat([torch.zeros(400, dtype=torch.long), torch.ones(400, dtype=torch.long)])
+    out = unit_cube_frame(pos, batch, 2)
+    for g, cloud in ((0, a), (1, b)):
+        part = out[batch == g].detach()
+        assert_close(part, bbox_frame(cloud), atol=1e-5)
+        side = part.max(0).values - part.min(0).values
+        assert float(side.max()) == pytest.approx(1.0) and torch.allclose(part.max(0).values, -part.min(0).values, atol=1e-5)
+    out.sum().backward()  # the frame is a constant: d out / d pos = 1 / scale per mesh
+    scale_a = float((a.max(0).values - a.min(0).values).max())
+    assert_close(pos.grad[:400], torch.full((400, 3), 1.0 / scale_a), atol=1e-6)

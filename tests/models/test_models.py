@@ -93,6 +93,24 @@ def test_watermarker_pipeline_trains_end_to_end(two_mesh_batch):
     assert all(p.grad is not None for p in emb.features.parameters())
 
 
+def test_reframe_attacked_reads_the_attacked_mesh_in_its_own_unit_cube(two_mesh_batch):
+    from lit_meshwm.attacks import Cropping
+    from lit_meshwm.geometry import unit_cube_frame
+
+    emb, ext = MeshEmbedder(num_bits=8), MeshExtractor(num_bits=8)
+    msg = torch.randint(0, 2, (2, 8), generator=torch.Generator().manual_seed(0)).float()
+    seen = {}
+    for reframe in (False, True):
+        wm = Watermarker(emb.eval(), ext.eval(), Cropping((0.8, 0.8)), reframe_attacked=reframe)
+        out = wm(two_mesh_batch, msg, generator=torch.Generator().manual_seed(1))
+        seen[reframe] = out["mesh_atk"]
+        assert torch.allclose(out["msg_logits"], wm.extract(out["mesh_atk"]))
+    plain, framed = seen[False], seen[True]
+    assert torch.allclose(framed.pos, unit_cube_frame(plain.pos, plain.batch, 2))
+    assert not torch.allclose(framed.pos, plain.pos)
+    assert Watermarker(emb, ext).reframe(plain) is plain  # off: the mesh itself
+
+
 def test_shared_features_switch_ties_weights():
     emb, ext = _nets()
     wm = Watermarker(emb, ext, share_features=True)
