@@ -115,6 +115,9 @@ MAX_SMOOTH_ITERATIONS = 20
 ROTATION_COARSE_DEG = (-10.0, 0.0, 10.0)
 ROTATION_FINE_DEG = (-4.0, 0.0, 4.0)
 POSE_MARGIN = 1.2
+DEFAULT_SPECTRAL_STEP = 1.0
+SPECTRAL_MAX_VERTICES = 60_000
+SPECTRAL_MIN_COHERENCE = 4.0
 # attacks that informed embedding also reads through extraction's own pipeline (``attack_views``):
 # (family, strength, side) of lit_meshwm.attacks' Cropping / Simplification
 ATTACK_VIEWS = (("crop", 0.8, False), ("crop", 0.8, True), ("simplification", 0.1, False),
@@ -1031,6 +1034,14 @@ class MeshWatermarker:
             the proxy path) re-coarsened from scratch, as :class:`lit_meshwm.refine.LinearView`\ s
             whose positions follow the displacement through the vertices each one was made of. Not
             above ``CLUSTER_THRESHOLD`` vertices (cost). ``False``: the attack layers alone.
+        spectral_step: The second channel (:mod:`lit_meshwm.spectral`): the same channel bits are also
+            written, by quantisation, into the mesh's smoothest Laplacian spectral coefficients, with this
+            quantisation step (0: off). It reads through the attacks that keep the connectivity (Gaussian
+            noise of the training strength above all, which the network does not read), costs one sparse
+            eigensolve at embedding and at extraction, and adds a smooth displacement of vertex RMS about
+            ``0.3 spectral_step sqrt(L / (12 N))`` in the unit cube on ``N`` merged vertices (0.02 at 800,
+            0.012 at 3000). Merged meshes of up to ``SPECTRAL_MAX_VERTICES`` vertices. Extraction reads it
+            when its key-free lattice coherence is at least ``SPECTRAL_MIN_COHERENCE``, else the network.
         device: Torch device of the networks (``"cpu"``, ``"cuda"``).
 
     Attributes:
@@ -1057,6 +1068,7 @@ class MeshWatermarker:
         refine_retries: int = DEFAULT_REFINE_RETRIES,
         rotation_search: bool = True,
         attack_views: bool = True,
+        spectral_step: float = DEFAULT_SPECTRAL_STEP,
         device: Any = "cpu",
     ):
         import torch
@@ -1108,6 +1120,11 @@ class MeshWatermarker:
         self.refine_retries = int(refine_retries)
         self.rotation_search = bool(rotation_search)
         self.attack_views = bool(attack_views)
+        if not float(spectral_step) >= 0:
+            raise MeshWMError(f"spectral_step must be >= 0 (0: off), got {spectral_step!r}")
+        from lit_meshwm.spectral import SpectralChannel
+
+        self.spectral = SpectralChannel(self.num_bits, float(spectral_step)) if float(spectral_step) > 0 else None
         self._refine_attacks = [a.to(self.device) for a in paper_attacks()]
         self._net_frame = bbox_frame if normalization == "bbox" else moments_frame(self.moments_radius)
         self.last_timings: dict[str, float] = {}
@@ -1265,7 +1282,7 @@ class MeshWatermarker:
         bits = np.asarray(bits).reshape(-1)
         if bits.shape != (self.num_bits,) or not np.isin(bits, (0, 1)).all():
             raise MessageError(f"bits: expected {self.num_bits} values in {{0, 1}}, got shape {bits.shape}")
-        stages = self._stages(len(v), progress, 6, f"embed {len(v)} vertices")
+        stages = self._stages(len(v), progress, 7, f"embed {len(v)} vertices")
         try:
             net = self._net_mesh(v, f, stages)
             msg = torch.as_tensor(bits, dtype=torch.float32, device=self.device).view(1, -1)  # (1, L)
@@ -1276,15 +1293,30 @@ class MeshWatermarker:
                 stages.step("network")
                 budget = float(disp_t.pow(2).sum(-1).mean().sqrt())
                 views = self._attack_views(net) if self.refine.steps else []
+                basis = self._spectral_basis(net)
+                mark, project, base = None, None, pos
+                if basis is not None:  # the spectral channel first; the network's part is kept off its band
+                    mark = self.spectral.embed(net.pos if net.mode == "direct" else net.points, basis, bits)  # (P, 3)
+                    band = basis.vectors  # (P, K)
+                    net_band = band if net.mode == "direct" else np.linalg.qr(cluster_mean(band, net.labels))[0]
+                    band_t = torch.as_tensor(net_band, dtype=pos.dtype, device=self.device)  # (n, K) orthonormal
+                    project = lambda d: d - band_t @ (band_t.T @ d)  # noqa: E731
+                    disp_t = project(disp_t)
+                    net_mark = mark if net.mode == "direct" else cluster_mean(mark, net.labels)
+                    base = pos + torch.as_tensor(net_mark, dtype=pos.dtype, device=self.device)
+                stages.step("spectral")
                 rounds = 0
                 while True:
                     if self.refine.steps:
                         config = dataclasses.replace(self.refine, seed=self.refine.seed + rounds)
-                        disp_t = refine_displacement(self.extractor, pos, face, edge_index, msg, disp_t,
+                        disp_t = refine_displacement(self.extractor, base, face, edge_index, msg, disp_t,
                                                      self._refine_attacks, config, frame=self._net_frame,
-                                                     budget=budget, views=views)
+                                                     budget=budget, views=views, project=project)
                         stages.step("refine")
-                    out = v + self._carry(net, disp_t.double().cpu().numpy()) * net.scale  # (V, 3) input's units
+                    field = self._carry(net, disp_t.double().cpu().numpy())  # (P, 3) merged vertices
+                    if mark is not None:
+                        field = mark + field - band @ (band.T @ field)
+                    out = v + self._to_full(net, field) * net.scale  # (V, 3) input's units
                     stages.step("transfer")
                     if not self.refine.steps or rounds >= self.refine_retries:
                         break
@@ -1295,7 +1327,7 @@ class MeshWatermarker:
         finally:
             stages.close()
         self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos),
-                             "refine_rounds": rounds + 1 if self.refine.steps else 0}
+                             "refine_rounds": rounds + 1 if self.refine.steps else 0, "spectral_channel": mark is not None}
         return out
 
     def _attack_views(self, net: _NetMesh) -> list:
@@ -1355,6 +1387,29 @@ class MeshWatermarker:
                 edges_from_faces(torch.as_tensor(read.faces.T.copy(), device=self.device), len(read.pos))))
         return views
 
+    def _spectral_mesh(self, net: _NetMesh) -> Optional[tuple[np.ndarray, np.ndarray]]:
+        """``(vertices (P, 3), faces)`` the spectral channel works on: the merged mesh in the network
+        frame (direct: the network mesh; proxy: the full merged mesh), or ``None`` (channel off, or more
+        than ``SPECTRAL_MAX_VERTICES`` vertices)."""
+        if self.spectral is None:
+            return None
+        x, f = (net.pos, net.faces) if net.mode == "direct" else (net.points, net.point_faces)
+        return (x, f) if len(x) <= SPECTRAL_MAX_VERTICES else None
+
+    def _spectral_basis(self, net: _NetMesh):
+        mesh = self._spectral_mesh(net)
+        if mesh is None:
+            return None
+        basis = self.spectral.basis(mesh[1], len(mesh[0]))
+        return basis if self.spectral.layout(basis) is not None else None
+
+    def _spectral_read(self, net: _NetMesh) -> Optional[tuple[np.ndarray, float]]:
+        """``(logits (L,), coherence)`` of the spectral channel, or ``None`` (off, too large, no layout)."""
+        mesh = self._spectral_mesh(net)
+        if mesh is None:
+            return None
+        return self.spectral.read(mesh[0], self.spectral.basis(mesh[1], len(mesh[0])))
+
     def _read_back(self, net: _NetMesh, out: np.ndarray, edge_index) -> np.ndarray:
         """Logits ``(L,)`` of the watermarked mesh ``out (V, 3)`` read as :meth:`extract_logits` reads it
         in one pose (its own frame; the merge and the proxy clusters of ``net``, which it shares)."""
@@ -1368,26 +1423,26 @@ class MeshWatermarker:
                                   edge_index).reshape(-1).double().cpu().numpy()
 
     def _carry(self, net: _NetMesh, disp: np.ndarray) -> np.ndarray:
-        """The network mesh's displacement ``(n, 3)`` carried to every vertex of the full mesh ``(V, 3)``."""
+        """The network mesh's displacement ``(n, 3)`` carried to the merged vertices ``(P, 3)`` (the
+        network mesh itself when direct, ``points`` on the proxy path); :meth:`_to_full` takes it on to
+        every input vertex."""
         if net.mode == "direct":
-            full = np.where((net.inverse >= 0)[:, None], disp[np.maximum(net.inverse, 0)], 0.0)  # (V, 3)
-        else:
-            if not net.clustered:
-                field = transfer_displacement(net.points, net.pos, disp)  # (P, 3) at the merged vertices
-                if self.curvature_repair:
-                    field = self._repair(net.points, net.point_faces, field)
-                else:
-                    field = smooth_field(field, net.point_faces,
-                                         round(self.proxy_smoothing * len(net.points) / len(net.pos)))
-            else:  # neighbour sets looked up once per grid cluster of ~12 x proxy_vertices
-                if net.look_ups is None:
-                    target = min(12 * self.proxy_vertices, max(len(net.points) // 4, self.proxy_vertices))
-                    anchors, _, anchor_of = cluster_vertices(net.points, net.point_faces, target)
-                    net.look_ups = (anchors, anchor_of)
-                field = transfer_displacement(net.points, net.pos, disp, anchors=net.look_ups[0],
-                                              anchor_of=net.look_ups[1])
-            full = field[np.maximum(net.inverse, 0)]
-            full[net.inverse < 0] = 0.0
+            return disp
+        if not net.clustered:
+            field = transfer_displacement(net.points, net.pos, disp)  # (P, 3) at the merged vertices
+            if self.curvature_repair:
+                return self._repair(net.points, net.point_faces, field)
+            return smooth_field(field, net.point_faces, round(self.proxy_smoothing * len(net.points) / len(net.pos)))
+        if net.look_ups is None:  # neighbour sets looked up once per grid cluster of ~12 x proxy_vertices
+            target = min(12 * self.proxy_vertices, max(len(net.points) // 4, self.proxy_vertices))
+            anchors, _, anchor_of = cluster_vertices(net.points, net.point_faces, target)
+            net.look_ups = (anchors, anchor_of)
+        return transfer_displacement(net.points, net.pos, disp, anchors=net.look_ups[0], anchor_of=net.look_ups[1])
+
+    @staticmethod
+    def _to_full(net: _NetMesh, field: np.ndarray) -> np.ndarray:
+        """A field on the merged vertices ``(P, 3)`` at every input vertex ``(V, 3)`` (0 where in no face)."""
+        full = np.where((net.inverse >= 0)[:, None], field[np.maximum(net.inverse, 0)], 0.0)  # (V, 3)
         full[~net.referenced] = 0.0
         return full
 
@@ -1410,27 +1465,38 @@ class MeshWatermarker:
                        search: Optional[bool] = None, poses: bool = False) -> np.ndarray:
         """Channel logits ``(L,)`` float64 (``> 0`` = bit 1; no codec, no key) of a mesh.
 
+        The spectral channel is read first (``spectral_step``); when its lattice coherence is at least
+        ``SPECTRAL_MIN_COHERENCE`` (the connectivity is the embedding's) its logits are returned and the
+        network does not run. Otherwise the network reads the mesh.
+
         Args:
             search: Read the mesh in the poses of the rotation search (default: ``rotation_search``)
                 and return the one :func:`most_confident` picks.
-            poses: Return every pose's logits ``(K, L)`` instead (``K = 1`` without the search).
+            poses: Return every pose's logits ``(K, L)`` instead (``K = 1`` without the search or from
+                the spectral channel).
         """
         import torch
 
         v, f = self._check_arrays(vertices, faces)
         search = self.rotation_search if search is None else bool(search)
-        stages = self._stages(len(v), progress, 4, f"extract {len(v)} vertices")
+        stages = self._stages(len(v), progress, 5, f"extract {len(v)} vertices")
         try:
             net = self._net_mesh(v, f, stages)
-            with self._threads_for(len(net.pos)), torch.inference_mode():
-                pos, _, edge_index = self._tensors(net)
-                logits = self._rotation_scan(pos, edge_index) if search else self.extractor(pos, edge_index)  # (K, L)
-            stages.step("network")
+            spectral = self._spectral_read(net)
+            stages.step("spectral")
+            coherence = None if spectral is None else spectral[1]
+            if coherence is not None and coherence >= SPECTRAL_MIN_COHERENCE:
+                arr, channel = spectral[0][None, :], "spectral"
+            else:
+                with self._threads_for(len(net.pos)), torch.inference_mode():
+                    pos, _, edge_index = self._tensors(net)
+                    logits = self._rotation_scan(pos, edge_index) if search else self.extractor(pos, edge_index)  # (K, L)
+                arr, channel = logits.double().cpu().numpy(), "network"  # (K, L)
+                stages.step("network")
         finally:
             stages.close()
         self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos),
-                             "poses": int(logits.size(0))}
-        arr = logits.double().cpu().numpy()  # (K, L)
+                             "poses": len(arr), "channel": channel, "coherence": coherence}
         return arr if poses else most_confident(arr)
 
     def _pose_frame(self, turned):
@@ -1676,7 +1742,7 @@ def load(
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``, ``proxy_vertices``,
             ``proxy_smoothing``, ``curvature_repair``, ``normalization``, ``moments_radius``, ``strength``,
-            ``refine``, ``refine_retries``, ``attack_views``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
+            ``refine``, ``refine_retries``, ``attack_views``, ``spectral_step``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
 
     Raises:
         ModelLoadError: unknown name (the message lists the available cards), missing, corrupt or
@@ -1691,7 +1757,7 @@ def load(
         if key_ in card.message:
             settings[key_] = card.message[key_]
     for key_ in ("proxy_threshold", "proxy_vertices", "proxy_smoothing", "curvature_repair", "normalization",
-                 "moments_radius", "strength", "refine", "refine_retries", "attack_views"):
+                 "moments_radius", "strength", "refine", "refine_retries", "attack_views", "spectral_step"):
         if key_ in card.inference:
             settings[key_] = card.inference[key_]
     settings.update(kwargs)

@@ -92,6 +92,7 @@ def refine_displacement(
     frame: Callable[[Tensor], Tensor] = bbox_frame,
     budget: Optional[float] = None,
     views: Sequence[Callable[[Tensor], tuple[Tensor, Tensor]]] = (),
+    project: Optional[Callable[[Tensor], Tensor]] = None,
 ) -> Tensor:
     """Refined displacement ``(N, 3)`` of one mesh.
 
@@ -107,6 +108,8 @@ def refine_displacement(
         views: Attacked readings that the attack layers cannot model, each a callable ``pos_w (N, 3)
             -> (pos (M, 3), edge_index (2, E'))`` already in the frame extraction reads it in (e.g.
             :class:`LinearView`); the steps go through the attacks, then the views, in turn.
+        project: A linear projection ``(N, 3) -> (N, 3)`` applied to the displacement after every step
+            (before the budget), e.g. off a band of the spectrum that another channel holds.
 
     Returns:
         ``(N, 3)`` displacement with vertex RMS <= ``budget``, detached.
@@ -143,6 +146,8 @@ def refine_displacement(
                 loss.backward()
                 opt.step()
                 with torch.no_grad():
+                    if project is not None:
+                        delta.copy_(project(delta))
                     rms = delta.pow(2).sum(-1).mean().sqrt()
                     if rms > budget:
                         delta.mul_(budget / rms)

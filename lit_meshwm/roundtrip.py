@@ -95,7 +95,7 @@ __all__ = [
 ]
 
 GROUPS = ("real", "procedural")
-METRICS = ("exact", "bit_acc", "ok", "wrong_text", "detected", "detected_blind")
+METRICS = ("exact", "bit_acc", "ok", "wrong_text", "detected", "detected_blind", "spectral")
 FP_METRICS = ("detected", "detected_blind", "decodes", "decodes_embedded")
 TARGET = 0.95
 # conf/hand.yaml's HandDataModule: 1554 train + 50 val + 50 test stand-in frames, seed 0
@@ -328,14 +328,15 @@ def _content_key(vertices: Any, faces: Any) -> bytes:
 @contextmanager
 def memoised_logits(wm) -> Iterator[dict]:
     """Memoise ``wm.extract_logits`` by mesh content while the block runs (extract / detect go through it)."""
-    cache: dict[tuple, np.ndarray] = {}
+    cache: dict[tuple, tuple[np.ndarray, dict]] = {}
     original = wm.extract_logits
 
     def cached(vertices, faces, progress=None, search=None, poses=False):
         k = (_content_key(vertices, faces), search)
         if k not in cache:  # every pose once; extract picks the most confident as the API does
-            cache[k] = original(vertices, faces, progress=progress, search=search, poses=True)
-        return cache[k].copy() if poses else most_confident(cache[k]).copy()
+            cache[k] = (original(vertices, faces, progress=progress, search=search, poses=True), dict(wm.last_timings))
+        arr, wm.last_timings = cache[k][0], dict(cache[k][1])  # as if it had run (the channel read)
+        return arr.copy() if poses else most_confident(arr).copy()
 
     wm.extract_logits = cached
     try:
@@ -351,6 +352,8 @@ def _read(wm, mesh, key, text: str) -> dict:
     t0 = time.perf_counter()
     ext = wm.extract(mesh, key=key)
     t_extract = time.perf_counter() - t0
+    channel = wm.last_timings.get("channel")
+    coherence = wm.last_timings.get("coherence")  # the spectral channel's lattice coherence (None: off)
     payload = remove_key(wm.encode_message(text, key), key)  # (L,) payload bits of the embedded text
     det = wm.detect(mesh, key=key, message=text)
     blind = wm.detect(mesh, key=key)
@@ -361,6 +364,8 @@ def _read(wm, mesh, key, text: str) -> dict:
         "wrong_text": bool(ext.ok and ext.message != text),
         "detected": bool(det.detected),
         "detected_blind": bool(blind.detected),
+        "spectral": channel == "spectral",  # read through the spectral channel (else the network)
+        "coherence": None if coherence is None else round(float(coherence), 3),
         "decoded": ext.message,
         "num_matching": int(det.num_matching),
         "pvalue": float(det.pvalue),
@@ -613,16 +618,17 @@ def table_md(res: dict) -> str:
                      f"target >= {100 * TARGET:.0f} % {verdict}")
     lines += ["", "Per attack, mean over meshes of the per-mesh rates (%): exact = the text back exactly; bits = "
               "raw bit accuracy; clean = a code word decoded (ok); det = detected with the expected text "
-              f"(FPR {st['detect_fpr']:g}); blind = detected without it (FPR {st['detect_blind_fpr']:.2g}).", ""]
-    head = "| attack | strength | from |" + "".join(f" {g}: exact | bits | clean | det | blind |" for g in groups)
-    lines += [head, "|" + "---|" * (3 + 5 * len(groups))]
+              f"(FPR {st['detect_fpr']:g}); blind = detected without it (FPR {st['detect_blind_fpr']:.2g}); "
+              "spec = read through the spectral channel (else the network).", ""]
+    head = "| attack | strength | from |" + "".join(f" {g}: exact | bits | clean | det | blind | spec |" for g in groups)
+    lines += [head, "|" + "---|" * (3 + 6 * len(groups))]
     for a in res["attacks"]:
         strength = "-" if a["strength"] is None else f"{a['strength']:g}"
         row = f"| {a['family']} | {strength} ({a['label']}) | {a['source']} |"
         for g in groups:
             r = summ[g]["attacks"][a["key"]]
             row += f" {_pct(r['exact'])} | {_pct1(r['bit_acc'])} | {_pct(r['ok'])} | {_pct(r['detected'])} | " \
-                   f"{_pct(r['detected_blind'])} |"
+                   f"{_pct(r['detected_blind'])} | {_pct(r.get('spectral'))} |"
         lines.append(row)
     lines += ["", "False positives (% of reads; all should be 0): unmarked = each original read with the key and "
               f"each embedded text as the expected message; wrong key = each watermarked mesh read with "

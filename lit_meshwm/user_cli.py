@@ -123,7 +123,8 @@ def _message(args: argparse.Namespace) -> Any:
 def _load(args: argparse.Namespace):
     from lit_meshwm.api import load
 
-    kwargs = {name: getattr(args, name) for name in ("strength", "refine") if getattr(args, name, None) is not None}
+    kwargs = {name: getattr(args, name) for name in ("strength", "refine", "spectral_step")
+              if getattr(args, name, None) is not None}
     if getattr(args, "rotation_search", True) is False:
         kwargs["rotation_search"] = False
     return load(args.model, **kwargs)
@@ -198,6 +199,9 @@ def embed_main(argv: list[str]) -> int:
     p.add_argument("--refine", type=int, default=None, metavar="STEPS",
                    help="steps of informed embedding against the extractor under the attack layers "
                         "(default: the model's, 100; 0: one forward pass, the paper's pipeline)")
+    p.add_argument("--spectral-step", dest="spectral_step", type=float, default=None, metavar="S",
+                   help="quantisation step of the second, spectral channel that reads through noise "
+                        "(default 1.0; 0: off, the network alone, a smaller displacement)")
     p.add_argument("--force", action="store_true", help="allow OUT to be IN (overwrite the input)")
     p.add_argument("--json", action="store_true", help="print a JSON summary instead of a sentence")
     _add_common(p)
@@ -216,7 +220,7 @@ def embed_main(argv: list[str]) -> int:
                 "message": message if not hasattr(message, "tolist") else "".join(map(str, message.tolist())),
                 "key": key is not None, "mode": wm.last_timings.get("mode"),
                 "network_vertices": wm.last_timings.get("network_vertices"), "refine_steps": wm.refine.steps,
-                "seconds": round(seconds, 3)}
+                "spectral": wm.last_timings.get("spectral_channel", False), "seconds": round(seconds, 3)}
         if args.json:
             print(json.dumps(info))
         else:
@@ -265,7 +269,8 @@ def extract_main(argv: list[str]) -> int:
         kind = "bits" if args.raw else "int" if args.as_int else "text"
         res = wm.extract(inp, key, kind=kind, progress=progress)
         if args.json:
-            print(json.dumps({"input": str(inp), "model": wm.name, "kind": kind, **res.to_dict()}))
+            print(json.dumps({"input": str(inp), "model": wm.name, "kind": kind,
+                              "channel": wm.last_timings.get("channel"), **res.to_dict()}))
         elif kind == "bits":
             print("".join(map(str, res.bits.tolist())))
         elif res.ok:

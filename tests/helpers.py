@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+import trimesh
 from torch import nn
 from torch_geometric.data import Data
 
@@ -41,3 +42,16 @@ class OracleExtractor(nn.Module):
 
     def forward(self, pos, edge_index, batch=None, num_graphs=None, adj=None):
         return self.logits
+
+
+def irregular_sphere(seed=0, n=1500):
+    """A mesh with irregular connectivity: the convex hull of random points on a bumpy sphere."""
+    rng = np.random.default_rng(seed)
+    p = rng.standard_normal((n, 3))
+    p /= np.linalg.norm(p, axis=1, keepdims=True)
+    p *= (1.0 + 0.2 * np.sin(4 * p[:, :1]) * np.cos(3 * p[:, 1:2]))
+    hull = trimesh.convex.convex_hull(p)
+    d = np.asarray(hull.vertices)
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)  # the hull's connectivity, the bumps put back
+    v = d * (1.0 + 0.2 * np.sin(4 * d[:, :1]) * np.cos(3 * d[:, 1:2]))
+    return v, np.asarray(hull.faces, dtype=np.int64)

@@ -16,7 +16,7 @@ import torch
 import trimesh
 from torch_geometric.data import Data
 
-from helpers import OracleExtractor
+from helpers import OracleExtractor, irregular_sphere
 from lit_meshwm import api
 from lit_meshwm.api import Detection, Extraction, MeshInputError, MeshWatermarker
 from lit_meshwm.data.io import MeshFileError
@@ -268,6 +268,45 @@ def test_refinement_retries_until_the_mesh_reads_back_right():
     for bad in (-1, 1.5, True):
         with pytest.raises(api.MeshWMError, match="refine_retries"):
             api.load(refine_retries=bad)
+
+
+def test_the_spectral_channel_reads_gaussian_noise_and_the_network_reads_a_crop(wm):
+    """The tiny model reads next to nothing; the spectral channel carries the text through noise of the
+    training strength, and a crop (another connectivity) goes to the network."""
+    from lit_meshwm.roundtrip import AttackSpec, attack_arrays
+
+    v, f = irregular_sphere()
+    v = 3.0 * v + 7.0  # its own units: the channel does not care
+    marked = wm.embed((v, f), "ACME-0042", key="k")[0]
+    res = wm.extract((marked, f), key="k")
+    assert res.message == "ACME-0042" and wm.last_timings["channel"] == "spectral"
+    assert wm.last_timings["coherence"] == pytest.approx(np.sqrt(128), rel=1e-4)  # every carrier on its lattice
+    noisy = attack_arrays(marked, f, AttackSpec("gaussian_noise", 0.03, ""), seed=1)
+    assert wm.extract(noisy, key="k").message == "ACME-0042" and wm.last_timings["channel"] == "spectral"
+    det = wm.detect(noisy, key="k", message="ACME-0042")
+    assert det.detected and det.poses == 1  # one read: no union bound over poses
+    assert not wm.detect(noisy, key="other", message="ACME-0042").detected
+    assert not wm.detect(noisy, key="other").detected
+    cropped = attack_arrays(marked, f, AttackSpec("crop", 0.8, ""), seed=1)
+    wm.extract(cropped, key="k")
+    assert wm.last_timings["channel"] == "network" and wm.last_timings["coherence"] < 4
+    wm.extract((v, f), key="k")  # unmarked
+    assert wm.last_timings["channel"] == "network"
+
+
+def test_spectral_step_zero_is_the_network_alone(card, wm):
+    v, f = irregular_sphere()
+    off = api.load(card, spectral_step=0)
+    assert off.spectral is None
+    plain = off.embed((v, f), "ACME-0042", key="k")[0]
+    both = wm.embed((v, f), "ACME-0042", key="k")[0]
+    extra = np.sqrt(((both - plain) ** 2).sum(1).mean()) / np.ptp(v, axis=0).max()  # unit cube
+    assert 0.003 < extra < 0.06  # the channel's smooth displacement (0.045 here), on top of the network's
+    off.extract((both, f), key="k")
+    assert off.last_timings["channel"] == "network" and off.last_timings["coherence"] is None
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(api.MeshWMError, match="spectral_step"):
+            api.load(card, spectral_step=bad)
 
 
 def test_text_int_and_raw_bits_come_back_through_the_codec(wm):

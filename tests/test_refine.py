@@ -52,6 +52,18 @@ def test_refinement_makes_an_untrained_extractor_read_the_bits_within_the_budget
     assert not d.requires_grad
 
 
+def test_a_projection_keeps_the_refined_displacement_off_a_band(mesh, extractor):
+    pos, face, ei = mesh
+    bits = torch.tensor([1, 0] * 32, dtype=torch.float32)
+    g = torch.Generator().manual_seed(0)
+    band, _ = torch.linalg.qr(torch.randn(pos.size(0), 12, generator=g))  # (N, 12) orthonormal columns
+    d = refine_displacement(extractor, pos, face, ei, bits, _start(pos), [Identity()], RefineConfig(steps=10),
+                            project=lambda x: x - band @ (band.T @ x))
+    assert float((band.T @ d).abs().max()) < 1e-5 and float(d.abs().max()) > 0
+    free = refine_displacement(extractor, pos, face, ei, bits, _start(pos), [Identity()], RefineConfig(steps=10))
+    assert float((band.T @ free).abs().max()) > 1e-3
+
+
 def test_refinement_through_noise_is_what_makes_the_bits_survive_noise(mesh, extractor):
     from torch_geometric.data import Data
 

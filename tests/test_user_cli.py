@@ -8,6 +8,7 @@ import pytest
 import torch
 import trimesh
 
+from helpers import irregular_sphere
 from lit_meshwm import cli
 from lit_meshwm.hub import export_card
 from lit_meshwm.user_cli import attack_main, detect_main, embed_main, extract_main
@@ -58,6 +59,24 @@ def test_embed_extract_detect_round_trip_exit_codes(model, ball, tmp_path, capsy
     code = detect_main([str(ball), "--key", "k", "--model", model["card"]])
     text = capsys.readouterr().out
     assert code == 1 and text.startswith("detected: no") and "blind" in text and "1.5e-05" in text
+
+
+def test_the_spectral_channel_through_the_cli(model, tmp_path, capsys):
+    src = tmp_path / "lumpy.ply"
+    trimesh.Trimesh(*irregular_sphere(), process=False).export(src)
+    for step, channel in (("1.0", "spectral"), ("0", "network")):
+        out = tmp_path / f"lumpy_w{step}.ply"
+        assert embed_main([str(src), str(out), "--message", "ACME-0042", "--key", "k", "--model", model["card"],
+                           "--spectral-step", step, "--json"]) == 0
+        assert json.loads(capsys.readouterr().out)["spectral"] is (channel == "spectral")
+        noisy = tmp_path / f"noisy{step}.ply"
+        assert attack_main([str(out), str(noisy), "--attack", "gaussian_noise", "--strength", "0.03", "-q"]) == 0
+        capsys.readouterr()
+        code = extract_main([str(noisy), "--key", "k", "--model", model["card"], "--json"])
+        res = json.loads(capsys.readouterr().out)
+        assert res["channel"] == channel
+        if channel == "spectral":  # the tiny model reads nothing through this noise; the channel does
+            assert code == 0 and res["message"] == "ACME-0042"
 
 
 def test_int_and_bits_messages_and_a_key_file(model, ball, tmp_path, capsys):

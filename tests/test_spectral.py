@@ -1,0 +1,115 @@
+"""The spectral QIM channel: basis, layout, round trip, what it reads through and what it does not."""
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+from lit_meshwm.spectral import SpectralChannel, laplacian_basis
+
+from helpers import irregular_sphere as irregular
+
+
+def unit_cube(v):
+    lo, hi = v.min(0), v.max(0)
+    return (v - (lo + hi) / 2) / (hi - lo).max()
+
+
+@pytest.fixture(scope="module")
+def marked():
+    v, f = irregular()
+    x = unit_cube(v)
+    ch = SpectralChannel()
+    basis = ch.basis(f, len(x))
+    bits = np.random.default_rng(1).integers(0, 2, 64)
+    disp = ch.embed(x, basis, bits)
+    return ch, x, f, bits, x + disp, disp
+
+
+def test_basis_is_orthonormal_ascending_and_starts_with_the_constant_vector():
+    v, f = irregular(n=600)
+    b = laplacian_basis(f, len(v), 20)
+    assert b.vectors.shape == (len(v), 20)
+    np.testing.assert_allclose(b.vectors.T @ b.vectors, np.eye(20), atol=1e-8)
+    assert np.all(np.diff(b.eigvals) >= -1e-12) and abs(b.eigvals[0]) < 1e-8
+    assert np.allclose(np.abs(b.vectors[:, 0]), 1 / np.sqrt(len(v)), atol=1e-6)
+
+
+def test_dense_and_sparse_solvers_agree():
+    v, f = irregular(n=800)
+    from lit_meshwm import spectral
+
+    sparse = laplacian_basis(f, len(v), 30)
+    old = spectral.DENSE_BELOW
+    spectral.DENSE_BELOW = 10**9
+    try:
+        dense = laplacian_basis(f, len(v), 30)
+    finally:
+        spectral.DENSE_BELOW = old
+    np.testing.assert_allclose(sparse.eigvals, dense.eigvals, atol=1e-8)
+    np.testing.assert_allclose(np.abs(sparse.vectors.T @ dense.vectors).diagonal(), 1.0, atol=1e-6)
+
+
+def test_bits_come_back_exactly_with_full_coherence(marked):
+    ch, x, f, bits, xw, disp = marked
+    logits, z = ch.read(xw, ch.basis(f, len(xw)))
+    assert np.array_equal(logits > 0, bits.astype(bool))
+    assert np.allclose(np.abs(logits), ch.amplitude, rtol=1e-6)
+    assert z == pytest.approx(np.sqrt(2 * 64), rel=1e-6)
+
+
+def test_the_displacement_is_smooth_and_its_rms_follows_the_step(marked):
+    ch, x, f, bits, xw, disp = marked
+    rms = np.sqrt((disp ** 2).sum(1).mean())
+    n = len(x)
+    radius = np.sqrt(((x - x.mean(0)) ** 2).sum(1).mean())
+    expected = radius * ch.step * np.sqrt(64 / 12 / n)  # step D S ~ step * radius; D^2 / 12 per bit
+    assert 0.5 * expected < rms < 1.5 * expected
+    basis = ch.basis(f, n)
+    ref, carriers = ch.layout(basis)
+    coeff = basis.vectors.T @ disp
+    assert np.abs(coeff[:ref]).max() < 1e-9  # the reference band (and the centroid) is left alone
+    assert np.abs(coeff[carriers]).max() > 0
+
+
+def test_it_reads_through_similarity_reordering_and_gaussian_noise(marked):
+    ch, x, f, bits, xw, disp = marked
+    n = len(xw)
+    rng = np.random.default_rng(3)
+    perm = rng.permutation(n)
+    inv = np.empty_like(perm)
+    inv[perm] = np.arange(n)
+    moved = 2.5 * xw[perm] + np.array([1.0, -2.0, 0.5])
+    logits, z = ch.read(moved, ch.basis(inv[f], n))
+    assert np.array_equal(logits > 0, bits.astype(bool)) and z > 10
+    noisy = xw + 0.03 * rng.standard_normal(xw.shape)  # the paper's training strength, unit cube
+    logits, z = ch.read(noisy, ch.basis(f, n))
+    assert ((logits > 0) == bits.astype(bool)).mean() >= 0.95 and z > 4
+
+
+def test_unmarked_meshes_and_other_connectivity_are_incoherent(marked):
+    ch, x, f, bits, xw, disp = marked
+    zs = []
+    for seed in range(4):
+        v, g = irregular(seed=10 + seed)
+        zs.append(ch.read(unit_cube(v), ch.basis(g, len(v)))[1])
+    # the marked mesh with another connectivity: its own hull of a subset of its vertices
+    keep = np.random.default_rng(0).random(len(xw)) < 0.8
+    hull = trimesh.convex.convex_hull(xw[keep])
+    zs.append(ch.read(np.asarray(hull.vertices), ch.basis(np.asarray(hull.faces), len(hull.vertices)))[1])
+    assert max(abs(z) for z in zs) < 4.0, zs
+
+
+def test_a_symmetric_or_tiny_mesh_has_no_layout():
+    ch = SpectralChannel()
+    ico = trimesh.creation.icosphere(subdivisions=2)  # icosahedral symmetry: degenerate eigenvalues
+    assert ch.layout(ch.basis(np.asarray(ico.faces), len(ico.vertices))) is None
+    tet = np.array([[0, 1, 2], [0, 3, 1], [0, 2, 3], [1, 3, 2]])
+    assert ch.layout(ch.basis(tet, 4)) is None
+    assert ch.embed(np.eye(4, 3), ch.basis(tet, 4), np.zeros(64)) is None
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(ValueError):
+        SpectralChannel(step=0.0)
+    with pytest.raises(ValueError):
+        SpectralChannel(num_eigs=10)
