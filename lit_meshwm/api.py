@@ -1125,6 +1125,7 @@ class MeshWatermarker:
         from lit_meshwm.spectral import SpectralChannel
 
         self.spectral = SpectralChannel(self.num_bits, float(spectral_step)) if float(spectral_step) > 0 else None
+        self._basis_cache: Optional[tuple[bytes, Any]] = None
         self._refine_attacks = [a.to(self.device) for a in paper_attacks()]
         self._net_frame = bbox_frame if normalization == "bbox" else moments_frame(self.moments_radius)
         self.last_timings: dict[str, float] = {}
@@ -1396,11 +1397,21 @@ class MeshWatermarker:
         x, f = (net.pos, net.faces) if net.mode == "direct" else (net.points, net.point_faces)
         return (x, f) if len(x) <= SPECTRAL_MAX_VERTICES else None
 
+    def _laplacian_basis(self, faces: np.ndarray, num_vertices: int):
+        """The spectral basis of a connectivity, remembered for the last one (extract then detect, or a
+        mesh read after attacks that move vertices only, solve once)."""
+        import hashlib
+
+        key = hashlib.sha1(np.ascontiguousarray(faces, dtype=np.int64).tobytes() + str(num_vertices).encode()).digest()
+        if self._basis_cache is None or self._basis_cache[0] != key:
+            self._basis_cache = (key, self.spectral.basis(faces, num_vertices))
+        return self._basis_cache[1]
+
     def _spectral_basis(self, net: _NetMesh):
         mesh = self._spectral_mesh(net)
         if mesh is None:
             return None
-        basis = self.spectral.basis(mesh[1], len(mesh[0]))
+        basis = self._laplacian_basis(mesh[1], len(mesh[0]))
         return basis if self.spectral.layout(basis) is not None else None
 
     def _spectral_read(self, net: _NetMesh) -> Optional[tuple[np.ndarray, float]]:
@@ -1408,7 +1419,7 @@ class MeshWatermarker:
         mesh = self._spectral_mesh(net)
         if mesh is None:
             return None
-        return self.spectral.read(mesh[0], self.spectral.basis(mesh[1], len(mesh[0])))
+        return self.spectral.read(mesh[0], self._laplacian_basis(mesh[1], len(mesh[0])))
 
     def _read_back(self, net: _NetMesh, out: np.ndarray, edge_index) -> np.ndarray:
         """Logits ``(L,)`` of the watermarked mesh ``out (V, 3)`` read as :meth:`extract_logits` reads it

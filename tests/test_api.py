@@ -294,6 +294,22 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_network_reads_a_crop(
     assert wm.last_timings["channel"] == "network"
 
 
+def test_the_spectral_basis_is_solved_once_per_connectivity(card, monkeypatch):
+    from lit_meshwm.spectral import SpectralChannel
+
+    calls = []
+    solve = SpectralChannel.basis
+    monkeypatch.setattr(SpectralChannel, "basis", lambda self, f, n: calls.append(n) or solve(self, f, n))
+    wm_c = api.load(card, refine=0)
+    v, f = irregular_sphere()
+    marked = wm_c.embed((v, f), "ACME-0042", key="k")[0]
+    wm_c.extract((marked, f), key="k")
+    wm_c.detect((marked + 0.001, f), key="k", message="ACME-0042")  # moved vertices, same connectivity
+    assert len(calls) == 1
+    wm_c.extract(ico(3), key="k")
+    assert len(calls) == 2
+
+
 def test_spectral_step_zero_is_the_network_alone(card, wm):
     v, f = irregular_sphere()
     off = api.load(card, spectral_step=0)
