@@ -1312,9 +1312,9 @@ class MeshWatermarker:
                         config = dataclasses.replace(self.refine, seed=self.refine.seed + rounds)
                         disp_t = refine_displacement(self.extractor, base, face, edge_index, msg, disp_t,
                                                      self._refine_attacks, config, frame=self._net_frame,
-                                                     budget=budget, views=views, project=project)
+                                                     budget=budget, views=views, project=project, reference=pos)
                         stages.step("refine")
-                    field = self._carry(net, disp_t.double().cpu().numpy())  # (P, 3) merged vertices
+                    field = self._carry(net, disp_t.double().cpu().numpy(), mark)  # (P, 3) merged vertices
                     if mark is not None:
                         field = mark + field - band @ (band.T @ field)
                     out = v + self._to_full(net, field) * net.scale  # (V, 3) input's units
@@ -1433,16 +1433,17 @@ class MeshWatermarker:
             return self.extractor(torch.as_tensor(pos, dtype=torch.float32, device=self.device),
                                   edge_index).reshape(-1).double().cpu().numpy()
 
-    def _carry(self, net: _NetMesh, disp: np.ndarray) -> np.ndarray:
+    def _carry(self, net: _NetMesh, disp: np.ndarray, offset: Optional[np.ndarray] = None) -> np.ndarray:
         """The network mesh's displacement ``(n, 3)`` carried to the merged vertices ``(P, 3)`` (the
         network mesh itself when direct, ``points`` on the proxy path); :meth:`_to_full` takes it on to
-        every input vertex."""
+        every input vertex. ``offset (P, 3)``: the spectral mark, whose curvature change the repair also
+        offsets."""
         if net.mode == "direct":
             return disp
         if not net.clustered:
             field = transfer_displacement(net.points, net.pos, disp)  # (P, 3) at the merged vertices
             if self.curvature_repair:
-                return self._repair(net.points, net.point_faces, field)
+                return self._repair(net.points, net.point_faces, field, offset)
             return smooth_field(field, net.point_faces, round(self.proxy_smoothing * len(net.points) / len(net.pos)))
         if net.look_ups is None:  # neighbour sets looked up once per grid cluster of ~12 x proxy_vertices
             target = min(12 * self.proxy_vertices, max(len(net.points) // 4, self.proxy_vertices))
@@ -1457,7 +1458,8 @@ class MeshWatermarker:
         full[~net.referenced] = 0.0
         return full
 
-    def _repair(self, points: np.ndarray, faces: np.ndarray, field: np.ndarray) -> np.ndarray:
+    def _repair(self, points: np.ndarray, faces: np.ndarray, field: np.ndarray,
+                offset: Optional[np.ndarray] = None) -> np.ndarray:
         """:func:`lit_meshwm.refine.repair_curvature` of a field ``(P, 3)`` on the mesh ``(points, faces)``."""
         import torch
 
@@ -1469,7 +1471,9 @@ class MeshWatermarker:
         with self._threads_for(len(points)):
             out = repair_curvature(pos, face, edges_from_faces(face, len(points)),
                                    torch.as_tensor(field, dtype=torch.float64, device=self.device),
-                                   steps=self.curvature_repair)
+                                   steps=self.curvature_repair,
+                                   offset=None if offset is None else torch.as_tensor(offset, dtype=torch.float64,
+                                                                                      device=self.device))
         return out.cpu().numpy()
 
     def extract_logits(self, vertices: Any, faces: Any, progress: Optional[bool] = None, *,

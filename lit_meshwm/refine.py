@@ -93,6 +93,7 @@ def refine_displacement(
     budget: Optional[float] = None,
     views: Sequence[Callable[[Tensor], tuple[Tensor, Tensor]]] = (),
     project: Optional[Callable[[Tensor], Tensor]] = None,
+    reference: Optional[Tensor] = None,
 ) -> Tensor:
     """Refined displacement ``(N, 3)`` of one mesh.
 
@@ -110,6 +111,9 @@ def refine_displacement(
             :class:`LinearView`); the steps go through the attacks, then the views, in turn.
         project: A linear projection ``(N, 3) -> (N, 3)`` applied to the displacement after every step
             (before the budget), e.g. off a band of the spectrum that another channel holds.
+        reference: ``(N, 3)`` the mesh whose curvature the penalty keeps (default ``pos``): the
+            unmarked mesh when ``pos`` already carries another channel's displacement, which the
+            refined one then also offsets.
 
     Returns:
         ``(N, 3)`` displacement with vertex RMS <= ``budget``, detached.
@@ -126,7 +130,7 @@ def refine_displacement(
         p.requires_grad_(False)
     try:
         with torch.enable_grad():
-            cur0 = vertex_curvature(pos, face, edge_index).detach()  # (N,)
+            cur0 = vertex_curvature(pos if reference is None else reference, face, edge_index).detach()  # (N,)
             delta = displacement.detach().clone().requires_grad_(True)
             opt = torch.optim.Adam([delta], lr=float(config.lr))
             for step in range(int(config.steps)):
@@ -181,6 +185,7 @@ def repair_curvature(
     steps: int = 50,
     lr: float = 0.04,
     weight: float = 1.0,
+    offset: Optional[Tensor] = None,
 ) -> Tensor:
     """A displacement near ``displacement`` that changes the mesh's curvature far less.
 
@@ -201,12 +206,15 @@ def repair_curvature(
         lr: Adam learning rate as a fraction of ``d0``'s vertex RMS (scale free; 0.04 is about 1e-3 in
             the unit cube for the 0.03 budget), decayed linearly to 0.
         weight: Weight of ``l_cur`` against the fidelity term.
+        offset: ``(N, 3)`` a fixed displacement the mesh also carries (another channel's): ``l_cur`` is
+            that of ``pos + offset + d``, so ``d`` also offsets its curvature change.
 
     Returns:
         ``(N, 3)`` displacement, detached, vertex RMS <= that of ``d0``; ``d0`` itself when the steps
         did not lower ``l_cur``.
     """
     d0 = displacement.detach()
+    base = pos if offset is None else pos + offset.detach()
     scale = d0.pow(2).sum(-1).mean()
     if steps <= 0 or not scale > 0:
         return d0
@@ -216,7 +224,7 @@ def repair_curvature(
         opt = torch.optim.Adam([d], lr=float(lr) * float(scale.sqrt()))
         decay = torch.optim.lr_scheduler.LambdaLR(opt, lambda i: 1.0 - i / steps)  # settles: no Adam jitter left
         for _ in range(int(steps)):
-            l_cur = (vertex_curvature(pos + d, face, edge_index) - cur0).pow(2).mean()
+            l_cur = (vertex_curvature(base + d, face, edge_index) - cur0).pow(2).mean()
             loss = float(weight) * l_cur + (d - d0).pow(2).sum(-1).mean() / scale
             opt.zero_grad(set_to_none=True)
             loss.backward()
@@ -228,6 +236,6 @@ def repair_curvature(
         d = d * (rms0 / rms)
 
     def l_cur_of(x: Tensor) -> float:
-        return float((vertex_curvature(pos + x, face, edge_index) - cur0).pow(2).mean())
+        return float((vertex_curvature(base + x, face, edge_index) - cur0).pow(2).mean())
 
     return d if l_cur_of(d) < l_cur_of(d0) else d0  # an already smooth field stays as it is

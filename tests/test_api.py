@@ -597,6 +597,11 @@ def test_repair_curvature_keeps_a_smooth_field_and_its_budget():
     assert curvature_consistency(pos, pos + fixed, face, ei) < 0.5 * curvature_consistency(pos, pos + rough, face, ei)
     assert fixed.pow(2).sum(1).mean() <= rough.pow(2).sum(1).mean() * (1 + 1e-9)
     assert torch.equal(repair_curvature(pos, face, ei, rough, steps=0), rough)
+    # with an offset (another channel's mark) the repair offsets the mark's curvature change too
+    mark = 0.02 * torch.randn(pos.shape, generator=torch.Generator().manual_seed(1), dtype=pos.dtype)
+    both = repair_curvature(pos, face, ei, rough, offset=mark)
+    assert curvature_consistency(pos, pos + mark + both, face, ei) < \
+        0.5 * curvature_consistency(pos, pos + mark + fixed, face, ei)
 
 
 def test_very_large_meshes_share_the_transfer_look_ups_per_grid_cluster(card, monkeypatch):

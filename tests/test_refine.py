@@ -64,6 +64,17 @@ def test_a_projection_keeps_the_refined_displacement_off_a_band(mesh, extractor)
     assert float((band.T @ free).abs().max()) > 1e-3
 
 
+def test_the_curvature_reference_makes_refinement_offset_another_displacement(mesh, extractor):
+    pos, face, ei = mesh
+    bits = torch.tensor([1, 0] * 32, dtype=torch.float32)
+    mark = 0.02 * torch.randn(pos.shape, generator=torch.Generator().manual_seed(2))  # rough: a large l_cur
+    base = pos + mark
+    cfg = RefineConfig(steps=30, w_curvature=100.0)
+    plain = refine_displacement(extractor, base, face, ei, bits, _start(pos), [Identity()], cfg)
+    offset = refine_displacement(extractor, base, face, ei, bits, _start(pos), [Identity()], cfg, reference=pos)
+    assert curvature_consistency(pos, base + offset, face, ei) < 0.7 * curvature_consistency(pos, base + plain, face, ei)
+
+
 def test_refinement_through_noise_is_what_makes_the_bits_survive_noise(mesh, extractor):
     from torch_geometric.data import Data
 
