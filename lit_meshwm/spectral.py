@@ -1,4 +1,4 @@
-"""A second, classical channel for the same code word: QIM on Laplacian spectral magnitudes.
+"""A second, classical channel for the same code word: QIM on Laplacian spectral coefficients.
 
 The trained extractor reads the watermark from local geometry (its inputs include the Laplacian
 coordinates), which additive noise of the paper's training strength (sigma 0.03 per coordinate in the
@@ -11,23 +11,24 @@ al. 2003, made blind with quantisation index modulation):
 
 - **basis**: the ``K`` smallest eigenpairs of the combinatorial graph Laplacian ``D - A`` of the merged
   mesh (connectivity only, so vertex order and positions do not change it);
-- **coefficients**: ``c_k = U_k^T (X - mean X)`` ``(K, 3)``, and their magnitudes ``m_k = |c_k|``, which
-  are invariant to rotation, translation, the sign of ``U_k`` and vertex order;
-- **scale**: ``S = sqrt(sum m_k^2)`` over the smoothest eigenvectors (the reference band, which the
+- **coefficients**: ``c_k = U_k^T (X - mean X)`` ``(K, 3)``: translation-invariant, permuted with the
+  vertices, and at most sign-flipped by the solver (the lattices below are symmetric about 0);
+- **scale**: ``S = sqrt(sum |c_k|^2)`` over the smoothest eigenvectors (the reference band, which the
   carriers' changes leave alone): similarity-invariant and hardly moved by noise;
-- **bits**: carrier ``k`` (the next ``L`` eigenvectors whose eigenvalue is apart from both neighbours:
-  a degenerate eigenspace has no stable basis) holds bit ``b`` in ``r_k = m_k / S`` quantised to the
-  lattice ``D (j + (2b + 1) / 4)``, with the step ``D = step / sqrt(N)`` (``step * S / sqrt(N)`` is about
-  ``step`` times the shape's RMS radius in absolute units).
+- **bits**: the x, y, z coefficients of the next ``ceil(L / 3)`` eigenvectors whose eigenvalue is apart
+  from both neighbours (a degenerate eigenspace has no stable basis); bit ``b`` puts ``v = c / S`` on
+  the lattice ``D (j + b / 2)``, ``j`` any integer, with the step ``D = step / sqrt(N)``
+  (``step * S / sqrt(N)`` is about ``step`` times the shape's RMS radius in absolute units).
 
-Reading is blind: the same basis of the (attacked) mesh, ``u_k = frac(r_k / D)``, logit ``-A sin(2 pi u_k)``,
-and a key-free presence statistic, the lattice coherence ``z = -sum cos(4 pi u_k) / sqrt(L / 2)``
-(``N(0, 1)`` for a mesh without the mark or with another connectivity, ~8 for a marked one). It needs the
-embedding's connectivity: cropping, simplification and remeshing give another basis and a ``z`` near 0, and
-the API then reads the trained extractor instead (:meth:`lit_meshwm.api.MeshWatermarker.extract_logits`).
+Reading is blind: the same basis of the (attacked) mesh, ``u = frac(v / D)``, logit ``-A cos(2 pi u)``,
+and a key-free presence statistic, the lattice coherence ``z = sum cos(4 pi u) / sqrt(L / 2)`` (about
+``N(0, 1)`` for a mesh without the mark or with another connectivity, ``sqrt(2 L)`` = 11.3 for an intact
+one). It needs the embedding's connectivity and orientation: cropping, simplification, remeshing and
+rotation give ``z`` near 0, and the API then reads the trained extractor instead
+(:meth:`lit_meshwm.api.MeshWatermarker.extract_logits`).
 
-Cost: one sparse shift-invert eigensolve (``scipy.sparse.linalg.eigsh``), measured on one thread at
-100 eigenpairs: 0.04 s at 810 vertices, 0.2 s at 2930, 0.64 s at 6890, 1.3 s at 14587, 8.3 s at 49999.
+Cost: one sparse shift-invert eigensolve (``scipy.sparse.linalg.eigsh``) of the 48 eigenpairs, measured
+on one thread: 0.04 s at 810 vertices, 0.16 s at 2930, 0.27 s at 6890, 0.88 s at 14587, 5.1 s at 49999.
 """
 from __future__ import annotations
 
@@ -74,17 +75,17 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int) -> SpectralBas
 
 @dataclass(frozen=True)
 class SpectralChannel:
-    """QIM of ``num_bits`` bits on Laplacian spectral magnitudes (see the module docstring).
+    """QIM of ``num_bits`` bits on Laplacian spectral coefficients (see the module docstring).
 
     Args:
         num_bits: ``L``, the channel bits.
         step: Quantisation step ``D * sqrt(N)`` in units of the reference scale ``S / sqrt(N)`` (about
-            the RMS radius): 1.0 moves each carrier by up to a quarter of ~0.3 in the unit cube, which
-            reads through Gaussian noise sigma 0.03; the vertex RMS it adds is about
-            ``0.3 step sqrt(L / (12 N))`` (0.028 at 600 vertices, 0.013 at 3000).
+            the RMS radius, ~0.3-0.45 in the unit cube): 1.0 reads through Gaussian noise sigma 0.03
+            (``scripts/spectral_probe.py``); the vertex RMS it adds is about ``0.3 step sqrt(L / (12 N))``,
+            more on round shapes (measured 0.007-0.045 on 16 meshes of 550-15k vertices).
         num_ref: Smallest number of reference eigenvectors (the first is the constant one).
-        num_eigs: Eigenpairs computed: the reference band, ``L`` carriers and spares for the degenerate
-            ones that are skipped.
+        num_eigs: Eigenpairs computed: the reference band, ``ceil(L / 3)`` carriers and spares for the
+            degenerate ones that are skipped.
         gap: Relative eigenvalue gap (of the largest computed eigenvalue) below which two neighbours count
             as degenerate.
         amplitude: ``A``, the logit of a bit read exactly on its lattice point.
@@ -98,14 +99,19 @@ class SpectralChannel:
     amplitude: float = 6.0
 
     def __post_init__(self):
-        if not float(self.step) > 0 or int(self.num_ref) < 2 or int(self.num_eigs) < int(self.num_ref) + -(-int(self.num_bits) // 3) + 1:
+        if not float(self.step) > 0 or int(self.num_ref) < 2 or int(self.num_eigs) <= int(self.num_ref) + self.num_carriers:
             raise ValueError(f"SpectralChannel: need step > 0, num_ref >= 2, num_eigs > num_ref + num_bits / 3, got {self}")
+
+    @property
+    def num_carriers(self) -> int:
+        """Carrier eigenvectors: three coefficients (x, y, z) each."""
+        return -(-int(self.num_bits) // 3)
 
     def basis(self, faces: np.ndarray, num_vertices: int) -> SpectralBasis:
         return laplacian_basis(faces, num_vertices, self.num_eigs)
 
     def layout(self, basis: SpectralBasis) -> Optional[tuple[int, np.ndarray]]:
-        """``(num_ref, carriers)``: the reference band ``[0, num_ref)`` and ``L`` carrier indices, or
+        """``(num_ref, carriers)``: the reference band ``[0, num_ref)`` and the carrier indices, or
         ``None`` when the spectrum has too few separated eigenvalues (a tiny or very symmetric mesh)."""
         w = basis.eigvals
         tol = self.gap * max(float(w[-1]), 1e-12)
@@ -116,7 +122,7 @@ class SpectralChannel:
         lone = np.zeros(len(w), dtype=bool)
         lone[1:-1] = apart[:-1] & apart[1:]
         carriers = np.flatnonzero(lone[ref:]) + ref
-        need = -(-self.num_bits // 3)  # three components each
+        need = self.num_carriers
         return (ref, carriers[:need]) if len(carriers) >= need else None
 
     def _parts(self, x: np.ndarray, basis: SpectralBasis):
