@@ -51,6 +51,13 @@ paper's), reads the watermarked mesh back as extraction will, and refines again 
 (``refine_retries`` more rounds at most). ``extract`` and ``detect`` with a message also read the mesh in 52 slightly turned poses
 (``rotation_search``; :func:`most_confident` picks the pose). ``docs/embedding.md`` has the measurements.
 
+**Two channels.** Up to ``SPECTRAL_MAX_VERTICES`` merged vertices, the same channel bits are also
+quantised into the mesh's smooth Laplacian spectral coefficients (:mod:`lit_meshwm.spectral`,
+``spectral_step``), which read through the attacks that keep the connectivity (Gaussian noise of the
+training strength above all); the network's displacement is refined on top, kept off that band.
+Extraction reads the spectral channel first and the network only when the channel's key-free lattice
+coherence is below ``SPECTRAL_MIN_COHERENCE`` (a crop, a simplification, a re-meshed or turned mesh).
+
 **Messages** go through :class:`lit_meshwm.messages.MessageCodec` (extended Reed-Solomon over
 GF(16); for 64 bits: 9 characters of ``A-Z 0-9 space - _ .`` or an integer below 2^48, 2 symbol
 errors corrected; raw bits for research use), whitened and permuted by ``key``.
@@ -1039,9 +1046,10 @@ class MeshWatermarker:
             quantisation step (0: off). It reads through the attacks that keep the connectivity (Gaussian
             noise of the training strength above all, which the network does not read), costs one sparse
             eigensolve at embedding and at extraction, and adds a smooth displacement of vertex RMS about
-            ``0.3 spectral_step sqrt(L / (12 N))`` in the unit cube on ``N`` merged vertices (0.02 at 800,
-            0.012 at 3000). Merged meshes of up to ``SPECTRAL_MAX_VERTICES`` vertices. Extraction reads it
-            when its key-free lattice coherence is at least ``SPECTRAL_MIN_COHERENCE``, else the network.
+            ``0.3 spectral_step sqrt(L / (12 N))`` in the unit cube on ``N`` merged vertices (measured
+            0.007-0.045 at step 1 on 16 meshes of 550-15k vertices; more on small and round ones). Merged
+            meshes of up to ``SPECTRAL_MAX_VERTICES`` vertices. Extraction reads it when its key-free
+            lattice coherence is at least ``SPECTRAL_MIN_COHERENCE``, else the network.
         device: Torch device of the networks (``"cpu"``, ``"cuda"``).
 
     Attributes:

@@ -27,8 +27,9 @@ units (a file is read as a user's would be: ``process=False``, UV seams split), 
 with ``wm.extract`` and ``wm.detect`` exactly as a user would. Per case: exact text (``ok`` and the
 same text), bit accuracy (raw payload bits against the embedded ones), decoded cleanly (``ok``),
 wrong text (``ok`` with another text: a silent failure), detected (``wm.detect`` with the expected
-message: binomial test at FPR 1e-6) and detected blind (``wm.detect`` without it: FPR 1.5e-5 with
-the default code). A failing attack or API call counts as a failed case (``error`` in the JSON).
+message: binomial test at FPR 1e-6), detected blind (``wm.detect`` without it: FPR 1.5e-5 with
+the default code) and which channel extraction read (``spectral``, with its lattice ``coherence``;
+else the network). A failing attack or API call counts as a failed case (``error`` in the JSON).
 
 **Attacks** (``--attacks``; ``identity`` = no attack) are applied the way ``meshwm attack`` applies
 them to a file (:func:`attack_arrays` mirrors :func:`lit_meshwm.user_cli.apply_attack_file`; with
