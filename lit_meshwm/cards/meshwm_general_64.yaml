@@ -1,10 +1,10 @@
 name: meshwm_general_64
 description: 'General model (fine-tuned from the Hand model on the procedural corpus
-  for 410 min): 83.5 % of the bits under the attack layers in one network pass on
+  for 467 min): 84.4 % of the bits under the attack layers in one network pass on
   unseen procedural meshes; through the API (informed embedding, rotation search)
   see docs/embedding.md'
 checkpoint: meshwm_general_64.pt
-sha256: 12c6d9127493a4ac4d9ce91d2685c738c7ef8aea8b039faf8d324cd3f27f8451
+sha256: 2397e9e36e1f5c8b5ab677f1916eda12b4f421978fd6aae46b3270288bd16d4d
 num_bits: 64
 model:
   embedder:
@@ -41,10 +41,10 @@ model:
 message: {}
 inference: {}
 training:
-  command: OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/general.yaml --config
-    conf/recipes/hand_fast.yaml --model.init_args.init_from=<meshwm_hand_64 run, step
-    2328 checkpoint> --trainer.max_time 00:00:30:00 --trainer.default_root_dir runs/general_ft
-    --trainer.logger lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir
+  command: 'OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/general.yaml
+    --config conf/recipes/hand_fast.yaml --model.init_args.init_from=<meshwm_hand_64
+    run, step 2328 checkpoint> --trainer.max_time 00:00:30:00 --trainer.default_root_dir
+    runs/general_ft --trainer.logger lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir
     runs/general_ft --trainer.logger.name general_ft --trainer.log_every_n_steps 10
     && OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/general.yaml --config
     conf/recipes/hand_fast.yaml --trainer.max_time 00:01:28:00 --trainer.default_root_dir
@@ -64,55 +64,62 @@ training:
     --trainer.max_time 00:06:50:00 --trainer.default_root_dir runs/general_ft --trainer.logger
     lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir runs/general_ft
     --trainer.logger.name general_ft --trainer.log_every_n_steps 10 --ckpt_path runs/general_ft/general_ft/version_3/checkpoints/last.ckpt
+    && OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/general.yaml --config
+    conf/recipes/hand_fast.yaml --config conf/recipes/reframe.yaml --trainer.max_time
+    00:08:20:00 --trainer.default_root_dir runs/general_ft --trainer.logger lightning.pytorch.loggers.CSVLogger
+    --trainer.logger.save_dir runs/general_ft --trainer.logger.name general_ft --trainer.log_every_n_steps
+    10 --ckpt_path runs/general_ft/general_ft/version_4/checkpoints/last.ckpt  # stopped
+    by hand at step 20624'
   data: 'procedural general corpus (lit_meshwm.data.general: 11 families, 500-5000
     vertices, random orientations), 2000 train meshes, seed 0'
-  time: '410 min of fine-tuning by Lightning''s Timer (18249 optimizer steps of 16
+  time: '467 min of fine-tuning by Lightning''s Timer (20624 optimizer steps of 16
     meshes), from the Hand model after 2328 steps (24 min): 30 min, resumed from that
     run''s last.ckpt (which, written before the ModelCheckpoint fix, held its step-1250
     weights) to 88 min, then resumed from each run''s last.ckpt to 195, 300 and 410
-    min; the final weights'
+    min, then with conf/recipes/reframe.yaml (attacked meshes read in their own unit
+    cube, as the API reads them) to 467 min; the weights at that point'
   hardware: 2 CPU cores, 1 torch thread (OMP_NUM_THREADS=1), the other core running
     other work; no GPU
   per_epoch_metrics: docs/runs/meshwm_general_64_metrics.csv
 metrics:
-  hd: 0.053238106697452325
-  hd_vertex: 0.05619632644647404
-  mrms: 0.01736744557917337
-  l_cur: 0.09009583007497562
-  snr_db: 21.846406939025993
+  hd: 0.052197185678248055
+  hd_vertex: 0.05498642496870608
+  mrms: 0.017498215269399316
+  l_cur: 0.08431566709383759
+  snr_db: 21.846407073905024
   bit_acc:
-    attack_layers: 0.8347187500000001
-    identity: 0.90359375
-    rotation: 0.61703125
-    gaussian_noise: 0.59734375
-    smoothing: 0.8921875
-    crop: 0.87109375
+    attack_layers: 0.84409375
+    identity: 0.91328125
+    rotation: 0.6346875
+    gaussian_noise: 0.58390625
+    smoothing: 0.9071875
+    crop: 0.88515625
   evaluated_on: conf/general.yaml test split (100 procedural meshes), python -m lit_meshwm
     evaluate, seed 0
   informed_embedding:
-    # the same networks with the API's default embedding: the embedder's displacement refined for
-    # 100 Adam steps against the fixed extractor (lit_meshwm.refine); extraction unchanged, blind, one pose
+  # the same networks with the API's default embedding: the embedder's displacement refined for
+  # 100 Adam steps against the fixed extractor (lit_meshwm.refine); extraction unchanged, blind, one pose
     command: python -m lit_meshwm evaluate --config conf/general.yaml --ckpt_path meshwm_general_64 --attacks
       paper --refine 100 --out DIR
-    hd: 0.05768611053419737
-    mrms: 0.012882343701972047
-    l_cur: 0.0043734181242469725
+    hd: 0.056720616350345636
+    mrms: 0.013030535136832477
+    l_cur: 0.004563063010882605
     bit_acc:
-      attack_layers: 0.95696875
-      identity: 0.99890625
-      rotation: 0.76265625
-      gaussian_noise: 0.6709375
-      smoothing: 0.99859375
-      crop: 0.9934375
+      attack_layers: 0.9580624999999999
+      identity: 0.99921875
+      rotation: 0.779375
+      gaussian_noise: 0.64625
+      smoothing: 0.9990625
+      crop: 0.99421875
     hardest_settings:
-      rotation_30: 0.6225
-      gaussian_noise_0.03: 0.6709375
-      smoothing_0.8: 0.83671875
-      crop_0.3: 0.7878125
-    embed_s: 2.289
+      rotation_30: 0.63546875
+      gaussian_noise_0.03: 0.64625
+      smoothing_0.8: 0.83328125
+      crop_0.3: 0.790625
+    embed_s: 1.85
     embed_s_note: median per mesh, one torch thread, the other core busy (one pass 0.01 s)
 source:
-  checkpoint: last.ckpt
-  epoch: 146
-  global_step: 18249
+  checkpoint: reframe_step20k.ckpt
+  epoch: 165
+  global_step: 20624
   lightning_version: 2.6.6
