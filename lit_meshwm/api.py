@@ -1336,7 +1336,8 @@ class MeshWatermarker:
         finally:
             stages.close()
         self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos),
-                             "refine_rounds": rounds + 1 if self.refine.steps else 0, "spectral_channel": mark is not None}
+                             "refine_rounds": rounds + 1 if self.refine.steps else 0,
+                             "spectral_channel": mark is not None}
         return out
 
     def _attack_views(self, net: _NetMesh) -> list:
@@ -1513,7 +1514,7 @@ class MeshWatermarker:
             else:
                 with self._threads_for(len(net.pos)), torch.inference_mode():
                     pos, _, edge_index = self._tensors(net)
-                    logits = self._rotation_scan(pos, edge_index) if search else self.extractor(pos, edge_index)  # (K, L)
+                    logits = self._rotation_scan(pos, edge_index) if search else self.extractor(pos, edge_index)
                 arr, channel = logits.double().cpu().numpy(), "network"  # (K, L)
                 stages.step("network")
         finally:

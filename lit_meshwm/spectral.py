@@ -99,8 +99,10 @@ class SpectralChannel:
     amplitude: float = 6.0
 
     def __post_init__(self):
-        if not float(self.step) > 0 or int(self.num_ref) < 2 or int(self.num_eigs) <= int(self.num_ref) + self.num_carriers:
-            raise ValueError(f"SpectralChannel: need step > 0, num_ref >= 2, num_eigs > num_ref + num_bits / 3, got {self}")
+        enough = int(self.num_eigs) > int(self.num_ref) + self.num_carriers
+        if not float(self.step) > 0 or int(self.num_ref) < 2 or not enough:
+            raise ValueError(f"SpectralChannel: need step > 0, num_ref >= 2, num_eigs > num_ref + num_bits / 3, "
+                             f"got {self}")
 
     @property
     def num_carriers(self) -> int:
