@@ -1302,10 +1302,11 @@ class MeshWatermarker:
                 stages.step("network")
                 budget = float(disp_t.pow(2).sum(-1).mean().sqrt())
                 views = self._attack_views(net) if self.refine.steps else []
-                basis = self._spectral_basis(net)
+                spectral = self._spectral_basis(net)
                 mark, project, base = None, None, pos
-                if basis is not None:  # the spectral channel first; the network's part is kept off its band
-                    mark = self.spectral.embed(net.pos if net.mode == "direct" else net.points, basis, bits)  # (P, 3)
+                if spectral is not None:  # the spectral channel first; the network's part is kept off its band
+                    points, basis = spectral
+                    mark = self.spectral.embed(points, basis, bits)  # (P, 3)
                     band = basis.vectors  # (P, K)
                     net_band = band if net.mode == "direct" else np.linalg.qr(cluster_mean(band, net.labels))[0]
                     band_t = torch.as_tensor(net_band, dtype=pos.dtype, device=self.device)  # (n, K) orthonormal
@@ -1417,11 +1418,13 @@ class MeshWatermarker:
         return self._basis_cache[1]
 
     def _spectral_basis(self, net: _NetMesh):
+        """``(vertices (P, 3), basis)`` of the mesh the spectral channel writes into, or ``None`` (off, too
+        large, or a spectrum without a usable layout)."""
         mesh = self._spectral_mesh(net)
         if mesh is None:
             return None
         basis = self._laplacian_basis(mesh[1], len(mesh[0]))
-        return basis if self.spectral.layout(basis) is not None else None
+        return (mesh[0], basis) if self.spectral.layout(basis) is not None else None
 
     def _spectral_read(self, net: _NetMesh) -> Optional[tuple[np.ndarray, float]]:
         """``(logits (L,), coherence)`` of the spectral channel, or ``None`` (off, too large, no layout)."""
