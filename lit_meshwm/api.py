@@ -51,12 +51,16 @@ paper's), reads the watermarked mesh back as extraction will, and refines again 
 (``refine_retries`` more rounds at most). ``extract`` and ``detect`` with a message also read the mesh in 52 slightly turned poses
 (``rotation_search``; :func:`most_confident` picks the pose). ``docs/embedding.md`` has the measurements.
 
-**Two channels.** Up to ``SPECTRAL_MAX_VERTICES`` merged vertices, the same channel bits are also
+**Three channels.** Up to ``SPECTRAL_MAX_VERTICES`` merged vertices, the same channel bits are also
 quantised into the mesh's smooth Laplacian spectral coefficients (:mod:`lit_meshwm.spectral`,
 ``spectral_step``), which read through the attacks that keep the connectivity (Gaussian noise of the
-training strength above all); the network's displacement is refined on top, kept off that band.
-Extraction reads the spectral channel first and the network only when the channel's key-free lattice
-coherence is below ``SPECTRAL_MIN_COHERENCE`` (a crop, a simplification, a re-meshed or turned mesh).
+training strength above all); the network's displacement is refined on top, kept off that band. Last,
+the vertex coordinates themselves are put on a fine lattice that carries the same bits
+(:mod:`lit_meshwm.lattice`, ``lattice``; a step below a 1/4096 of the diagonal and a 1/64 of a short
+edge): it reads through the attacks that leave most vertices where they were (a crop, a
+simplification). Extraction reads the spectral channel first, when its key-free lattice coherence is at
+least ``SPECTRAL_MIN_COHERENCE``; else the coordinate lattice, when it is present (its own coherence
+test); else the network (a turned, re-meshed or smoothed-and-cropped mesh).
 
 **Messages** go through :class:`lit_meshwm.messages.MessageCodec` (extended Reed-Solomon over
 GF(16); for 64 bits: 9 characters of ``A-Z 0-9 space - _ .`` or an integer below 2^48, 2 symbol
@@ -1049,7 +1053,14 @@ class MeshWatermarker:
             ``0.3 spectral_step sqrt(L / (12 N))`` in the unit cube on ``N`` merged vertices (measured
             0.007-0.045 at step 1 on 16 meshes of 550-15k vertices; more on small and round ones). Merged
             meshes of up to ``SPECTRAL_MAX_VERTICES`` vertices. Extraction reads it when its key-free
-            lattice coherence is at least ``SPECTRAL_MIN_COHERENCE``, else the network.
+            lattice coherence is at least ``SPECTRAL_MIN_COHERENCE``, else the next channel.
+        lattice: The third channel (:mod:`lit_meshwm.lattice`): the watermarked vertices' coordinates,
+            in the mesh's units, are put on a lattice of step ``2^k`` (below a 1/4096 of the diagonal and
+            a 1/64 of the 10th-percentile edge) whose half-step offsets carry the channel bits.
+            It reads through cropping and simplification (the vertices they keep are where they were),
+            adds a vertex RMS of about half a step (1.4e-4 in the unit cube and l_cur 3.5e-4 on the
+            810-vertex hand, 2e-5 and 1.5e-4 on the 50k-vertex skull) and costs about 0.1 s per 100k
+            vertices to write or read. Read when the spectral channel is not; ``False``: off.
         device: Torch device of the networks (``"cpu"``, ``"cuda"``).
 
     Attributes:
@@ -1077,6 +1088,7 @@ class MeshWatermarker:
         rotation_search: bool = True,
         attack_views: bool = True,
         spectral_step: float = DEFAULT_SPECTRAL_STEP,
+        lattice: bool = True,
         device: Any = "cpu",
     ):
         import torch
@@ -1133,6 +1145,9 @@ class MeshWatermarker:
         from lit_meshwm.spectral import SpectralChannel
 
         self.spectral = SpectralChannel(self.num_bits, float(spectral_step)) if float(spectral_step) > 0 else None
+        from lit_meshwm.lattice import LatticeChannel
+
+        self.lattice = LatticeChannel(self.num_bits) if bool(lattice) else None
         self._basis_cache: Optional[tuple[bytes, Any]] = None
         self._refine_attacks = [a.to(self.device) for a in paper_attacks()]
         self._net_frame = bbox_frame if normalization == "bbox" else moments_frame(self.moments_radius)
@@ -1291,7 +1306,7 @@ class MeshWatermarker:
         bits = np.asarray(bits).reshape(-1)
         if bits.shape != (self.num_bits,) or not np.isin(bits, (0, 1)).all():
             raise MessageError(f"bits: expected {self.num_bits} values in {{0, 1}}, got shape {bits.shape}")
-        stages = self._stages(len(v), progress, 7, f"embed {len(v)} vertices")
+        stages = self._stages(len(v), progress, 8, f"embed {len(v)} vertices")
         try:
             net = self._net_mesh(v, f, stages)
             msg = torch.as_tensor(bits, dtype=torch.float32, device=self.device).view(1, -1)  # (1, L)
@@ -1334,12 +1349,31 @@ class MeshWatermarker:
                     if wrong == 0:
                         break
                     rounds += 1
+                on_lattice = self._lattice_embed(net, out, bits)
+                stages.step("lattice")
         finally:
             stages.close()
         self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos),
                              "refine_rounds": rounds + 1 if self.refine.steps else 0,
-                             "spectral_channel": mark is not None}
+                             "spectral_channel": mark is not None, "lattice_channel": on_lattice}
         return out
+
+    @staticmethod
+    def _merged_faces(net: _NetMesh) -> np.ndarray:
+        """Faces ``(F, 3)`` of the merged vertices (``v[net.rep]``)."""
+        return net.faces if net.mode == "direct" else net.point_faces
+
+    def _lattice_embed(self, net: _NetMesh, out: np.ndarray, bits: np.ndarray) -> bool:
+        """Put the watermarked vertices ``out (V, 3)`` (in place, the input's units) on the coordinate
+        lattice of ``bits``; whether it was written (off, or no usable step: not)."""
+        if self.lattice is None:
+            return False
+        moved = self.lattice.embed(out[net.rep], self._merged_faces(net), bits)  # (P, 3)
+        if moved is None:
+            return False
+        inside = net.inverse >= 0
+        out[inside] = moved[net.inverse[inside]]  # seam copies: one merged vertex, one position
+        return True
 
     def _attack_views(self, net: _NetMesh) -> list:
         """:class:`lit_meshwm.refine.LinearView` of each ``ATTACK_VIEWS`` attack (see ``attack_views``).
@@ -1494,7 +1528,9 @@ class MeshWatermarker:
 
         The spectral channel is read first (``spectral_step``); when its lattice coherence is at least
         ``SPECTRAL_MIN_COHERENCE`` (the connectivity is the embedding's) its logits are returned and the
-        network does not run. Otherwise the network reads the mesh.
+        network does not run. Otherwise the coordinate lattice (``lattice``) is read, and returned when
+        present (most vertices where they were: a crop, a simplification). Otherwise the network reads
+        the mesh.
 
         Args:
             search: Read the mesh in the poses of the rotation search (default: ``rotation_search``)
@@ -1506,14 +1542,20 @@ class MeshWatermarker:
 
         v, f = self._check_arrays(vertices, faces)
         search = self.rotation_search if search is None else bool(search)
-        stages = self._stages(len(v), progress, 5, f"extract {len(v)} vertices")
+        stages = self._stages(len(v), progress, 6, f"extract {len(v)} vertices")
+        lattice = None
         try:
             net = self._net_mesh(v, f, stages)
             spectral = self._spectral_read(net)
             stages.step("spectral")
             coherence = None if spectral is None else spectral[1]
+            if coherence is None or coherence < SPECTRAL_MIN_COHERENCE:
+                lattice = None if self.lattice is None else self.lattice.read(v[net.rep], self._merged_faces(net))
+                stages.step("lattice")
             if coherence is not None and coherence >= SPECTRAL_MIN_COHERENCE:
                 arr, channel = spectral[0][None, :], "spectral"
+            elif lattice is not None:
+                arr, channel = lattice.logits[None, :], "lattice"
             else:
                 with self._threads_for(len(net.pos)), torch.inference_mode():
                     pos, _, edge_index = self._tensors(net)
@@ -1523,7 +1565,8 @@ class MeshWatermarker:
         finally:
             stages.close()
         self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos),
-                             "poses": len(arr), "channel": channel, "coherence": coherence}
+                             "poses": len(arr), "channel": channel, "coherence": coherence,
+                             "lattice_coherence": None if lattice is None else lattice.coherence}
         return arr if poses else most_confident(arr)
 
     def _pose_frame(self, turned):
@@ -1769,7 +1812,7 @@ def load(
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``, ``proxy_vertices``,
             ``proxy_smoothing``, ``curvature_repair``, ``normalization``, ``moments_radius``, ``strength``,
-            ``refine``, ``refine_retries``, ``attack_views``, ``spectral_step``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
+            ``refine``, ``refine_retries``, ``attack_views``, ``spectral_step``, ``lattice``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
 
     Raises:
         ModelLoadError: unknown name (the message lists the available cards), missing, corrupt or
@@ -1784,7 +1827,8 @@ def load(
         if key_ in card.message:
             settings[key_] = card.message[key_]
     for key_ in ("proxy_threshold", "proxy_vertices", "proxy_smoothing", "curvature_repair", "normalization",
-                 "moments_radius", "strength", "refine", "refine_retries", "attack_views", "spectral_step"):
+                 "moments_radius", "strength", "refine", "refine_retries", "attack_views", "spectral_step",
+                 "lattice"):
         if key_ in card.inference:
             settings[key_] = card.inference[key_]
     settings.update(kwargs)

@@ -29,7 +29,7 @@ same text), bit accuracy (raw payload bits against the embedded ones), decoded c
 wrong text (``ok`` with another text: a silent failure), detected (``wm.detect`` with the expected
 message: binomial test at FPR 1e-6), detected blind (``wm.detect`` without it: FPR 1.5e-5 with
 the default code) and which channel extraction read (``spectral``, with its lattice ``coherence``;
-else the network). A failing attack or API call counts as a failed case (``error`` in the JSON).
+``lattice``, the coordinate lattice, with ``lattice_coherence``; else the network). A failing attack or API call counts as a failed case (``error`` in the JSON).
 
 **Attacks** (``--attacks``; ``identity`` = no attack) are applied the way ``meshwm attack`` applies
 them to a file (:func:`attack_arrays` mirrors :func:`lit_meshwm.user_cli.apply_attack_file`; with
@@ -96,7 +96,7 @@ __all__ = [
 ]
 
 GROUPS = ("real", "procedural")
-METRICS = ("exact", "bit_acc", "ok", "wrong_text", "detected", "detected_blind", "spectral")
+METRICS = ("exact", "bit_acc", "ok", "wrong_text", "detected", "detected_blind", "spectral", "lattice")
 FP_METRICS = ("detected", "detected_blind", "decodes", "decodes_embedded")
 TARGET = 0.95
 # conf/hand.yaml's HandDataModule: 1554 train + 50 val + 50 test stand-in frames, seed 0
@@ -355,6 +355,7 @@ def _read(wm, mesh, key, text: str) -> dict:
     t_extract = time.perf_counter() - t0
     channel = wm.last_timings.get("channel")
     coherence = wm.last_timings.get("coherence")  # the spectral channel's lattice coherence (None: off)
+    lattice_z = wm.last_timings.get("lattice_coherence")  # the coordinate lattice's (None: not read or absent)
     payload = remove_key(wm.encode_message(text, key), key)  # (L,) payload bits of the embedded text
     det = wm.detect(mesh, key=key, message=text)
     blind = wm.detect(mesh, key=key)
@@ -365,8 +366,10 @@ def _read(wm, mesh, key, text: str) -> dict:
         "wrong_text": bool(ext.ok and ext.message != text),
         "detected": bool(det.detected),
         "detected_blind": bool(blind.detected),
-        "spectral": channel == "spectral",  # read through the spectral channel (else the network)
+        "spectral": channel == "spectral",  # read through the spectral channel
+        "lattice": channel == "lattice",  # read through the coordinate lattice (neither: the network)
         "coherence": None if coherence is None else round(float(coherence), 3),
+        "lattice_coherence": None if lattice_z is None else round(float(lattice_z), 3),
         "decoded": ext.message,
         "num_matching": int(det.num_matching),
         "pvalue": float(det.pvalue),
@@ -620,16 +623,18 @@ def table_md(res: dict) -> str:
     lines += ["", "Per attack, mean over meshes of the per-mesh rates (%): exact = the text back exactly; bits = "
               "raw bit accuracy; clean = a code word decoded (ok); det = detected with the expected text "
               f"(FPR {st['detect_fpr']:g}); blind = detected without it (FPR {st['detect_blind_fpr']:.2g}); "
-              "spec = read through the spectral channel (else the network).", ""]
-    head = "| attack | strength | from |" + "".join(f" {g}: exact | bits | clean | det | blind | spec |" for g in groups)
-    lines += [head, "|" + "---|" * (3 + 6 * len(groups))]
+              "spec = read through the spectral channel, lat = through the coordinate lattice (neither: the "
+              "network).", ""]
+    head = "| attack | strength | from |" + "".join(f" {g}: exact | bits | clean | det | blind | spec | lat |"
+                                                   for g in groups)
+    lines += [head, "|" + "---|" * (3 + 7 * len(groups))]
     for a in res["attacks"]:
         strength = "-" if a["strength"] is None else f"{a['strength']:g}"
         row = f"| {a['family']} | {strength} ({a['label']}) | {a['source']} |"
         for g in groups:
             r = summ[g]["attacks"][a["key"]]
             row += f" {_pct(r['exact'])} | {_pct1(r['bit_acc'])} | {_pct(r['ok'])} | {_pct(r['detected'])} | " \
-                   f"{_pct(r['detected_blind'])} | {_pct(r.get('spectral'))} |"
+                   f"{_pct(r['detected_blind'])} | {_pct(r.get('spectral'))} | {_pct(r.get('lattice'))} |"
         lines.append(row)
     lines += ["", "False positives (% of reads; all should be 0): unmarked = each original read with the key and "
               f"each embedded text as the expected message; wrong key = each watermarked mesh read with "

@@ -127,6 +127,8 @@ def _load(args: argparse.Namespace):
               if getattr(args, name, None) is not None}
     if getattr(args, "rotation_search", True) is False:
         kwargs["rotation_search"] = False
+    if getattr(args, "lattice", True) is False:
+        kwargs["lattice"] = False
     return load(args.model, **kwargs)
 
 
@@ -202,6 +204,9 @@ def embed_main(argv: list[str]) -> int:
     p.add_argument("--spectral-step", dest="spectral_step", type=float, default=None, metavar="S",
                    help="quantisation step of the second, spectral channel that reads through noise "
                         "(default 1.0; 0: off, the network alone, a smaller displacement)")
+    p.add_argument("--no-lattice", dest="lattice", action="store_false",
+                   help="leave the coordinates off the third channel's lattice (it reads through cropping "
+                        "and simplification; it moves a vertex by at most a 1/4096 of the diagonal)")
     p.add_argument("--force", action="store_true", help="allow OUT to be IN (overwrite the input)")
     p.add_argument("--json", action="store_true", help="print a JSON summary instead of a sentence")
     _add_common(p)
@@ -220,7 +225,8 @@ def embed_main(argv: list[str]) -> int:
                 "message": message if not hasattr(message, "tolist") else "".join(map(str, message.tolist())),
                 "key": key is not None, "mode": wm.last_timings.get("mode"),
                 "network_vertices": wm.last_timings.get("network_vertices"), "refine_steps": wm.refine.steps,
-                "spectral": wm.last_timings.get("spectral_channel", False), "seconds": round(seconds, 3)}
+                "spectral": wm.last_timings.get("spectral_channel", False),
+                "lattice": wm.last_timings.get("lattice_channel", False), "seconds": round(seconds, 3)}
         if args.json:
             print(json.dumps(info))
         else:

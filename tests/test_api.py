@@ -179,13 +179,17 @@ def test_embedding_is_deterministic(wm):
     assert np.array_equal(wm.embed(m, "HI", key=3).vertices, wm.embed(m, "HI", key=3).vertices)
 
 
-def test_embedding_follows_the_input_scale_and_position(wm):
+def test_embedding_follows_the_input_scale_and_position(card, wm):
     m = ico()
     moved = m.copy()
     moved.vertices = m.vertices * 250.0 + np.array([1000.0, -20.0, 3.0])
-    d = wm.embed(m, "HI").vertices - m.vertices
-    d_moved = wm.embed(moved, "HI").vertices - moved.vertices
+    no_lattice = api.load(card, lattice=False)
+    d = no_lattice.embed(m, "HI").vertices - m.vertices
+    d_moved = no_lattice.embed(moved, "HI").vertices - moved.vertices
     assert np.allclose(d_moved, 250.0 * d, atol=1e-4 * 250)
+    # the coordinate lattice is in the mesh's own units: one step (< 1/4096 of the size) more each
+    d_lattice = wm.embed(moved, "HI").vertices - moved.vertices
+    assert 0 < np.abs(d_lattice - d_moved).max() <= np.ptp(moved.vertices, axis=0).max() / 4096
 
 
 def test_moments_normalization_is_a_similarity_frame_that_the_watermark_barely_moves(card):
@@ -233,7 +237,7 @@ def test_refine_zero_is_the_embedder_alone_and_refinement_is_read_better(card):
     """``refine=0`` is one embedder pass; with steps the output moves, within the same budget, and reads
     at least as many of the bits (how much better: tests/test_refine.py, with the shipped model)."""
     m = ico(3)
-    plain, refined = api.load(card, refine=0), api.load(card, refine=dict(steps=40))
+    plain, refined = (api.load(card, lattice=False, **kw) for kw in (dict(refine=0), dict(refine=dict(steps=40))))
     assert plain.refine.steps == 0 and "refine_steps=40" in repr(refined)
     bits = plain.encode_message("ACME-0042")
     out_plain = plain.embed_bits(m.vertices, m.faces, bits)
@@ -270,9 +274,10 @@ def test_refinement_retries_until_the_mesh_reads_back_right():
             api.load(refine_retries=bad)
 
 
-def test_the_spectral_channel_reads_gaussian_noise_and_the_network_reads_a_crop(wm):
+def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(card, wm):
     """The tiny model reads next to nothing; the spectral channel carries the text through noise of the
-    training strength, and a crop (another connectivity) goes to the network."""
+    training strength, the coordinate lattice through a crop (another connectivity, the same
+    coordinates), and what neither reads goes to the network."""
     from lit_meshwm.roundtrip import AttackSpec, attack_arrays
 
     v, f = irregular_sphere()
@@ -288,10 +293,26 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_network_reads_a_crop(
     assert not wm.detect(noisy, key="other", message="ACME-0042").detected
     assert not wm.detect(noisy, key="other").detected
     cropped = attack_arrays(marked, f, AttackSpec("crop", 0.8, ""), seed=1)
-    wm.extract(cropped, key="k")
-    assert wm.last_timings["channel"] == "network" and wm.last_timings["coherence"] < 4
+    assert wm.extract(cropped, key="k").message == "ACME-0042"
+    assert wm.last_timings["channel"] == "lattice" and wm.last_timings["coherence"] < 4
+    assert wm.last_timings["lattice_coherence"] > 50
+    simplified = attack_arrays(marked, f, AttackSpec("simplification", 0.3, ""), seed=1)
+    assert wm.extract(simplified, key="k").message == "ACME-0042" and wm.last_timings["channel"] == "lattice"
+    assert wm.detect(simplified, key="k", message="ACME-0042").detected
+    assert not wm.detect(simplified, key="other", message="ACME-0042").detected
+    turned = attack_arrays(cropped[0], cropped[1], AttackSpec("rotation", 15.0, ""), seed=1)
+    wm.extract(turned, key="k")
+    assert wm.last_timings["channel"] == "network" and wm.last_timings["lattice_coherence"] is None
     wm.extract((v, f), key="k")  # unmarked
     assert wm.last_timings["channel"] == "network"
+    off = api.load(card, lattice=False)
+    assert off.lattice is None
+    plain = off.embed((v, f), "ACME-0042", key="k")[0]
+    assert off.last_timings["lattice_channel"] is False
+    step = np.abs(marked - plain).max() / np.ptp(v, axis=0).max()
+    assert 0 < step < 1 / 4096  # the lattice's change: at most a step, below a 1/4096 of the size
+    off.extract(attack_arrays(plain, f, AttackSpec("crop", 0.8, ""), seed=1), key="k")
+    assert off.last_timings["channel"] == "network"
 
 
 def test_the_spectral_basis_is_solved_once_per_connectivity(card, monkeypatch):
@@ -319,7 +340,10 @@ def test_spectral_step_zero_is_the_network_alone(card, wm):
     extra = np.sqrt(((both - plain) ** 2).sum(1).mean()) / np.ptp(v, axis=0).max()  # unit cube
     assert 0.003 < extra < 0.06  # the channel's smooth displacement (0.045 here), on top of the network's
     off.extract((both, f), key="k")
-    assert off.last_timings["channel"] == "network" and off.last_timings["coherence"] is None
+    assert off.last_timings["channel"] == "lattice" and off.last_timings["coherence"] is None
+    neither = api.load(card, spectral_step=0, lattice=False)
+    neither.extract((both, f), key="k")
+    assert neither.last_timings["channel"] == "network"
     for bad in (-1.0, float("nan")):
         with pytest.raises(api.MeshWMError, match="spectral_step"):
             api.load(card, spectral_step=bad)
@@ -545,7 +569,8 @@ def test_proxy_smoothing_lowers_the_curvature_change_of_the_full_mesh(card):
     m = ico(4)  # 2562 vertices through a 160-vertex proxy
     lcur = {}
     for k in (0.0, 3.0):
-        wm_k = api.load(card, proxy_threshold=300, proxy_vertices=160, proxy_smoothing=k, curvature_repair=0, refine=0)
+        wm_k = api.load(card, proxy_threshold=300, proxy_vertices=160, proxy_smoothing=k, curvature_repair=0, refine=0,
+                        lattice=False)  # the field's kinks alone
         v_w, _ = wm_k.embed((m.vertices, m.faces), "HI")
         lcur[k] = mesh_distortion(m.vertices, v_w, m.faces)["l_cur"]
     assert lcur[3.0] < 0.5 * lcur[0.0]

@@ -79,6 +79,24 @@ def test_the_spectral_channel_through_the_cli(model, tmp_path, capsys):
             assert code == 0 and res["message"] == "ACME-0042"
 
 
+def test_the_lattice_channel_through_the_cli(model, tmp_path, capsys):
+    src = tmp_path / "lumpy.obj"
+    trimesh.Trimesh(*irregular_sphere(), process=False).export(src)
+    for flag, on in (([], True), (["--no-lattice"], False)):
+        out = tmp_path / f"lumpy_{on}.obj"
+        assert embed_main([str(src), str(out), "--message", "ACME-0042", "--key", "k", "--model", model["card"],
+                           "--json", *flag]) == 0
+        assert json.loads(capsys.readouterr().out)["lattice"] is on
+        cropped = tmp_path / f"cropped_{on}.ply"  # through an OBJ and a PLY file
+        assert attack_main([str(out), str(cropped), "--attack", "crop", "--strength", "0.8", "-q"]) == 0
+        capsys.readouterr()
+        code = extract_main([str(cropped), "--key", "k", "--model", model["card"], "--json"])
+        res = json.loads(capsys.readouterr().out)
+        assert res["channel"] == ("lattice" if on else "network")
+        if on:  # the tiny model reads nothing of a crop; the lattice does
+            assert code == 0 and res["message"] == "ACME-0042"
+
+
 def test_int_and_bits_messages_and_a_key_file(model, ball, tmp_path, capsys):
     keyfile = tmp_path / "key.txt"
     keyfile.write_text("my secret\n")

@@ -1,0 +1,204 @@
+"""A third channel for the same code word: QIM of the vertex coordinates themselves, in the file's units.
+
+Cropping and simplification are the attacks that neither of the other two channels reads well: they
+change the connectivity, so the spectral channel (:mod:`lit_meshwm.spectral`) loses its basis, and the
+trained extractor reads 80-95 % of the bits from what is left. But both leave most vertices where they
+were: a crop keeps the kept vertices' coordinates, a quadric simplification that removes 30 % of the
+faces moves only the vertices it collapses into (about one in six). So do midpoint subdivision, vertex
+reordering, re-export to another format and any editing that does not touch the watermarked region.
+Dither modulation of the coordinates (the oldest spatial-domain mesh watermark, made blind) reads
+through all of them:
+
+- **step**: ``delta = 2^k``, the largest power of two (in the mesh's own units) below both
+  ``diag / diag_steps`` (bounding-box diagonal) and ``edge / edge_steps`` (the 10th percentile of the
+  edge lengths), so the change (at most ``delta`` per coordinate, ``delta / sqrt(12)`` RMS) stays far
+  below the mesh's detail;
+- **bits**: each coordinate ``t = x / delta`` of each vertex carries one channel bit on the lattice
+  ``j + b / 2``, ``j`` an integer: which bit is a public hash of the vertex's *cell* (the intervals
+  ``[cell m + 1/4, cell (m + 1) + 1/4)`` of each axis) and the axis. The new value is the nearest
+  lattice point of that bit inside the same interval, so the cell, and the bit it names, can be read
+  back from the marked coordinate alone; every bit gets about ``3 N / L`` votes spread over the mesh;
+- **reading** (blind): ``v = cos(2 pi t)`` (+1 for bit 0, -1 for bit 1), summed per bit: ``S_b``, with
+  ``Q_b = sum v^2``; logit ``-S_b / sqrt(Q_b)`` (about ``N(0, 1)`` without the mark). The presence
+  statistic is the key-free agreement of the votes within each bit,
+  ``z = sum_b sum_{i<j} v_i v_j / sqrt(sum_b sum_{i<j} v_i^2 v_j^2)``: about ``N(0, 1)`` when the
+  coordinates are off the lattice (any mesh without the mark, or a mark that noise, smoothing, rotation
+  or a similarity moved), tens to hundreds with it. The step is not known to the reader: it tries the
+  exponents around its own estimate and takes the one of largest ``z`` among those with
+  ``z >= min_coherence`` whose bits are not nearly all alike (the marked coordinates agree with
+  themselves at every step below the mark's, and a mesh on a grid of its own, e.g. integers, at every
+  step at or below that grid, but on bit 0 only; at twice the mark's step the votes agree a little).
+  The lattice's phase per axis (the second harmonic ``sum exp(4 pi i t)``, blind to the bits) must be
+  within ``max_shift`` of 0: a shift of a fraction of a step is corrected, or refused when larger (a
+  translation by a third of a step would otherwise read bits flipped); a larger translation moves the
+  vertices to other cells and takes the mark away. Its magnitude must be at least ``min_order``: noise
+  of about a step could otherwise read every bit flipped (uniform noise of amplitude ``a`` multiplies
+  the votes by ``sinc(2 a)``, negative for ``a`` between a half and one step).
+
+It is fragile to anything that moves every vertex (noise, smoothing, quantisation, rotation, a
+similarity): those are read by the other channels. Coordinates farther than ``2^21`` steps from the
+origin (float32 files would not hold the lattice) get no mark.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+__all__ = ["LatticeChannel", "LatticeRead"]
+
+_MAX_STEPS_FROM_ORIGIN = 2.0**21  # float32 has 24 bits: keep 3 of them below the half step
+SEARCH_SAMPLE = 50_000  # vertices the step search reads (every n-th); the chosen step then reads all
+
+
+@dataclass(frozen=True)
+class LatticeRead:
+    """What :meth:`LatticeChannel.read` found: ``logits (L,)``, coherence ``z`` and the step exponent."""
+
+    logits: np.ndarray
+    coherence: float
+    exponent: int
+
+
+def _edge_lengths(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    f = np.asarray(faces, dtype=np.int64)
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])  # (3F, 2), inner edges twice
+    return np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
+
+
+def _mix(h: np.ndarray) -> np.ndarray:
+    """The splitmix64 finaliser (uint64 in, uint64 out)."""
+    h = h ^ (h >> np.uint64(30))
+    h = h * np.uint64(0xBF58476D1CE4E5B9)
+    h = h ^ (h >> np.uint64(27))
+    h = h * np.uint64(0x94D049BB133111EB)
+    return h ^ (h >> np.uint64(31))
+
+
+@dataclass(frozen=True)
+class LatticeChannel:
+    """QIM of ``num_bits`` bits on the vertex coordinates (see the module docstring).
+
+    Args:
+        num_bits: ``L``, the channel bits.
+        diag_steps: The step is at most the bounding-box diagonal over this.
+        edge_steps: ... and at most the 10th-percentile edge length over this.
+        cell: Length of a cell along each axis, in steps (at least 2: both bits' lattice points in it).
+        search: Exponents tried on either side of the reader's estimate of the step.
+        min_coherence: ``z`` needed to read the channel (7 tries of a ~N(0, 1) statistic).
+        min_each: Fewest bits of each sign a read must have (the channel bits are whitened: 64 of them
+            with fewer than 12 ones or zeros come up with probability 3e-7).
+        max_shift: Largest phase shift of the lattice (in steps, per axis) that a read corrects; beyond
+            it (the coordinates were moved by a fraction of a step) the exponent is refused.
+        min_order: Smallest ``|mean exp(4 pi i t)|`` per axis (1: every coordinate on the half-step
+            lattice). Uniform noise of amplitude ``a`` between a half and one step flips every bit
+            coherently, and leaves at most 0.13 (``sinc(4 a)``); the kept quarter of the vertices
+            after a midpoint subdivision leaves about 0.25, a 50 % simplification about 0.3-0.6.
+    """
+
+    num_bits: int = 64
+    diag_steps: float = 4096.0
+    edge_steps: float = 64.0
+    cell: int = 4
+    search: int = 3
+    min_coherence: float = 6.0
+    min_each: int = 12
+    max_shift: float = 0.1
+    min_order: float = 0.2
+
+    def __post_init__(self):
+        if int(self.cell) < 2 or not float(self.diag_steps) > 0 or not float(self.edge_steps) > 0:
+            raise ValueError(f"LatticeChannel: need cell >= 2 and positive step divisors, got {self}")
+
+    def exponent(self, x: np.ndarray, faces: np.ndarray) -> Optional[int]:
+        """The step exponent ``k`` (``delta = 2^k``) for the mesh ``x (N, 3)``, ``faces (F, 3)``."""
+        diag = float(np.linalg.norm(x.max(0) - x.min(0)))
+        faces = np.asarray(faces)
+        edges = _edge_lengths(x, faces[:: max(1, len(faces) // (2 * SEARCH_SAMPLE))])  # a sample: the percentile
+        edges = edges[edges > 0]
+        if not diag > 0 or not len(edges):
+            return None
+        size = min(diag / float(self.diag_steps), float(np.percentile(edges, 10)) / float(self.edge_steps))
+        return int(np.floor(np.log2(size))) if size > 0 and np.isfinite(size) else None
+
+    def _cells_and_bits(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(interval start (N, 3), bit index (N, 3))`` of coordinates ``t`` in steps."""
+        c = int(self.cell)
+        cells = np.floor((t - 0.25) / c).astype(np.int64)  # (N, 3)
+        with np.errstate(over="ignore"):
+            u = cells.view(np.uint64)
+            h = _mix(u[:, 0] * np.uint64(0x9E3779B97F4A7C15) ^ _mix(u[:, 1] + np.uint64(0x632BE59BD9B4E019))
+                     ^ _mix(u[:, 2] * np.uint64(0xD6E8FEB86659FD93) + np.uint64(1)))  # (N,)
+            per_axis = _mix(h[:, None] + np.arange(1, 4, dtype=np.uint64)[None, :])  # (N, 3)
+        return cells * c + 0.25, (per_axis % np.uint64(self.num_bits)).astype(np.int64)
+
+    def _fits(self, x: np.ndarray, k: int) -> bool:
+        return float(np.abs(x).max()) < _MAX_STEPS_FROM_ORIGIN * 2.0**k
+
+    def embed(self, x: np.ndarray, faces: np.ndarray, bits: np.ndarray) -> Optional[np.ndarray]:
+        """The vertices ``x (N, 3)`` (distinct positions, the mesh's units) with ``bits (L,)`` written into
+        their coordinates, or ``None`` (no usable step). Vertices that would land on another vertex's
+        new position keep theirs (the mesh's vertex set stays as distinct as it was)."""
+        x = np.asarray(x, dtype=np.float64)
+        k = self.exponent(x, faces)
+        if k is None or not self._fits(x, k):
+            return None
+        step = 2.0**k
+        t = x / step
+        lo, idx = self._cells_and_bits(t)
+        half = np.asarray(bits, dtype=np.float64).reshape(-1)[idx] / 2.0  # (N, 3) 0 or 1/2
+        q = np.round(t - half) + half
+        q = np.where(q < lo, q + 1.0, q)
+        q = np.where(q >= lo + int(self.cell), q - 1.0, q)
+        out = q * step
+        halves = (2.0 * q).astype(np.int64).view(np.uint64)  # (N, 3) the new positions, exactly
+        with np.errstate(over="ignore"):
+            key = _mix(_mix(_mix(halves[:, 0]) ^ halves[:, 1]) ^ halves[:, 2])  # (N,) one word per position
+        _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+        clash = counts[inverse] > 1  # (a 64-bit hash collision only keeps two more vertices unmarked)
+        out[clash] = x[clash]
+        return out
+
+    def read(self, x: np.ndarray, faces: np.ndarray) -> Optional[LatticeRead]:
+        """The channel's logits in the vertices ``x (N, 3)`` (distinct positions), or ``None`` when no
+        exponent near the reader's estimate shows the lattice."""
+        x = np.asarray(x, dtype=np.float64)
+        k0 = self.exponent(x, faces)
+        if k0 is None:
+            return None
+        sample = x[:: max(1, len(x) // SEARCH_SAMPLE)]  # the exponent is found on at most ~2x this many
+        best = None
+        for k in range(k0 + int(self.search), k0 - int(self.search) - 1, -1):
+            found = self._read_at(sample, k)
+            if found is not None and (best is None or found.coherence > best.coherence):
+                best = found
+        return best if best is None or len(sample) == len(x) else self._read_at(x, best.exponent)
+
+    def _read_at(self, x: np.ndarray, k: int) -> Optional[LatticeRead]:
+        """The read at the step ``2^k``, or ``None`` when the lattice is not there."""
+        L = int(self.num_bits)
+        if not self._fits(x, k):
+            return None
+        t = x / 2.0**k
+        # the lattice's phase per axis (second harmonic: blind to the bits): a shift of a fraction of
+        # a step would read bits flipped or weakened; small ones are taken out, larger ones refused
+        harmonic = np.exp(4j * np.pi * t).mean(0)  # (3,)
+        shift = np.angle(harmonic) / (4.0 * np.pi)  # (3,) in (-1/4, 1/4]
+        if np.abs(shift).max() > float(self.max_shift) or np.abs(harmonic).min() < float(self.min_order):
+            return None
+        t = t - shift
+        _, idx = self._cells_and_bits(t)
+        v = np.cos(2.0 * np.pi * t).ravel()  # (3N,) +1: bit 0, -1: bit 1
+        idx = idx.ravel()
+        s = np.bincount(idx, v, minlength=L)  # (L,)
+        q = np.bincount(idx, v * v, minlength=L)
+        r = np.bincount(idx, v**4, minlength=L)
+        var = float((q * q - r).sum()) / 2.0
+        if not var > 0:
+            return None
+        z = float((s * s - q).sum()) / 2.0 / np.sqrt(var)
+        balanced = min((s > 0).sum(), (s < 0).sum()) >= int(self.min_each)
+        if z >= float(self.min_coherence) and balanced:
+            return LatticeRead(-s / np.sqrt(np.maximum(q, 1e-12)), z, k)
+        return None
