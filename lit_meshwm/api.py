@@ -448,11 +448,13 @@ class _NetMesh:
     full vertex ``i`` is network vertex ``inverse[i]`` (-1: referenced by no face). ``"proxy"``:
     ``pos`` is the coarsened proxy; the field is interpolated at ``points`` (the merged vertices, faces
     ``point_faces``) and ``inverse`` maps full vertices to ``points``; ``clustered``: above
-    ``CLUSTER_THRESHOLD`` vertices (no curvature repair, shared neighbour look-ups).
+    ``CLUSTER_THRESHOLD`` vertices (no curvature repair, shared neighbour look-ups). On the proxy path
+    ``pos``, ``faces`` and ``labels`` are ``None`` until the proxy is built (extraction builds it only
+    when the network reads).
     """
 
-    pos: np.ndarray
-    faces: np.ndarray
+    pos: Optional[np.ndarray]
+    faces: Optional[np.ndarray]
     center: np.ndarray
     scale: float
     mode: str
@@ -1227,7 +1229,11 @@ class MeshWatermarker:
             raise MeshInputError("mesh: all vertices coincide (zero-size bounding box)")
         return center, scale
 
-    def _net_mesh(self, vertices: np.ndarray, faces: np.ndarray, stages: _Stages, warn: bool = True) -> _NetMesh:
+    def _net_mesh(self, vertices: np.ndarray, faces: np.ndarray, stages: _Stages, warn: bool = True,
+                  proxy: bool = True) -> _NetMesh:
+        """What the network reads of a mesh (see :class:`_NetMesh`). ``proxy=False``: above the proxy
+        threshold, leave ``pos`` / ``faces`` / ``labels`` unset until :meth:`_with_proxy` (the other
+        channels read the merged mesh only)."""
         referenced = np.zeros(len(vertices), dtype=bool)
         referenced[faces.ravel()] = True
         center, scale = self._frame(vertices, referenced)
@@ -1253,10 +1259,17 @@ class MeshWatermarker:
         rep = first[new_id >= 0]  # a full vertex of each network (merged) vertex
         if len(pos) <= self.proxy_threshold:
             return _NetMesh(pos, mfaces, center, scale, "direct", inverse=inverse, referenced=referenced, rep=rep)
-        proxy, pfaces, labels = coarsen_mesh(pos, mfaces, self.proxy_vertices, order=rep)
-        stages.step("proxy")
-        return _NetMesh(proxy, pfaces, center, scale, "proxy", inverse=inverse, points=pos, referenced=referenced,
-                        point_faces=mfaces, clustered=clustered, rep=rep, labels=labels)
+        net = _NetMesh(None, None, center, scale, "proxy", inverse=inverse, points=pos, referenced=referenced,
+                       point_faces=mfaces, clustered=clustered, rep=rep)
+        return self._with_proxy(net, stages) if proxy else net
+
+    def _with_proxy(self, net: _NetMesh, stages: _Stages) -> _NetMesh:
+        """``net`` with its proxy built (:func:`lit_meshwm.coarsen.coarsen_mesh`), when it has none yet."""
+        if net.mode == "proxy" and net.pos is None:
+            net.pos, net.faces, net.labels = coarsen_mesh(net.points, net.point_faces, self.proxy_vertices,
+                                                          order=net.rep)
+            stages.step("proxy")
+        return net
 
     @contextmanager
     def _threads_for(self, num_vertices: int) -> Iterator[None]:
@@ -1545,7 +1558,7 @@ class MeshWatermarker:
         stages = self._stages(len(v), progress, 6, f"extract {len(v)} vertices")
         lattice = None
         try:
-            net = self._net_mesh(v, f, stages)
+            net = self._net_mesh(v, f, stages, proxy=False)  # the proxy only if the network reads
             spectral = self._spectral_read(net)
             stages.step("spectral")
             coherence = None if spectral is None else spectral[1]
@@ -1557,6 +1570,7 @@ class MeshWatermarker:
             elif lattice is not None:
                 arr, channel = lattice.logits[None, :], "lattice"
             else:
+                self._with_proxy(net, stages)
                 with self._threads_for(len(net.pos)), torch.inference_mode():
                     pos, _, edge_index = self._tensors(net)
                     logits = self._rotation_scan(pos, edge_index) if search else self.extractor(pos, edge_index)
@@ -1564,7 +1578,8 @@ class MeshWatermarker:
                 stages.step("network")
         finally:
             stages.close()
-        self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos),
+        self.last_timings = {**stages.timings, "mode": net.mode,
+                             "network_vertices": None if net.pos is None else len(net.pos),  # None: did not run
                              "poses": len(arr), "channel": channel, "coherence": coherence,
                              "lattice_coherence": None if lattice is None else lattice.coherence}
         return arr if poses else most_confident(arr)

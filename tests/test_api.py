@@ -634,7 +634,7 @@ def test_very_large_meshes_share_the_transfer_look_ups_per_grid_cluster(card, mo
     calls = []
     cluster = api.cluster_vertices
     monkeypatch.setattr(api, "cluster_vertices", lambda *a, **k: calls.append(len(a[0])) or cluster(*a, **k))
-    wm_small = api.load(card, proxy_threshold=300, proxy_vertices=100)
+    wm_small = api.load(card, proxy_threshold=300, proxy_vertices=100, lattice=False)  # the network reads
     m = ico(4)  # 2562 vertices
     v_w, _ = wm_small.embed((m.vertices, m.faces), "HI")
     assert calls == [2562] and wm_small.last_timings["mode"] == "proxy"
