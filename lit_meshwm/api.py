@@ -58,9 +58,9 @@ training strength above all); the network's displacement is refined on top, kept
 the vertex coordinates themselves are put on a fine lattice that carries the same bits
 (:mod:`lit_meshwm.lattice`, ``lattice``; a step below a 1/4096 of the diagonal and a 1/64 of a short
 edge): it reads through the attacks that leave most vertices where they were (a crop, a
-simplification). Extraction reads the spectral channel first, when its key-free lattice coherence is at
-least ``SPECTRAL_MIN_COHERENCE``; else the coordinate lattice, when it is present (its own coherence
-test); else the network (a turned, re-meshed or smoothed-and-cropped mesh).
+simplification). Extraction reads the coordinate lattice first, when it is present (its own coherence
+test); else the spectral channel, when its key-free lattice coherence is at least
+``SPECTRAL_MIN_COHERENCE``; else the network (a turned, re-meshed or smoothed-and-cropped mesh).
 
 **Messages** go through :class:`lit_meshwm.messages.MessageCodec` (extended Reed-Solomon over
 GF(16); for 64 bits: 9 characters of ``A-Z 0-9 space - _ .`` or an integer below 2^48, 2 symbol
@@ -1054,15 +1054,15 @@ class MeshWatermarker:
             eigensolve at embedding and at extraction, and adds a smooth displacement of vertex RMS about
             ``0.3 spectral_step sqrt(L / (12 N))`` in the unit cube on ``N`` merged vertices (measured
             0.007-0.045 at step 1 on 16 meshes of 550-15k vertices; more on small and round ones). Merged
-            meshes of up to ``SPECTRAL_MAX_VERTICES`` vertices. Extraction reads it when its key-free
-            lattice coherence is at least ``SPECTRAL_MIN_COHERENCE``, else the next channel.
+            meshes of up to ``SPECTRAL_MAX_VERTICES`` vertices. Extraction reads it, when the coordinate
+            lattice is not there, if its key-free lattice coherence is at least ``SPECTRAL_MIN_COHERENCE``.
         lattice: The third channel (:mod:`lit_meshwm.lattice`): the watermarked vertices' coordinates,
             in the mesh's units, are put on a lattice of step ``2^k`` (below a 1/4096 of the diagonal and
             a 1/64 of the 10th-percentile edge) whose half-step offsets carry the channel bits.
             It reads through cropping and simplification (the vertices they keep are where they were),
             adds a vertex RMS of about half a step (1.4e-4 in the unit cube and l_cur 3.5e-4 on the
             810-vertex hand, 2e-5 and 1.5e-4 on the 50k-vertex skull) and costs about 0.1 s per 100k
-            vertices to write or read. Read when the spectral channel is not; ``False``: off.
+            vertices to write or read. Extraction reads it first; ``False``: off.
         device: Torch device of the networks (``"cpu"``, ``"cuda"``).
 
     Attributes:
@@ -1539,11 +1539,11 @@ class MeshWatermarker:
                        search: Optional[bool] = None, poses: bool = False) -> np.ndarray:
         """Channel logits ``(L,)`` float64 (``> 0`` = bit 1; no codec, no key) of a mesh.
 
-        The spectral channel is read first (``spectral_step``); when its lattice coherence is at least
-        ``SPECTRAL_MIN_COHERENCE`` (the connectivity is the embedding's) its logits are returned and the
-        network does not run. Otherwise the coordinate lattice (``lattice``) is read, and returned when
-        present (most vertices where they were: a crop, a simplification). Otherwise the network reads
-        the mesh.
+        The coordinate lattice (``lattice``) is read first, and returned when present (most vertices
+        where they were: no attack, a crop, a simplification; it reads all or nothing, and costs
+        milliseconds). Otherwise the spectral channel (``spectral_step``): when its lattice coherence is
+        at least ``SPECTRAL_MIN_COHERENCE`` (the connectivity is the embedding's) its logits are returned.
+        Otherwise the network reads the mesh.
 
         Args:
             search: Read the mesh in the poses of the rotation search (default: ``rotation_search``)
@@ -1556,19 +1556,19 @@ class MeshWatermarker:
         v, f = self._check_arrays(vertices, faces)
         search = self.rotation_search if search is None else bool(search)
         stages = self._stages(len(v), progress, 6, f"extract {len(v)} vertices")
-        lattice = None
         try:
             net = self._net_mesh(v, f, stages, proxy=False)  # the proxy only if the network reads
-            spectral = self._spectral_read(net)
-            stages.step("spectral")
-            coherence = None if spectral is None else spectral[1]
-            if coherence is None or coherence < SPECTRAL_MIN_COHERENCE:
-                lattice = None if self.lattice is None else self.lattice.read(v[net.rep], self._merged_faces(net))
-                stages.step("lattice")
-            if coherence is not None and coherence >= SPECTRAL_MIN_COHERENCE:
-                arr, channel = spectral[0][None, :], "spectral"
-            elif lattice is not None:
+            lattice = None if self.lattice is None else self.lattice.read(v[net.rep], self._merged_faces(net))
+            stages.step("lattice")
+            spectral = coherence = None
+            if lattice is None:  # the eigensolve only if the lattice is not there
+                spectral = self._spectral_read(net)
+                coherence = None if spectral is None else spectral[1]
+                stages.step("spectral")
+            if lattice is not None:
                 arr, channel = lattice.logits[None, :], "lattice"
+            elif coherence is not None and coherence >= SPECTRAL_MIN_COHERENCE:
+                arr, channel = spectral[0][None, :], "spectral"
             else:
                 self._with_proxy(net, stages)
                 with self._threads_for(len(net.pos)), torch.inference_mode():

@@ -284,8 +284,11 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(
     v = 3.0 * v + 7.0  # its own units: the channel does not care
     marked = wm.embed((v, f), "ACME-0042", key="k")[0]
     res = wm.extract((marked, f), key="k")
-    assert res.message == "ACME-0042" and wm.last_timings["channel"] == "spectral"
-    assert wm.last_timings["coherence"] == pytest.approx(np.sqrt(128), rel=1e-4)  # every carrier on its lattice
+    assert res.message == "ACME-0042" and wm.last_timings["channel"] == "lattice"  # read first: no eigensolve
+    assert wm.last_timings["coherence"] is None
+    off = api.load(card, lattice=False)
+    assert off.extract((marked, f), key="k").message == "ACME-0042" and off.last_timings["channel"] == "spectral"
+    assert off.last_timings["coherence"] == pytest.approx(np.sqrt(128), rel=1e-4)  # every carrier on its lattice
     noisy = attack_arrays(marked, f, AttackSpec("gaussian_noise", 0.03, ""), seed=1)
     assert wm.extract(noisy, key="k").message == "ACME-0042" and wm.last_timings["channel"] == "spectral"
     det = wm.detect(noisy, key="k", message="ACME-0042")
@@ -294,8 +297,7 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(
     assert not wm.detect(noisy, key="other").detected
     cropped = attack_arrays(marked, f, AttackSpec("crop", 0.8, ""), seed=1)
     assert wm.extract(cropped, key="k").message == "ACME-0042"
-    assert wm.last_timings["channel"] == "lattice" and wm.last_timings["coherence"] < 4
-    assert wm.last_timings["lattice_coherence"] > 50
+    assert wm.last_timings["channel"] == "lattice" and wm.last_timings["lattice_coherence"] > 50
     simplified = attack_arrays(marked, f, AttackSpec("simplification", 0.3, ""), seed=1)
     assert wm.extract(simplified, key="k").message == "ACME-0042" and wm.last_timings["channel"] == "lattice"
     assert wm.detect(simplified, key="k", message="ACME-0042").detected
@@ -303,9 +305,9 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(
     turned = attack_arrays(cropped[0], cropped[1], AttackSpec("rotation", 15.0, ""), seed=1)
     wm.extract(turned, key="k")
     assert wm.last_timings["channel"] == "network" and wm.last_timings["lattice_coherence"] is None
+    assert wm.last_timings["coherence"] < 4
     wm.extract((v, f), key="k")  # unmarked
     assert wm.last_timings["channel"] == "network"
-    off = api.load(card, lattice=False)
     assert off.lattice is None
     plain = off.embed((v, f), "ACME-0042", key="k")[0]
     assert off.last_timings["lattice_channel"] is False
