@@ -120,6 +120,7 @@ DEFAULT_PROXY_SMOOTHING = 1.0
 DEFAULT_CURVATURE_REPAIR = 50
 CLUSTER_THRESHOLD = 200_000
 PROGRESS_THRESHOLD = 200_000
+FEW_VERTICES = 100  # embed warns below this many merged vertices: 64 bits need more (an 8-vertex box reads none)
 SINGLE_THREAD_VERTICES = 20_000
 TRANSFER_NEIGHBOURS = 4
 MAX_SMOOTH_ITERATIONS = 20
@@ -1322,6 +1323,10 @@ class MeshWatermarker:
         stages = self._stages(len(v), progress, 8, f"embed {len(v)} vertices")
         try:
             net = self._net_mesh(v, f, stages)
+            merged = len(net.pos) if net.mode == "direct" else len(net.points)
+            if merged < FEW_VERTICES:
+                logger.warning("mesh has only %d distinct vertices: %d bits may not read back (the text came back "
+                               "on a 162-vertex sphere, not on a 42-vertex one)", merged, self.num_bits)
             msg = torch.as_tensor(bits, dtype=torch.float32, device=self.device).view(1, -1)  # (1, L)
             with self._threads_for(len(net.pos)):
                 pos, face, edge_index = self._tensors(net)

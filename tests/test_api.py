@@ -425,6 +425,16 @@ def test_unsupported_objects_are_refused(wm):
         wm.embed(42, "HI")
 
 
+def test_a_tiny_mesh_warns_that_the_bits_may_not_read_back(wm, caplog):
+    with caplog.at_level(logging.WARNING, logger="lit_meshwm"):
+        wm.embed(trimesh.creation.box(), "HI")
+    assert "only 8 distinct vertices" in caplog.text
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="lit_meshwm"):
+        wm.embed(ico(2), "HI")
+    assert "distinct vertices" not in caplog.text
+
+
 def test_degenerate_and_non_manifold_faces_warn_and_continue(wm, caplog):
     m = ico()
     faces = np.concatenate([m.faces, [[0, 0, 1], m.faces[0], [m.faces[0][0], m.faces[0][1], 5]]])
