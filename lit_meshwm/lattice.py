@@ -13,31 +13,37 @@ through all of them:
   ``diag / diag_steps`` (bounding-box diagonal) and ``edge / edge_steps`` (the 10th percentile of the
   edge lengths), so the change (at most ``delta`` per coordinate, ``delta / sqrt(12)`` RMS) stays far
   below the mesh's detail;
-- **bits**: each coordinate ``t = x / delta`` of each vertex carries one channel bit on the lattice
-  ``j + b / 2``, ``j`` an integer: which bit is a public hash of the vertex's *cell* (the intervals
-  ``[cell m + 1/4, cell (m + 1) + 1/4)`` of each axis) and the axis. The new value is the nearest
-  lattice point of that bit inside the same interval, so the cell, and the bit it names, can be read
-  back from the marked coordinate alone; every bit gets about ``3 N / L`` votes spread over the mesh;
-- **reading** (blind): ``v = cos(2 pi t)`` (+1 for bit 0, -1 for bit 1), summed per bit: ``S_b``, with
-  ``Q_b = sum v^2``; logit ``-S_b / sqrt(Q_b)`` (about ``N(0, 1)`` without the mark). The presence
+- **bits**: each coordinate ``t = x / delta`` of each vertex carries one bit ``b`` on the lattice
+  ``j + b / 2``, ``j`` an integer. A public hash of the vertex's *cell* (the intervals
+  ``[cell m + 1/4, cell (m + 1) + 1/4)`` of each axis) and the axis says which: one coordinate in
+  ``PILOT_EVERY`` is a pilot and carries 0; the others carry a channel bit, the hash's index, XOR the
+  hash's public sign bit (so that a bias of ``cos(2 pi t)`` in an unmarked mesh, e.g. coordinates
+  rounded to float16 or on a grid of their own, spreads over both values of every bit instead of
+  agreeing with itself). The new value is the nearest lattice point of that bit inside the same
+  interval, so the cell, and all the hash names, can be read back from the marked coordinate alone;
+  every channel bit gets about ``3 N (1 - 1/PILOT_EVERY) / L`` votes spread over the mesh;
+- **reading** (blind): ``v = sign cos(2 pi t)`` (+1 for bit 0, -1 for bit 1), summed per bit over
+  the non-pilots: ``S_b``, with ``Q_b = sum v^2``; logit ``-S_b / sqrt(Q_b)`` (about ``N(0, 1)``
+  without the mark). The presence
   statistic is the key-free agreement of the votes within each bit,
   ``z = sum_b sum_{i<j} v_i v_j / sqrt(sum_b sum_{i<j} v_i^2 v_j^2)``: about ``N(0, 1)`` when the
   coordinates are off the lattice (any mesh without the mark, or a mark that noise, smoothing, rotation
   or a similarity moved), tens to hundreds with it. The step is not known to the reader: it tries the
   exponents around its own estimate and takes the one of largest ``z`` among those with
   ``z >= min_coherence`` whose bits are not nearly all alike (the marked coordinates agree with
-  themselves at every step below the mark's, and a mesh on a grid of its own, e.g. integers, at every
-  step at or below that grid, but on bit 0 only; at twice the mark's step the votes agree a little).
-  The lattice's phase per axis (the second harmonic ``sum exp(4 pi i t)``, blind to the bits) must be
-  within ``max_shift`` of 0: a shift of a fraction of a step is corrected, or refused when larger (a
-  translation by a third of a step would otherwise read bits flipped); a larger translation moves the
-  vertices to other cells and takes the mark away. Its magnitude must be at least ``min_order``: noise
-  of about a step could otherwise read every bit flipped (uniform noise of amplitude ``a`` multiplies
-  the votes by ``sinc(2 a)``, negative for ``a`` between a half and one step).
+  themselves at every step below the mark's, as every cos(2 pi t) is 1 there, so no sign is
+  taken out of them; at twice the mark's step the votes agree a little).
+  The lattice's phase per axis comes from the second harmonic ``mean exp(4 pi i t)`` (blind to the
+  bits), up to half a step, and the pilots tell which half: a translation by up to half a step is read
+  where it is (not as the complement of the code word, which is a code word too); a larger one moves
+  the vertices to other cells and takes the mark away. The harmonic's magnitude must be at least
+  ``min_order``: noise of about a step could otherwise read every bit flipped (uniform noise of
+  amplitude ``a`` multiplies the votes by ``sinc(2 a)``, negative for ``a`` between a half and one
+  step, and its pilots with them).
 
 It is fragile to anything that moves every vertex (noise, smoothing, quantisation, rotation, a
-similarity): those are read by the other channels. Coordinates farther than ``2^21`` steps from the
-origin (float32 files would not hold the lattice) get no mark.
+similarity): those are read by the other channels. A mesh with a coordinate farther than ``2^21``
+steps from the origin (float32 files would not hold the lattice) gets no mark.
 """
 from __future__ import annotations
 
@@ -49,6 +55,7 @@ import numpy as np
 __all__ = ["LatticeChannel", "LatticeRead"]
 
 _MAX_STEPS_FROM_ORIGIN = 2.0**21  # float32 has 24 bits: keep 3 of them below the half step
+PILOT_EVERY = 8  # one coordinate (cell and axis) in 8 carries bit 0
 SEARCH_SAMPLE = 50_000  # vertices the step search reads (every n-th); the chosen step then reads all
 
 
@@ -89,8 +96,6 @@ class LatticeChannel:
         min_coherence: ``z`` needed to read the channel (7 tries of a ~N(0, 1) statistic).
         min_each: Fewest bits of each sign a read must have (the channel bits are whitened: 64 of them
             with fewer than 12 ones or zeros come up with probability 3e-7).
-        max_shift: Largest phase shift of the lattice (in steps, per axis) that a read corrects; beyond
-            it (the coordinates were moved by a fraction of a step) the exponent is refused.
         min_order: Smallest ``|mean exp(4 pi i t)|`` per axis (1: every coordinate on the half-step
             lattice). Uniform noise of amplitude ``a`` between a half and one step flips every bit
             coherently, and leaves at most 0.13 (``sinc(4 a)``); the kept quarter of the vertices
@@ -104,7 +109,6 @@ class LatticeChannel:
     search: int = 3
     min_coherence: float = 6.0
     min_each: int = 12
-    max_shift: float = 0.1
     min_order: float = 0.2
 
     def __post_init__(self):
@@ -122,8 +126,12 @@ class LatticeChannel:
         size = min(diag / float(self.diag_steps), float(np.percentile(edges, 10)) / float(self.edge_steps))
         return int(np.floor(np.log2(size))) if size > 0 and np.isfinite(size) else None
 
-    def _cells_and_bits(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """``(interval start (N, 3), bit index (N, 3))`` of coordinates ``t`` in steps."""
+    def _cells_and_bits(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(interval start, bit index, sign, pilot)``, each ``(N, 3)``, of coordinates ``t`` in steps.
+
+        From one public hash of the cell and the axis: the channel bit the coordinate carries, a sign
+        (``-1``: it carries the bit flipped, so that a bias of the votes cancels) and whether it is a
+        pilot (one in ``PILOT_EVERY``: it carries bit 0, which tells a lattice shifted by half a step)."""
         c = int(self.cell)
         cells = np.floor((t - 0.25) / c).astype(np.int64)  # (N, 3)
         with np.errstate(over="ignore"):
@@ -131,7 +139,10 @@ class LatticeChannel:
             h = _mix(u[:, 0] * np.uint64(0x9E3779B97F4A7C15) ^ _mix(u[:, 1] + np.uint64(0x632BE59BD9B4E019))
                      ^ _mix(u[:, 2] * np.uint64(0xD6E8FEB86659FD93) + np.uint64(1)))  # (N,)
             per_axis = _mix(h[:, None] + np.arange(1, 4, dtype=np.uint64)[None, :])  # (N, 3)
-        return cells * c + 0.25, (per_axis % np.uint64(self.num_bits)).astype(np.int64)
+        index = (per_axis % np.uint64(self.num_bits)).astype(np.int64)
+        sign = np.where((per_axis >> np.uint64(32)) & np.uint64(1), -1.0, 1.0)
+        pilot = ((per_axis >> np.uint64(40)) % np.uint64(PILOT_EVERY)) == 0
+        return cells * c + 0.25, index, sign, pilot
 
     def _fits(self, x: np.ndarray, k: int) -> bool:
         return float(np.abs(x).max()) < _MAX_STEPS_FROM_ORIGIN * 2.0**k
@@ -146,8 +157,9 @@ class LatticeChannel:
             return None
         step = 2.0**k
         t = x / step
-        lo, idx = self._cells_and_bits(t)
-        half = np.asarray(bits, dtype=np.float64).reshape(-1)[idx] / 2.0  # (N, 3) 0 or 1/2
+        lo, idx, sign, pilot = self._cells_and_bits(t)
+        carried = np.where(pilot, 0, np.asarray(bits, dtype=np.int64).reshape(-1)[idx]) ^ (sign < 0)  # (N, 3)
+        half = carried / 2.0  # 0 or 1/2
         q = np.round(t - half) + half
         q = np.where(q < lo, q + 1.0, q)
         q = np.where(q >= lo + int(self.cell), q - 1.0, q)
@@ -181,16 +193,22 @@ class LatticeChannel:
         if not self._fits(x, k):
             return None
         t = x / 2.0**k
-        # the lattice's phase per axis (second harmonic: blind to the bits): a shift of a fraction of
-        # a step would read bits flipped or weakened; small ones are taken out, larger ones refused
+        # the lattice's phase per axis, from the second harmonic (blind to the bits), is known up to half
+        # a step; the pilots (bit 0) tell the rest: a moved lattice is read where it is
         harmonic = np.exp(4j * np.pi * t).mean(0)  # (3,)
-        shift = np.angle(harmonic) / (4.0 * np.pi)  # (3,) in (-1/4, 1/4]
-        if np.abs(shift).max() > float(self.max_shift) or np.abs(harmonic).min() < float(self.min_order):
+        if np.abs(harmonic).min() < float(self.min_order):
             return None
+        shift = np.angle(harmonic) / (4.0 * np.pi)  # (3,) in (-1/4, 1/4]
         t = t - shift
-        _, idx = self._cells_and_bits(t)
-        v = np.cos(2.0 * np.pi * t).ravel()  # (3N,) +1: bit 0, -1: bit 1
-        idx = idx.ravel()
+        _, _, sign, pilot = self._cells_and_bits(t)
+        votes = np.cos(2.0 * np.pi * t) * sign  # (N, 3)
+        flipped = np.array([votes[pilot[:, a], a].sum() < 0 for a in range(3)])  # (3,) half a step off
+        if flipped.any():
+            t = t + np.where(flipped, np.where(shift >= 0, 0.5, -0.5), 0.0)  # the smaller total shift
+        _, idx, sign, pilot = self._cells_and_bits(t)
+        data = ~pilot
+        v = (np.cos(2.0 * np.pi * t) * sign)[data]  # (M,) +1: bit 0, -1: bit 1
+        idx = idx[data]
         s = np.bincount(idx, v, minlength=L)  # (L,)
         q = np.bincount(idx, v * v, minlength=L)
         r = np.bincount(idx, v**4, minlength=L)

@@ -72,12 +72,23 @@ def test_anything_that_moves_every_vertex_takes_it_away(marked):
     step = 2.0 ** ch.exponent(v, f)
     assert ch.read(w + rng.normal(0, step, w.shape), f) is None  # noise of one step
     assert ch.read(w * 1.01, f) is None  # a scaling
-    assert ch.read(w + 0.3 * step, f) is None  # a translation by a fraction of a step: refused, not flipped
-    assert ch.read(w + np.array([0.0, 1.0, 0.0]), f) is None  # by more: other cells
-    assert accuracy(ch.read(w + 0.05 * step, f), bits) == 1.0  # a tiny one is corrected
+    assert ch.read(w + np.array([0.0, 1.0, 0.0]), f) is None  # a translation by many steps: other cells
     for a in (0.6, 0.75, 0.9):  # uniform noise of about a step would read every bit flipped: refused
         assert ch.read(w + rng.uniform(-a * step, a * step, w.shape), f) is None, a
     assert accuracy(ch.read(w + rng.uniform(-0.1 * step, 0.1 * step, w.shape), f), bits) == 1.0
+
+
+def test_a_lattice_moved_by_up_to_half_a_step_is_read_where_it_is(marked):
+    """The second harmonic gives the shift up to half a step, the pilots the rest: never the complement
+    (which is a code word too)."""
+    ch, v, f, bits, w = marked
+    step = 2.0 ** ch.exponent(v, f)
+    for s in (0.05, 0.3, 0.45, 0.5, -0.5, -0.3):
+        assert accuracy(ch.read(w + s * step, f), bits) == 1.0, s
+    for axis in range(3):
+        shift = np.zeros(3)
+        shift[axis] = 0.5 * step
+        assert accuracy(ch.read(w + shift, f), bits) == 1.0, axis
 
 
 def test_meshes_without_the_mark_are_not_read():
@@ -90,6 +101,9 @@ def test_meshes_without_the_mark_are_not_read():
     step = 2.0 ** ch.exponent(v, f)
     assert ch.read(np.round(v / step) * step, f) is None
     assert ch.read(np.round(v / (2 * step)) * 2 * step, f) is None
+    # float16 coordinates bias cos(2 pi t): the public signs cancel the bias (it read before them)
+    v, f = irregular_sphere(seed=0, n=3000)
+    assert ch.read(v.astype(np.float16).astype(np.float64), f) is None
 
 
 def test_far_from_the_origin_there_is_no_mark():
