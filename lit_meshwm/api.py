@@ -1545,8 +1545,8 @@ class MeshWatermarker:
         """Channel logits ``(L,)`` float64 (``> 0`` = bit 1; no codec, no key) of a mesh.
 
         The coordinate lattice (``lattice``) is read first, and returned when present (most vertices
-        where they were: no attack, a crop, a simplification; it reads all or nothing, and costs
-        milliseconds). Otherwise the spectral channel (``spectral_step``): when its lattice coherence is
+        where they were: no attack, a crop, a simplification; under noise it reads all or nothing,
+        and it costs milliseconds). Otherwise the spectral channel (``spectral_step``): when its lattice coherence is
         at least ``SPECTRAL_MIN_COHERENCE`` (the connectivity is the embedding's) its logits are returned.
         Otherwise the network reads the mesh.
 

@@ -178,10 +178,11 @@ def _api_child(num_vertices: int) -> dict:
             wm.extract(marked)
             row["extract_s"] = time.perf_counter() - t0
             row["extract_channel"] = wm.last_timings["channel"]
-            network = lit_meshwm.load(lattice=False)  # a mesh the coordinate lattice does not read
+            no_lattice = lit_meshwm.load(lattice=False)  # as a mesh the lattice does not read is read
             t0 = time.perf_counter()
-            network.extract(marked)
-            row["extract_s_network"] = time.perf_counter() - t0
+            no_lattice.extract(marked)
+            row["extract_s_no_lattice"] = time.perf_counter() - t0
+            row["extract_channel_no_lattice"] = no_lattice.last_timings["channel"]  # network above 60k
     row["peak_rss_mb"] = _peak_rss_mb()
     return row
 
@@ -237,14 +238,14 @@ def print_table(res: dict) -> None:
             print(f"{row['num_vertices']:12d} {row['embed_s']:9.3f} {row['extract_s']:10.3f} {row['graph_s']:8.3f} "
                   f"{row['peak_rss_mb']:12.0f}")
     if res.get("api"):
-        print(f"{'user API':>12s} {'embed s':>9s} {'(refine 0)':>10s} {'extract s':>10s} {'(network)':>10s} "
+        print(f"{'user API':>12s} {'embed s':>9s} {'(refine 0)':>10s} {'extract s':>10s} {'no lattice':>10s} "
               f"{'peak RSS MB':>12s}")
     for row in res.get("api", []):
         if "error" in row:
             print(f"{row['num_vertices']:12d} error: {row['error']}")
         else:
             print(f"{row['num_vertices']:12d} {row['embed_s_refine']:9.3f} {row['embed_s_refine0']:10.3f} "
-                  f"{row['extract_s']:10.3f} {row.get('extract_s_network', float('nan')):10.3f} "
+                  f"{row['extract_s']:10.3f} {row.get('extract_s_no_lattice', float('nan')):10.3f} "
                   f"{row['peak_rss_mb']:12.0f}")
     for key, value in res.get("baselines", {}).items():
         print(f"baseline {key}: {value:.2f}")

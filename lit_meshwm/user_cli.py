@@ -206,7 +206,7 @@ def embed_main(argv: list[str]) -> int:
                         "(default 1.0; 0: off, the network alone, a smaller displacement)")
     p.add_argument("--no-lattice", dest="lattice", action="store_false",
                    help="leave the coordinates off the third channel's lattice (it reads through cropping "
-                        "and simplification; it moves a vertex by at most a 1/4096 of the diagonal)")
+                        "and simplification; it moves each coordinate by at most 3/4 of a step, below 1/4096 of the diagonal)")
     p.add_argument("--force", action="store_true", help="allow OUT to be IN (overwrite the input)")
     p.add_argument("--json", action="store_true", help="print a JSON summary instead of a sentence")
     _add_common(p)

@@ -19,4 +19,5 @@ def test_bench_quick_writes_every_field(tmp_path):
     (api,) = res["api"]
     assert api["num_vertices"] >= 5000 and api["network_vertices"] < api["num_vertices"]  # through the proxy
     assert api["embed_s_refine"] > api["embed_s_refine0"] > 0 and api["refine_steps"] > 0 and api["extract_s"] > 0
-    assert api["extract_s_network"] > 0 and api["extract_channel"] == "lattice"
+    assert api["extract_s_no_lattice"] > 0 and api["extract_channel"] == "lattice"
+    assert api["extract_channel_no_lattice"] in ("spectral", "network")
