@@ -159,6 +159,12 @@ def _large_child(num_vertices: int) -> dict:
     }
 
 
+def _stage_seconds(timings: dict) -> dict:
+    """The per-stage seconds and counts of ``MeshWatermarker.last_timings`` (JSON-safe)."""
+    return {k: float(v) if isinstance(v, float) else v for k, v in timings.items()
+            if isinstance(v, (int, float)) and not isinstance(v, bool)}
+
+
 def _api_child(num_vertices: int) -> dict:
     """Runs in its own process: the user API (the default shipped model) on one large torus, with the
     default informed embedding and with ``refine=0`` (one network pass)."""
@@ -174,10 +180,12 @@ def _api_child(num_vertices: int) -> dict:
         if refine is None:
             row["refine_steps"] = wm.refine.steps
             row["network_vertices"] = int(wm.last_timings["network_vertices"])
+            row["embed_stages"] = _stage_seconds(wm.last_timings)
             t0 = time.perf_counter()
             wm.extract(marked)
             row["extract_s"] = time.perf_counter() - t0
             row["extract_channel"] = wm.last_timings["channel"]
+            row["extract_stages"] = _stage_seconds(wm.last_timings)
             no_lattice = lit_meshwm.load(lattice=False)  # as a mesh the lattice does not read is read
             t0 = time.perf_counter()
             no_lattice.extract(marked)

@@ -200,14 +200,15 @@ class LatticeChannel:
             return None
         shift = np.angle(harmonic) / (4.0 * np.pi)  # (3,) in (-1/4, 1/4]
         t = t - shift
-        _, _, sign, pilot = self._cells_and_bits(t)
+        _, idx, sign, pilot = self._cells_and_bits(t)
         votes = np.cos(2.0 * np.pi * t) * sign  # (N, 3)
         flipped = np.array([votes[pilot[:, a], a].sum() < 0 for a in range(3)])  # (3,) half a step off
         if flipped.any():
             t = t + np.where(flipped, np.where(shift >= 0, 0.5, -0.5), 0.0)  # the smaller total shift
-        _, idx, sign, pilot = self._cells_and_bits(t)
+            _, idx, sign, pilot = self._cells_and_bits(t)
+            votes = np.cos(2.0 * np.pi * t) * sign
         data = ~pilot
-        v = (np.cos(2.0 * np.pi * t) * sign)[data]  # (M,) +1: bit 0, -1: bit 1
+        v = votes[data]  # (M,) +1: bit 0, -1: bit 1
         idx = idx[data]
         s = np.bincount(idx, v, minlength=L)  # (L,)
         q = np.bincount(idx, v * v, minlength=L)
