@@ -29,7 +29,8 @@ same text), bit accuracy (raw payload bits against the embedded ones), decoded c
 wrong text (``ok`` with another text: a silent failure), detected (``wm.detect`` with the expected
 message: binomial test at FPR 1e-6), detected blind (``wm.detect`` without it: FPR 1.5e-5 with
 the default code) and which channel extraction read (``spectral``, with its lattice ``coherence``;
-``lattice``, the coordinate lattice, with ``lattice_coherence``; else the network). A failing attack or API call counts as a failed case (``error`` in the JSON).
+``lattice``, the coordinate lattice, with ``lattice_coherence``; else the network). A failing attack or
+API call counts as a failed case (``error`` in the JSON).
 
 **Attacks** (``--attacks``; ``identity`` = no attack) are applied the way ``meshwm attack`` applies
 them to a file (:func:`attack_arrays` mirrors :func:`lit_meshwm.user_cli.apply_attack_file`; with
