@@ -1553,8 +1553,8 @@ class MeshWatermarker:
         Args:
             search: Read the mesh in the poses of the rotation search (default: ``rotation_search``)
                 and return the one :func:`most_confident` picks.
-            poses: Return every pose's logits ``(K, L)`` instead (``K = 1`` without the search or from
-                the spectral channel).
+            poses: Return every pose's logits ``(K, L)`` instead (``K = 1`` without the search, or from
+                the coordinate lattice or the spectral channel).
         """
         import torch
 
