@@ -562,6 +562,11 @@ def test_meshes_above_the_threshold_go_through_a_proxy(card):
     assert np.isfinite(v_w).all() and (disp > 0).mean() > 0.99
     res = wm_small.extract((v_w, m.faces))
     assert wm_small.last_timings["mode"] == "proxy" and res.bits.shape == (64,)
+    assert wm_small.last_timings["channel"] == "lattice" and wm_small.last_timings["network_vertices"] is None
+    assert "proxy" not in wm_small.last_timings  # the lattice read: no proxy built
+    turned = v_w @ trimesh.transformations.rotation_matrix(0.3, [1, 1, 0])[:3, :3].T
+    wm_small.extract((turned, m.faces))
+    assert wm_small.last_timings["channel"] == "network" and 100 <= wm_small.last_timings["network_vertices"] <= 140
 
 
 def test_smooth_field_keeps_constant_fields_and_damps_kinks():
