@@ -93,6 +93,8 @@ def test_the_lattice_channel_through_the_cli(model, tmp_path, capsys):
         code = extract_main([str(cropped), "--key", "k", "--model", model["card"], "--json"])
         res = json.loads(capsys.readouterr().out)
         assert res["channel"] == ("lattice" if on else "network")
+        assert (res["coherence"]["lattice"] is not None) is on  # read first ...
+        assert (res["coherence"]["spectral"] is None) is on  # ... so no eigensolve when it reads
         if on:  # the tiny model reads nothing of a crop; the lattice does
             assert code == 0 and res["message"] == "ACME-0042"
 
