@@ -170,6 +170,8 @@ class Extraction:
             1e-3 with one, 0.03 with two, for the default code. A large value means the text may be
             chance; :meth:`MeshWatermarker.detect` with the expected message is the ownership test
             (measured: 15-20 % of unmarked meshes decode to some text, none is detected).
+        channel: What read the mesh: ``"lattice"`` (the coordinate lattice), ``"spectral"`` or
+            ``"network"``.
     """
 
     message: Union[str, int, np.ndarray, None]
@@ -180,6 +182,7 @@ class Extraction:
     num_bit_errors: int = 0
     value: Optional[int] = None
     chance: Optional[float] = None
+    channel: Optional[str] = None
 
     def to_dict(self) -> dict:
         """JSON-ready dict (bits as a 0/1 string)."""
@@ -192,6 +195,7 @@ class Extraction:
             "value": self.value,
             "num_bit_errors": int(self.num_bit_errors),
             "chance": self.chance,
+            "channel": self.channel,
             "bits": "".join(map(str, self.bits.tolist())),
             "mean_confidence": float(self.confidence.mean()),
             "confidence": [round(float(c), 4) for c in self.confidence],
@@ -1759,17 +1763,18 @@ class MeshWatermarker:
         from lit_meshwm.messages import remove_key
 
         logits = self._logits_of(mesh, progress)  # (L,) channel domain
+        channel = self.last_timings.get("channel")
         codec = self.codec(key)
         payload = remove_key(logits, key)  # (L,) payload domain
         confidence = np.abs(np.tanh(payload / 2.0))  # |2 sigmoid(z) - 1|
         if kind == "bits":
             res = codec.decode_bits(logits)
-            return Extraction(res.bits.copy(), True, res.bits, confidence, payload)
+            return Extraction(res.bits.copy(), True, res.bits, confidence, payload, channel=channel)
         res = codec.decode_text(logits) if kind == "text" else codec.decode_int(logits)
         message = (res.text if kind == "text" else res.value) if res.ok else None
         return Extraction(message, bool(res.ok), res.bits, confidence, payload,
                           num_bit_errors=res.num_bit_errors if res.ok else 0, value=res.value if res.ok else None,
-                          chance=codec.blind_pvalue(res.num_bit_errors) if res.ok else None)
+                          chance=codec.blind_pvalue(res.num_bit_errors) if res.ok else None, channel=channel)
 
     def detect(
         self,

@@ -276,7 +276,6 @@ def extract_main(argv: list[str]) -> int:
         res = wm.extract(inp, key, kind=kind, progress=progress)
         if args.json:
             print(json.dumps({"input": str(inp), "model": wm.name, "kind": kind,
-                              "channel": wm.last_timings.get("channel"),
                               "coherence": {"lattice": wm.last_timings.get("lattice_coherence"),
                                             "spectral": wm.last_timings.get("coherence")}, **res.to_dict()}))
         elif kind == "bits":

@@ -285,12 +285,14 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(
     marked = wm.embed((v, f), "ACME-0042", key="k")[0]
     res = wm.extract((marked, f), key="k")
     assert res.message == "ACME-0042" and wm.last_timings["channel"] == "lattice"  # read first: no eigensolve
+    assert res.channel == "lattice" and res.to_dict()["channel"] == "lattice"
     assert wm.last_timings["coherence"] is None
     off = api.load(card, lattice=False)
     assert off.extract((marked, f), key="k").message == "ACME-0042" and off.last_timings["channel"] == "spectral"
     assert off.last_timings["coherence"] == pytest.approx(np.sqrt(128), rel=1e-4)  # every carrier on its lattice
     noisy = attack_arrays(marked, f, AttackSpec("gaussian_noise", 0.03, ""), seed=1)
     assert wm.extract(noisy, key="k").message == "ACME-0042" and wm.last_timings["channel"] == "spectral"
+    assert wm.extract(noisy, key="k", kind="bits").channel == "spectral"
     det = wm.detect(noisy, key="k", message="ACME-0042")
     assert det.detected and det.poses == 1  # one read: no union bound over poses
     assert not wm.detect(noisy, key="other", message="ACME-0042").detected
