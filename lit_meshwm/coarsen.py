@@ -32,12 +32,17 @@ _NAME_ROUNDS = 8  # Weisfeiler-Lehman rounds (measured: 93-100 % of the vertices
 # uniquely after 6 rounds, except mirror-symmetric ones)
 
 
-def _mix(x: np.ndarray) -> np.ndarray:
-    """splitmix64 finaliser of ``uint64`` keys (wrapping arithmetic)."""
-    x = x.astype(np.uint64) + np.uint64(0x9E3779B97F4A7C15)
+def splitmix64_finalize(x: np.ndarray) -> np.ndarray:
+    """The splitmix64 finaliser of ``uint64`` words (wrapping arithmetic); also the coordinate lattice's
+    cell hash (:mod:`lit_meshwm.lattice`)."""
     x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
     return x ^ (x >> np.uint64(31))
+
+
+def _mix(x: np.ndarray) -> np.ndarray:
+    """splitmix64 of ``uint64`` keys: the golden-ratio increment, then the finaliser."""
+    return splitmix64_finalize(x.astype(np.uint64) + np.uint64(0x9E3779B97F4A7C15))
 
 
 def _hash_int(x: np.ndarray) -> np.ndarray:

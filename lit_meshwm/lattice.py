@@ -52,6 +52,8 @@ from typing import Optional
 
 import numpy as np
 
+from lit_meshwm.coarsen import splitmix64_finalize as _mix
+
 __all__ = ["LatticeChannel", "LatticeRead"]
 
 _MAX_STEPS_FROM_ORIGIN = 2.0**21  # float32 has 24 bits: keep 3 of them below the half step
@@ -73,14 +75,6 @@ def _edge_lengths(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
     e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])  # (3F, 2), inner edges twice
     return np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
 
-
-def _mix(h: np.ndarray) -> np.ndarray:
-    """The splitmix64 finaliser (uint64 in, uint64 out)."""
-    h = h ^ (h >> np.uint64(30))
-    h = h * np.uint64(0xBF58476D1CE4E5B9)
-    h = h ^ (h >> np.uint64(27))
-    h = h * np.uint64(0x94D049BB133111EB)
-    return h ^ (h >> np.uint64(31))
 
 
 @dataclass(frozen=True)
