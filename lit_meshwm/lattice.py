@@ -14,10 +14,11 @@ through all of them:
   edge lengths), so the change (at most ``delta`` per coordinate, ``delta / sqrt(12)`` RMS) stays far
   below the mesh's detail;
 - **bits**: each coordinate ``t = x / delta`` of each vertex carries one bit ``b`` on the lattice
-  ``j + b / 2``, ``j`` an integer. A public hash of the vertex's *cell* (the intervals
-  ``[cell m + 1/4, cell (m + 1) + 1/4)`` of each axis) and the axis says which: one coordinate in
-  ``PILOT_EVERY`` is a pilot and carries 0; the others carry a channel bit, the hash's index, XOR the
-  hash's public sign bit (so that a bias of ``cos(2 pi t)`` in an unmarked mesh, e.g. coordinates
+  ``j + b / 2``, ``j`` an integer. A hash of the vertex's *cell* (the intervals
+  ``[cell m + 1/4, cell (m + 1) + 1/4)`` of each axis), the axis and a salt drawn from the key says
+  which: one coordinate in ``PILOT_EVERY`` is a pilot and carries 0; the others carry a channel bit, the
+  hash's index, XOR the hash's sign bit (without the key, which coordinate carries which bit with which
+  sign is unknown, and the raw read is chance; so that a bias of ``cos(2 pi t)`` in an unmarked mesh, e.g. coordinates
   rounded to float16 or on a grid of their own, spreads over both values of every bit instead of
   agreeing with itself). The new value is the nearest lattice point of that bit inside the same
   interval, so the cell, and all the hash names, can be read back from the marked coordinate alone;
@@ -120,10 +121,11 @@ class LatticeChannel:
         size = min(diag / float(self.diag_steps), float(np.percentile(edges, 10)) / float(self.edge_steps))
         return int(np.floor(np.log2(size))) if size > 0 and np.isfinite(size) else None
 
-    def _cells_and_bits(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _cells_and_bits(self, t: np.ndarray, salt: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(interval start, bit index, sign, pilot)``, each ``(N, 3)``, of coordinates ``t`` in steps.
 
-        From one public hash of the cell and the axis: the channel bit the coordinate carries, a sign
+        From one hash of the cell, the axis and ``salt`` (the key's, :func:`lit_meshwm.messages.key_seed`;
+        without the key the assignment of coordinates to bits and signs is unknown): the channel bit the coordinate carries, a sign
         (``-1``: it carries the bit flipped, so that a bias of the votes cancels) and whether it is a
         pilot (one in ``PILOT_EVERY``: it carries bit 0, which tells a lattice shifted by half a step)."""
         c = int(self.cell)
@@ -131,7 +133,7 @@ class LatticeChannel:
         with np.errstate(over="ignore"):
             u = cells.view(np.uint64)
             h = _mix(u[:, 0] * np.uint64(0x9E3779B97F4A7C15) ^ _mix(u[:, 1] + np.uint64(0x632BE59BD9B4E019))
-                     ^ _mix(u[:, 2] * np.uint64(0xD6E8FEB86659FD93) + np.uint64(1)))  # (N,)
+                     ^ _mix(u[:, 2] * np.uint64(0xD6E8FEB86659FD93) + np.uint64(1)) ^ np.uint64(salt))  # (N,)
             per_axis = _mix(h[:, None] + np.arange(1, 4, dtype=np.uint64)[None, :])  # (N, 3)
         index = (per_axis % np.uint64(self.num_bits)).astype(np.int64)
         sign = np.where((per_axis >> np.uint64(32)) & np.uint64(1), -1.0, 1.0)
@@ -141,7 +143,7 @@ class LatticeChannel:
     def _fits(self, x: np.ndarray, k: int) -> bool:
         return float(np.abs(x).max()) < _MAX_STEPS_FROM_ORIGIN * 2.0**k
 
-    def embed(self, x: np.ndarray, faces: np.ndarray, bits: np.ndarray) -> Optional[np.ndarray]:
+    def embed(self, x: np.ndarray, faces: np.ndarray, bits: np.ndarray, salt: int = 0) -> Optional[np.ndarray]:
         """The vertices ``x (N, 3)`` (distinct positions, the mesh's units) with ``bits (L,)`` written into
         their coordinates, or ``None`` (no usable step). Vertices that would land on another vertex's
         new position keep theirs (the mesh's vertex set stays as distinct as it was)."""
@@ -151,7 +153,7 @@ class LatticeChannel:
             return None
         step = 2.0**k
         t = x / step
-        lo, idx, sign, pilot = self._cells_and_bits(t)
+        lo, idx, sign, pilot = self._cells_and_bits(t, salt)
         carried = np.where(pilot, 0, np.asarray(bits, dtype=np.int64).reshape(-1)[idx]) ^ (sign < 0)  # (N, 3)
         half = carried / 2.0  # 0 or 1/2
         q = np.round(t - half) + half
@@ -166,7 +168,7 @@ class LatticeChannel:
         out[clash] = x[clash]
         return out
 
-    def read(self, x: np.ndarray, faces: np.ndarray) -> Optional[LatticeRead]:
+    def read(self, x: np.ndarray, faces: np.ndarray, salt: int = 0) -> Optional[LatticeRead]:
         """The channel's logits in the vertices ``x (N, 3)`` (distinct positions), or ``None`` when no
         exponent near the reader's estimate shows the lattice."""
         x = np.asarray(x, dtype=np.float64)
@@ -176,12 +178,12 @@ class LatticeChannel:
         sample = x[:: max(1, len(x) // SEARCH_SAMPLE)]  # the exponent is found on at most ~2x this many
         best = None
         for k in range(k0 + int(self.search), k0 - int(self.search) - 1, -1):
-            found = self._read_at(sample, k)
+            found = self._read_at(sample, k, salt)
             if found is not None and (best is None or found.coherence > best.coherence):
                 best = found
-        return best if best is None or len(sample) == len(x) else self._read_at(x, best.exponent)
+        return best if best is None or len(sample) == len(x) else self._read_at(x, best.exponent, salt)
 
-    def _read_at(self, x: np.ndarray, k: int) -> Optional[LatticeRead]:
+    def _read_at(self, x: np.ndarray, k: int, salt: int = 0) -> Optional[LatticeRead]:
         """The read at the step ``2^k``, or ``None`` when the lattice is not there."""
         L = int(self.num_bits)
         if not self._fits(x, k):
@@ -194,12 +196,12 @@ class LatticeChannel:
             return None
         shift = np.angle(harmonic) / (4.0 * np.pi)  # (3,) in (-1/4, 1/4]
         t = t - shift
-        _, idx, sign, pilot = self._cells_and_bits(t)
+        _, idx, sign, pilot = self._cells_and_bits(t, salt)
         votes = np.cos(2.0 * np.pi * t) * sign  # (N, 3)
         flipped = np.array([votes[pilot[:, a], a].sum() < 0 for a in range(3)])  # (3,) half a step off
         if flipped.any():
             t = t + np.where(flipped, np.where(shift >= 0, 0.5, -0.5), 0.0)  # the smaller total shift
-            _, idx, sign, pilot = self._cells_and_bits(t)
+            _, idx, sign, pilot = self._cells_and_bits(t, salt)
             votes = np.cos(2.0 * np.pi * t) * sign
         data = ~pilot
         v = votes[data]  # (M,) +1: bit 0, -1: bit 1

@@ -129,6 +129,7 @@ __all__ = [
     "MessageError",
     "MessageTooLongError",
     "apply_key",
+    "key_seed",
     "capacity_table",
     "detect",
     "detection_pvalue",
@@ -214,6 +215,14 @@ def _key_stream(key_bytes: bytes, num_bits: int) -> tuple[np.ndarray, np.ndarray
     whitening.setflags(write=False)
     perm.setflags(write=False)
     return whitening, perm
+
+
+def key_seed(key: Key, domain: str) -> int:
+    """A 64-bit seed derived from ``key`` for one use (``domain``, e.g. a channel's name): what each
+    keyed channel draws its carriers, dithers and signs from. ``None`` gives the public seed of that
+    domain (anyone with the code can compute it)."""
+    digest = hashlib.sha256(_KEY_DOMAIN + b"|" + domain.encode() + b"|" + _key_bytes(key)).digest()
+    return int.from_bytes(digest[:8], "little")
 
 
 def apply_key(bits: Any, key: Key = None) -> np.ndarray:
