@@ -93,7 +93,8 @@ import numpy as np
 
 from lit_meshwm.coarsen import cluster_faces, cluster_mean, coarsen_mesh
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.messages import Key, MessageCodec, MessageError
+from lit_meshwm.watermark import Budget, InvariantChannel, measure_distortion, resolve_budget
+from lit_meshwm.messages import Key, MessageCodec, MessageError, key_seed
 
 logger = logging.getLogger(__name__)
 
@@ -112,6 +113,7 @@ __all__ = [
 ]
 
 DEFAULT_FPR = 1e-6
+FUSED_RMS = 4.0  # each budgeted channel's logits are scaled to this RMS before they are summed
 DEFAULT_PROXY_THRESHOLD = 5000
 DEFAULT_PROXY_VERTICES = 5000
 DEFAULT_REFINE_STEPS = 100
@@ -171,7 +173,8 @@ class Extraction:
             chance; :meth:`MeshWatermarker.detect` with the expected message is the ownership test
             (measured: 15-20 % of unmarked meshes decode to some text, none is detected).
         channel: What read the mesh: ``"lattice"`` (the coordinate lattice), ``"spectral"`` or
-            ``"network"``.
+            ``"network"`` (``robust`` budget); ``"lattice"``, ``"invariant"`` or ``"lattice+invariant"``
+            (the others); ``None``: no keyed channel was found (no watermark, ``message`` is ``None``).
     """
 
     message: Union[str, int, np.ndarray, None]
@@ -998,6 +1001,11 @@ def most_confident(poses: np.ndarray, margin: float = POSE_MARGIN) -> np.ndarray
     return poses[best] if conf[best] > margin * conf[0] else poses[0]
 
 
+def _lattice_salt(key: Key) -> int:
+    """The coordinate lattice's salt for ``key`` (:func:`lit_meshwm.messages.key_seed`)."""
+    return key_seed(key, "lattice")
+
+
 def _is_path(x: Any) -> bool:
     return isinstance(x, (str, os.PathLike))
 
@@ -1068,6 +1076,13 @@ class MeshWatermarker:
             adds a vertex RMS of about half a step (1.4e-4 in the unit cube and l_cur 3.5e-4 on the
             810-vertex hand, 2e-5 and 1.5e-4 on the 50k-vertex skull) and costs about 0.1 s per 100k
             vertices to write or read. Extraction reads it first; ``False``: off.
+        budget: The distortion budget (:mod:`lit_meshwm.watermark.budget`): ``"invisible"`` (default,
+            MRMS 2.5e-4 of the diagonal), ``"balanced"`` (1e-3) or an MRMS fraction write the mark with the
+            keyed pose-invariant spectral channel (:mod:`lit_meshwm.watermark.invariant`) and the keyed
+            lattice, within the budget, and read only those two; ``"robust"`` is the network pipeline
+            above (network, spectral channel, lattice), robust to cropping and remeshing but visible.
+            Extraction must use the budget family the mark was written with (invisible, balanced and
+            numeric budgets read each other).
         device: Torch device of the networks (``"cpu"``, ``"cuda"``).
 
     Attributes:
@@ -1096,6 +1111,7 @@ class MeshWatermarker:
         attack_views: bool = True,
         spectral_step: float = DEFAULT_SPECTRAL_STEP,
         lattice: bool = True,
+        budget: Union[str, float, Budget, None] = "invisible",
         device: Any = "cpu",
     ):
         import torch
@@ -1155,6 +1171,12 @@ class MeshWatermarker:
         from lit_meshwm.lattice import LatticeChannel
 
         self.lattice = LatticeChannel(self.num_bits) if bool(lattice) else None
+        try:
+            self.budget = resolve_budget(budget)
+        except ValueError as exc:
+            raise MeshWMError(str(exc)) from None
+        self.invariant = InvariantChannel(self.num_bits)
+        self.last_distortion: Optional[dict] = None
         self._basis_cache: Optional[tuple[bytes, Any]] = None
         self._refine_attacks = [a.to(self.device) for a in paper_attacks()]
         self._net_frame = bbox_frame if normalization == "bbox" else moments_frame(self.moments_radius)
@@ -1308,22 +1330,74 @@ class MeshWatermarker:
 
     # ---- low level: arrays and channel bits -------------------------------------------------
 
-    def embed_bits(self, vertices: Any, faces: Any, bits: Any, progress: Optional[bool] = None) -> np.ndarray:
-        """Embed channel bits (no codec, no key) into ``(V, 3)`` vertices; returns ``(V, 3)`` float64.
+    def embed_bits(self, vertices: Any, faces: Any, bits: Any, progress: Optional[bool] = None, *,
+                   key: Key = None) -> np.ndarray:
+        """Embed channel bits (no codec) into ``(V, 3)`` vertices; returns ``(V, 3)`` float64.
 
         Args:
             vertices: ``(V, 3)``, any scale and position; faces ``(F, 3)``.
             bits: ``(L,)`` 0/1 channel bits (e.g. from :meth:`encode_message`).
             progress: tqdm on stderr (default: for meshes of 200k+ vertices).
+            key: The key the keyed channels draw their carriers from (``None``: public ones).
+
+        The distortion of the result (:func:`lit_meshwm.watermark.measure_distortion`) is in
+        ``last_distortion``.
         """
-        import torch
-
-        from lit_meshwm.refine import refine_displacement
-
         v, f = self._check_arrays(vertices, faces)
         bits = np.asarray(bits).reshape(-1)
         if bits.shape != (self.num_bits,) or not np.isin(bits, (0, 1)).all():
             raise MessageError(f"bits: expected {self.num_bits} values in {{0, 1}}, got shape {bits.shape}")
+        if self.budget.invisible_channels:
+            out = self._embed_budgeted(v, f, bits, key, progress)
+        else:
+            out = self._embed_robust(v, f, bits, key, progress)
+        self.last_distortion = measure_distortion(v, out, f)
+        return out
+
+    def _embed_budgeted(self, v: np.ndarray, f: np.ndarray, bits: np.ndarray, key: Key,
+                        progress: Optional[bool]) -> np.ndarray:
+        """The budgeted channels: the pose-invariant spectral channel within the budget less the
+        lattice's share, then the lattice."""
+        stages = self._stages(len(v), progress, 4, f"embed {len(v)} vertices")
+        try:
+            net = self._net_mesh(v, f, stages, proxy=False)
+            x, faces = v[net.rep], self._merged_faces(net)  # merged vertices, the input's units
+            diag = float(np.linalg.norm(x.max(0) - x.min(0)))
+            if len(x) < FEW_VERTICES:
+                logger.warning("mesh has only %d distinct vertices: %d bits may not read back", len(x), self.num_bits)
+            share = float(self.budget.mrms)
+            k = None if self.lattice is None else self.lattice.exponent(x, faces)
+            if k is not None:  # the lattice's RMS (a uniform error of one step at most) comes off the budget
+                share = math.sqrt(max(share**2 - (2.0**k / math.sqrt(12.0) / diag) ** 2, (share / 2) ** 2))
+            found = self.invariant.embed(x, faces, bits, key, dataclasses.replace(self.budget, mrms=share), diag)
+            stages.step("invariant")
+            out = v.copy()
+            if found is None:
+                logger.warning("mesh: the pose-invariant channel could not be written (too few vertices, a "
+                               "spectrum without a stable frame, or no step within the budget): only the "
+                               "coordinate lattice carries the mark, and it does not survive rotation or noise")
+            else:
+                inside = net.inverse >= 0
+                out[inside] = (x + found[0])[net.inverse[inside]]
+            on_lattice = self._lattice_embed(net, out, bits, key)
+            stages.step("lattice")
+        finally:
+            stages.close()
+        self.last_timings = {**stages.timings, "mode": "budgeted", "budget": self.budget.name,
+                             "invariant_channel": found is not None,
+                             "invariant_step": None if found is None else found[1], "lattice_channel": on_lattice}
+        if found is None and not on_lattice:
+            raise MeshInputError("mesh: no channel can carry the mark within the budget (too few distinct "
+                                 "vertices, or a degenerate spectrum): nothing written")
+        return out
+
+    def _embed_robust(self, v: np.ndarray, f: np.ndarray, bits: np.ndarray, key: Key,
+                      progress: Optional[bool]) -> np.ndarray:
+        """The ``robust`` budget: network with informed embedding, spectral channel, lattice."""
+        import torch
+
+        from lit_meshwm.refine import refine_displacement
+
         stages = self._stages(len(v), progress, 8, f"embed {len(v)} vertices")
         try:
             net = self._net_mesh(v, f, stages)
@@ -1371,13 +1445,13 @@ class MeshWatermarker:
                     if wrong == 0:
                         break
                     rounds += 1
-                on_lattice = self._lattice_embed(net, out, bits)
+                on_lattice = self._lattice_embed(net, out, bits, key)
                 stages.step("lattice")
         finally:
             stages.close()
         self.last_timings = {**stages.timings, "mode": net.mode, "network_vertices": len(net.pos),
                              "refine_rounds": rounds + 1 if self.refine.steps else 0,
-                             "spectral_channel": mark is not None, "lattice_channel": on_lattice}
+                             "spectral_channel": mark is not None, "lattice_channel": on_lattice, "budget": "robust"}
         return out
 
     @staticmethod
@@ -1385,12 +1459,12 @@ class MeshWatermarker:
         """Faces ``(F, 3)`` of the merged vertices (``v[net.rep]``)."""
         return net.faces if net.mode == "direct" else net.point_faces
 
-    def _lattice_embed(self, net: _NetMesh, out: np.ndarray, bits: np.ndarray) -> bool:
+    def _lattice_embed(self, net: _NetMesh, out: np.ndarray, bits: np.ndarray, key: Key) -> bool:
         """Put the watermarked vertices ``out (V, 3)`` (in place, the input's units) on the coordinate
-        lattice of ``bits``; whether it was written (off, or no usable step: not)."""
+        lattice of ``bits`` under ``key``; whether it was written (off, or no usable step: not)."""
         if self.lattice is None:
             return False
-        moved = self.lattice.embed(out[net.rep], self._merged_faces(net), bits)  # (P, 3)
+        moved = self.lattice.embed(out[net.rep], self._merged_faces(net), bits, _lattice_salt(key))  # (P, 3)
         if moved is None:
             return False
         inside = net.inverse >= 0
@@ -1545,10 +1619,16 @@ class MeshWatermarker:
         return out.cpu().numpy()
 
     def extract_logits(self, vertices: Any, faces: Any, progress: Optional[bool] = None, *,
-                       search: Optional[bool] = None, poses: bool = False) -> np.ndarray:
-        """Channel logits ``(L,)`` float64 (``> 0`` = bit 1; no codec, no key) of a mesh.
+                       search: Optional[bool] = None, poses: bool = False, key: Key = None) -> np.ndarray:
+        """Channel logits ``(L,)`` float64 (``> 0`` = bit 1; no codec) of a mesh, read with ``key``.
 
-        The coordinate lattice (``lattice``) is read first, and returned when present (most vertices
+        Budgeted marks (``budget`` other than ``"robust"``): the keyed coordinate lattice and the keyed
+        pose-invariant channel are read, and the logits of those present (lattice coherence at least its
+        ``min_coherence``; invariant channel at a family-wise p-value of at most ``DEFAULT_FPR``) are
+        summed, each scaled to an RMS of ``FUSED_RMS``; ``last_timings["channel"]`` names them, and is
+        ``None`` (zero logits) when neither is there.
+
+        ``robust``: the coordinate lattice (``lattice``) is read first, and returned when present (most vertices
         where they were: no attack, a crop, a simplification; under noise it reads all or nothing,
         and it costs milliseconds). Otherwise the spectral channel (``spectral_step``): when its lattice coherence is
         at least ``SPECTRAL_MIN_COHERENCE`` (the connectivity is the embedding's) its logits are returned.
@@ -1563,11 +1643,15 @@ class MeshWatermarker:
         import torch
 
         v, f = self._check_arrays(vertices, faces)
+        if self.budget.invisible_channels:
+            arr = self._read_budgeted(v, f, key, progress)[None, :]
+            return arr if poses else arr[0]
         search = self.rotation_search if search is None else bool(search)
         stages = self._stages(len(v), progress, 6, f"extract {len(v)} vertices")
         try:
             net = self._net_mesh(v, f, stages, proxy=False)  # the proxy only if the network reads
-            lattice = None if self.lattice is None else self.lattice.read(v[net.rep], self._merged_faces(net))
+            lattice = None if self.lattice is None else self.lattice.read(v[net.rep], self._merged_faces(net),
+                                                                          _lattice_salt(key))
             stages.step("lattice")
             spectral = coherence = None
             if lattice is None:  # the eigensolve only if the lattice is not there
@@ -1592,6 +1676,35 @@ class MeshWatermarker:
                              "poses": len(arr), "channel": channel, "coherence": coherence,
                              "lattice_coherence": None if lattice is None else lattice.coherence}
         return arr if poses else most_confident(arr)
+
+    def _read_budgeted(self, v: np.ndarray, f: np.ndarray, key: Key, progress: Optional[bool]) -> np.ndarray:
+        """Fused logits ``(L,)`` of the keyed lattice and pose-invariant channel (see :meth:`extract_logits`)."""
+        stages = self._stages(len(v), progress, 3, f"extract {len(v)} vertices")
+        try:
+            net = self._net_mesh(v, f, stages, proxy=False)
+            x, faces = v[net.rep], self._merged_faces(net)
+            lattice = None if self.lattice is None else self.lattice.read(x, faces, _lattice_salt(key))
+            stages.step("lattice")
+            invariant = self.invariant.read(x, faces, key)
+            stages.step("invariant")
+        finally:
+            stages.close()
+        found = []
+        if lattice is not None:
+            found.append(("lattice", lattice.logits))
+        if invariant is not None and invariant.pvalue <= DEFAULT_FPR:
+            found.append(("invariant", invariant.logits))
+        logits = np.zeros(self.num_bits)
+        for _, part in found:
+            rms = float(np.sqrt(np.mean(part**2)))
+            logits += part * (FUSED_RMS / rms) if rms > 0 else 0.0
+        self.last_timings = {**stages.timings, "mode": "budgeted", "poses": 1,
+                             "channel": "+".join(name for name, _ in found) or None,
+                             "lattice_coherence": None if lattice is None else lattice.coherence,
+                             "coherence": None if invariant is None else invariant.coherence,
+                             "invariant_pvalue": None if invariant is None else invariant.pvalue,
+                             "invariant_smoothing": None if invariant is None else invariant.smoothing}
+        return logits
 
     def _pose_frame(self, turned):
         """Each pose ``(k, n, 3)`` brought back to the network frame on its own, as embedding frames the
@@ -1700,7 +1813,7 @@ class MeshWatermarker:
         t_read = time.perf_counter() - t0
         what = str(src.path) if isinstance(src, MeshFile) and src.is_file else "mesh"
         try:
-            vertices_w = self.embed_bits(vertices, faces, bits, progress=progress)
+            vertices_w = self.embed_bits(vertices, faces, bits, progress=progress, key=key)
         except MeshInputError as exc:
             raise MeshInputError(f"{what}: {str(exc).removeprefix('mesh: ')}") from None
         self.last_timings["read"] = t_read
@@ -1762,11 +1875,14 @@ class MeshWatermarker:
             raise MessageError(f"kind: expected 'text', 'int' or 'bits', got {kind!r}")
         from lit_meshwm.messages import remove_key
 
-        logits = self._logits_of(mesh, progress)  # (L,) channel domain
+        logits = self._logits_of(mesh, progress, key=key)  # (L,) channel domain
         channel = self.last_timings.get("channel")
         codec = self.codec(key)
         payload = remove_key(logits, key)  # (L,) payload domain
         confidence = np.abs(np.tanh(payload / 2.0))  # |2 sigmoid(z) - 1|
+        if channel is None and self.budget.invisible_channels:  # no keyed channel is there: no watermark found
+            hard = (payload > 0).astype(np.uint8)
+            return Extraction(None, False, hard, confidence, payload, channel=None)
         if kind == "bits":
             res = codec.decode_bits(logits)
             return Extraction(res.bits.copy(), True, res.bits, confidence, payload, channel=channel)
@@ -1806,7 +1922,7 @@ class MeshWatermarker:
             fpr = DEFAULT_FPR if fpr is None else float(fpr)
             from lit_meshwm.messages import detect as binomial_detect
 
-            poses = self._logits_of(mesh, progress, poses=True)  # (K, L): the union bound is over K
+            poses = self._logits_of(mesh, progress, poses=True, key=key)  # (K, L): the union bound is over K
             res = binomial_detect(poses, expected, fpr)
             shown = message if isinstance(message, (str, int)) else None
             return Detection(res.detected, res.pvalue, res.num_matching, res.threshold, self.num_bits, fpr, False,
@@ -1814,7 +1930,9 @@ class MeshWatermarker:
         floor = codec.blind_pvalue(0)
         fpr = max(DEFAULT_FPR, floor) if fpr is None else float(fpr)
         codec.blind_threshold(fpr)  # raises (before any work) when fpr is below the floor
-        logits = self._logits_of(mesh, progress, search=False)  # one pose: the floor stays the code's
+        logits = self._logits_of(mesh, progress, search=False, key=key)  # one pose: the floor stays the code's
+        if self.budget.invisible_channels and self.last_timings.get("channel") is None:
+            return Detection(False, 1.0, 0, codec.blind_threshold(fpr), self.num_bits, fpr, True, None)
         hard = (logits > 0).astype(np.uint8)  # blind detection decodes hard bits
         res = codec.detect(hard, None, fpr)
         decoded = None
@@ -1837,7 +1955,7 @@ def load(
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``, ``proxy_vertices``,
             ``proxy_smoothing``, ``curvature_repair``, ``normalization``, ``moments_radius``, ``strength``,
-            ``refine``, ``refine_retries``, ``attack_views``, ``spectral_step``, ``lattice``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
+            ``refine``, ``refine_retries``, ``attack_views``, ``spectral_step``, ``lattice``, ``budget``, ``ecc_symbols``, ``alphabet``); the card's ``message`` and ``inference`` sections are the defaults.
 
     Raises:
         ModelLoadError: unknown name (the message lists the available cards), missing, corrupt or
@@ -1853,7 +1971,7 @@ def load(
             settings[key_] = card.message[key_]
     for key_ in ("proxy_threshold", "proxy_vertices", "proxy_smoothing", "curvature_repair", "normalization",
                  "moments_radius", "strength", "refine", "refine_retries", "attack_views", "spectral_step",
-                 "lattice"):
+                 "lattice", "budget"):
         if key_ in card.inference:
             settings[key_] = card.inference[key_]
     settings.update(kwargs)

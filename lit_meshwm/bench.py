@@ -166,14 +166,24 @@ def _stage_seconds(timings: dict) -> dict:
 
 
 def _api_child(num_vertices: int) -> dict:
-    """Runs in its own process: the user API (the default shipped model) on one large torus, with the
-    default informed embedding and with ``refine=0`` (one network pass)."""
+    """Runs in its own process: the user API (the default shipped model) on one large torus: the
+    default (invisible) budget, and the robust budget with its informed embedding and with ``refine=0``
+    (one network pass)."""
     import lit_meshwm
 
     verts, faces = torus_grid(num_vertices)
     row = {"num_vertices": int(len(verts))}
+    wm = lit_meshwm.load()
+    t0 = time.perf_counter()
+    marked = wm.embed((verts, faces), "ACME-0042", key="k")
+    row["embed_s_invisible"] = time.perf_counter() - t0
+    row["invisible_channel"] = bool(wm.last_timings.get("invariant_channel"))
+    t0 = time.perf_counter()
+    wm.extract(marked, key="k")
+    row["extract_s_invisible"] = time.perf_counter() - t0
+    row["extract_channel_invisible"] = wm.last_timings["channel"]
     for label, refine in (("refine", None), ("refine0", 0)):
-        wm = lit_meshwm.load() if refine is None else lit_meshwm.load(refine=refine)
+        wm = lit_meshwm.load(budget="robust", **({} if refine is None else {"refine": refine}))
         t0 = time.perf_counter()
         marked = wm.embed((verts, faces), "ACME-0042")
         row[f"embed_s_{label}"] = time.perf_counter() - t0
@@ -186,7 +196,7 @@ def _api_child(num_vertices: int) -> dict:
             row["extract_s"] = time.perf_counter() - t0
             row["extract_channel"] = wm.last_timings["channel"]
             row["extract_stages"] = _stage_seconds(wm.last_timings)
-            no_lattice = lit_meshwm.load(lattice=False)  # as a mesh the lattice does not read is read
+            no_lattice = lit_meshwm.load(budget="robust", lattice=False)  # as a mesh the lattice does not read
             t0 = time.perf_counter()
             no_lattice.extract(marked)
             row["extract_s_no_lattice"] = time.perf_counter() - t0

@@ -97,7 +97,8 @@ __all__ = [
 ]
 
 GROUPS = ("real", "procedural")
-METRICS = ("exact", "bit_acc", "ok", "wrong_text", "detected", "detected_blind", "spectral", "lattice")
+DISTORTION_KEYS = ("rms", "l_cur", "mrms_diag", "hd_diag", "ndev_mean", "ndev_p99", "flipped")
+METRICS = ("exact", "bit_acc", "ok", "wrong_text", "detected", "detected_blind", "spectral", "lattice", "invariant")
 FP_METRICS = ("detected", "detected_blind", "decodes", "decodes_embedded")
 TARGET = 0.95
 # conf/hand.yaml's HandDataModule: 1554 train + 50 val + 50 test stand-in frames, seed 0
@@ -333,10 +334,11 @@ def memoised_logits(wm) -> Iterator[dict]:
     cache: dict[tuple, tuple[np.ndarray, dict]] = {}
     original = wm.extract_logits
 
-    def cached(vertices, faces, progress=None, search=None, poses=False):
-        k = (_content_key(vertices, faces), search)
+    def cached(vertices, faces, progress=None, search=None, poses=False, key=None):
+        k = (_content_key(vertices, faces), search, repr(key))
         if k not in cache:  # every pose once; extract picks the most confident as the API does
-            cache[k] = (original(vertices, faces, progress=progress, search=search, poses=True), dict(wm.last_timings))
+            cache[k] = (original(vertices, faces, progress=progress, search=search, poses=True, key=key),
+                        dict(wm.last_timings))
         arr, wm.last_timings = cache[k][0], dict(cache[k][1])  # as if it had run (the channel read)
         return arr.copy() if poses else most_confident(arr).copy()
 
@@ -369,6 +371,7 @@ def _read(wm, mesh, key, text: str) -> dict:
         "detected_blind": bool(blind.detected),
         "spectral": channel == "spectral",  # read through the spectral channel
         "lattice": channel == "lattice",  # read through the coordinate lattice (neither: the network)
+        "invariant": channel is not None and "invariant" in channel,  # the pose-invariant channel took part
         "coherence": None if coherence is None else round(float(coherence), 3),
         "lattice_coherence": None if lattice_z is None else round(float(lattice_z), 3),
         "decoded": ext.message,
@@ -464,7 +467,7 @@ def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: in
         "embed_s": statistics.median(embed_s) if embed_s else None,
         "extract_s": statistics.median(extract_times) if extract_times else None,
         "messages": texts,
-        "distortion": {k: float(np.mean([d[k] for d in distortion])) for k in ("rms", "l_cur")} if distortion else None,
+        "distortion": {k: float(np.mean([d[k] for d in distortion])) for k in DISTORTION_KEYS} if distortion else None,
         "attacks": by_attack,
         "all_attacks": _rates(cases, METRICS),
         "false_positives": {"unmarked": _rates(unmarked, FP_METRICS), "wrong_key": _rates(wrong, FP_METRICS)},
@@ -476,7 +479,11 @@ def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: in
 def mesh_distortion(vertices: np.ndarray, marked: np.ndarray, faces: np.ndarray) -> dict:
     """What the watermark costs, in the unit cube of the original (longest bounding-box side 1):
     ``rms`` = vertex RMS displacement, ``l_cur`` = the curvature-consistency term of the training
-    loss between the original and the watermarked mesh (the paper's l_cur metric)."""
+    loss between the original and the watermarked mesh (the paper's l_cur metric); and in the mesh's own
+    units (:func:`lit_meshwm.watermark.measure_distortion`): ``mrms_diag``, ``hd_diag``, ``ndev_mean``,
+    ``ndev_p99``, ``flipped``."""
+    from lit_meshwm.watermark import measure_distortion
+
     import torch
 
     from lit_meshwm.geometry import edges_from_faces
@@ -487,7 +494,8 @@ def mesh_distortion(vertices: np.ndarray, marked: np.ndarray, faces: np.ndarray)
     pos, pos_w = torch.as_tensor(v / scale), torch.as_tensor(np.asarray(marked, dtype=np.float64) / scale)
     face = torch.as_tensor(np.asarray(faces, dtype=np.int64).T.copy())
     l_cur = curvature_consistency(pos, pos_w, face, edges_from_faces(face, len(v)))
-    return {"rms": float((pos_w - pos).pow(2).sum(1).mean().sqrt()), "l_cur": float(l_cur)}
+    return {"rms": float((pos_w - pos).pow(2).sum(1).mean().sqrt()), "l_cur": float(l_cur),
+            **measure_distortion(v, marked, faces)}
 
 
 def _fp_row(wm, mesh, read_key, text: str, m: int, key) -> dict:
@@ -592,7 +600,7 @@ def _fmt_s(x: Optional[float]) -> str:
 
 def _distortion(mesh: dict, name: str) -> str:
     d = mesh.get("distortion")
-    return "-" if not d else f"{d[name]:.4f}"
+    return "-" if not d or name not in d else f"{d[name]:.4f}" if name in ("rms", "l_cur") else f"{d[name]:.3g}"
 
 
 def table_md(res: dict) -> str:
@@ -649,13 +657,15 @@ def table_md(res: dict) -> str:
                          f"{_pct1(r['detected_blind'])} | {_pct1(r['decodes'])} | {_pct1(r['decodes_embedded'])} |")
     lines += ["", "Per mesh (exact / bits / det over all its cases, %; times: median wall time of one call; vertex RMS "
               "displacement and l_cur in the unit cube of the original, mean over its texts):", "",
-              "| mesh | group | vertices | faces | network sees | embed | extract | vertex RMS | l_cur | exact | bits | det |",
-              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+              "| mesh | group | vertices | faces | network sees | embed | extract | vertex RMS | l_cur | MRMS / diag "
+              "| normal change mean / p99 (deg) | folded | exact | bits | det |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in res["meshes"]:
         a = m["all_attacks"]
         lines.append(f"| {m['name']} | {m['group']} | {m['vertices']} | {m['faces']} | {m['mode']} "
                      f"{m['network_vertices']} v | {_fmt_s(m['embed_s'])} | {_fmt_s(m['extract_s'])} | "
-                     f"{_distortion(m, 'rms')} | {_distortion(m, 'l_cur')} | "
+                     f"{_distortion(m, 'rms')} | {_distortion(m, 'l_cur')} | {_distortion(m, 'mrms_diag')} | "
+                     f"{_distortion(m, 'ndev_mean')} / {_distortion(m, 'ndev_p99')} | {_distortion(m, 'flipped')} | "
                      f"{_pct(a['exact'])} | {_pct1(a['bit_acc'])} | {_pct(a['detected'])} |")
     return "\n".join(lines) + "\n"
 

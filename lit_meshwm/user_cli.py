@@ -67,6 +67,11 @@ def _add_model(p: argparse.ArgumentParser) -> None:
 
     p.add_argument("--model", default=None, metavar="NAME|PATH",
                    help=f"model card name, card .yaml or Lightning .ckpt (default: {DEFAULT_MODEL})")
+    p.add_argument("--budget", default=None, metavar="NAME|MRMS",
+                   help="distortion budget: invisible (default, MRMS 2.5e-4 of the bounding-box diagonal), "
+                        "balanced (1e-3), an MRMS fraction such as 5e-4, or robust (the network pipeline: "
+                        "survives cropping and remeshing, visibly). Read with the budget family you embedded "
+                        "with (robust, or any of the others)")
 
 
 def _add_key(p: argparse.ArgumentParser) -> None:
@@ -123,7 +128,7 @@ def _message(args: argparse.Namespace) -> Any:
 def _load(args: argparse.Namespace):
     from lit_meshwm.api import load
 
-    kwargs = {name: getattr(args, name) for name in ("strength", "refine", "spectral_step")
+    kwargs = {name: getattr(args, name) for name in ("strength", "refine", "spectral_step", "budget")
               if getattr(args, name, None) is not None}
     if getattr(args, "rotation_search", True) is False:
         kwargs["rotation_search"] = False
@@ -177,7 +182,12 @@ EMBED_HELP = f"""\
 Watermark a mesh file ({_FORMATS}) with a short text, an integer ID or raw bits.
 
 The output keeps the input's vertex order, faces, scale and position, UVs and colours; only vertex
-positions move (by a fraction of a percent of the mesh size). Same-format output is a faithful
+positions move. At the default budget (invisible) the surface moves by an RMS of at most 2.5e-4 of the
+bounding-box diagonal, no face normal turns by more than 5 degrees at the 99th percentile and none
+folds; the mark then survives any rotation, scaling, translation, reordering, noise, quantisation and
+smoothing (keyed spectral channel) and cropping, simplification and midpoint subdivision (keyed
+coordinate lattice). What it cost is printed (MRMS and Hausdorff over the diagonal, normal change).
+--strength, --refine and --spectral-step tune the robust budget only. Same-format output is a faithful
 rewrite of the input file; another suffix converts. The input is never overwritten unless --force.
 
 examples:
@@ -226,12 +236,17 @@ def embed_main(argv: list[str]) -> int:
                 "key": key is not None, "mode": wm.last_timings.get("mode"),
                 "network_vertices": wm.last_timings.get("network_vertices"), "refine_steps": wm.refine.steps,
                 "spectral": wm.last_timings.get("spectral_channel", False),
-                "lattice": wm.last_timings.get("lattice_channel", False), "seconds": round(seconds, 3)}
+                "lattice": wm.last_timings.get("lattice_channel", False),
+                "invariant": wm.last_timings.get("invariant_channel", False), "budget": wm.budget.name,
+                "budget_mrms": wm.budget.mrms, "distortion": wm.last_distortion, "seconds": round(seconds, 3)}
         if args.json:
             print(json.dumps(info))
         else:
+            d = wm.last_distortion
             print(f"wrote {out} (message {_short(message)}, {'with' if key is not None else 'without'} key, "
-                  f"model {wm.name}, {seconds:.2f} s)")
+                  f"budget {wm.budget.name}, {seconds:.2f} s; MRMS {d['mrms_diag']:.2g} and Hausdorff <= "
+                  f"{d['hd_diag']:.2g} of the diagonal, normal change {d['ndev_mean']:.2f} deg mean, "
+                  f"{d['ndev_p99']:.2f} deg 99th pct, {d['flipped']} faces folded)")
         return EXIT_OK
 
     return _run("meshwm embed", p, argv, body)
@@ -277,7 +292,8 @@ def extract_main(argv: list[str]) -> int:
         if args.json:
             print(json.dumps({"input": str(inp), "model": wm.name, "kind": kind,
                               "coherence": {"lattice": wm.last_timings.get("lattice_coherence"),
-                                            "spectral": wm.last_timings.get("coherence")}, **res.to_dict()}))
+                                            "spectral": wm.last_timings.get("coherence")},
+                              "invariant_pvalue": wm.last_timings.get("invariant_pvalue"), **res.to_dict()}))
         elif kind == "bits":
             print("".join(map(str, res.bits.tolist())))
         elif res.ok:
@@ -287,6 +303,9 @@ def extract_main(argv: list[str]) -> int:
             if res.chance > CHANCE_WARNING:
                 print(f"note: that could be chance; `meshwm detect {args.input} --message TEXT` tests "
                       "whether this mark is yours", file=sys.stderr)
+        elif res.channel is None and wm.budget.invisible_channels:
+            print("no watermark found: no channel of this key is present (not watermarked, another key, "
+                  "another budget family, or too damaged)")
         else:
             print(f"no message: the extracted bits are not a code word (mean confidence "
                   f"{res.confidence.mean():.2f}); not watermarked, another key or model, or too damaged")

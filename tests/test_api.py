@@ -25,6 +25,11 @@ from lit_meshwm.messages import MessageError, MessageTooLongError
 
 from test_hub import fit_tiny_checkpoint
 
+
+def RobustWatermarker(*args, **kwargs) -> MeshWatermarker:
+    """The ``robust`` budget's pipeline (network, spectral channel, lattice), which most tests here check."""
+    return MeshWatermarker(*args, budget="robust", **kwargs)
+
 ROOT = Path(__file__).resolve().parents[1]
 MESHES = Path(os.environ.get("MESHWM_SHARED_MESHES", ROOT.parent / "shared" / "meshes"))
 
@@ -37,14 +42,14 @@ def card(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def wm(card):
-    return api.load(card)
+    return api.load(card, budget="robust")
 
 
 def oracle(wm, channel_bits, margin=4.0):
     """A watermarker whose extractor 'reads' ``channel_bits`` (logits +-margin, a few weak bits)."""
     logits = np.where(np.asarray(channel_bits) > 0, margin, -margin).astype(np.float64)
     logits[::7] *= 0.25
-    return MeshWatermarker(wm.embedder, OracleExtractor(logits), name="oracle")
+    return RobustWatermarker(wm.embedder, OracleExtractor(logits), name="oracle")
 
 
 def ico(subdivisions=2):
@@ -133,7 +138,7 @@ def test_detect_returns_a_detection_with_a_pvalue(wm, card):
     assert det.pvalue == pytest.approx(min(1.0, 53 * detection_pvalue(det.num_matching, 64)))
     assert not det.detected  # an unmarked mesh
     json.dumps(det.to_dict())
-    one = api.load(card, rotation_search=False).detect(ico(), message="ACME-0042")
+    one = api.load(card, budget="robust", rotation_search=False).detect(ico(), message="ACME-0042")
     assert one.poses == 1 and one.threshold == 51
 
 
@@ -142,7 +147,7 @@ def test_the_rotation_search_reads_a_turned_mesh():
     as the mesh itself once extraction searches the poses, and clearly worse without."""
     from lit_meshwm.attacks import rotation_matrices
 
-    wm_default = api.load()
+    wm_default = api.load(budget="robust")
     m = ico(3)
     x = m.vertices  # a lumpy ellipsoid: no symmetry for the poses to hide in
     v = x * [1.0, 0.7, 0.55] * (1 + 0.25 * np.sin(2 * x[:, :1] + 1) * np.cos(3 * x[:, 1:2]) + 0.2 * x[:, 2:3] ** 2)
@@ -160,7 +165,7 @@ def test_the_rotation_search_reads_a_turned_mesh():
 
 @pytest.mark.parametrize("normalization", ["bbox", "moments"])
 def test_every_searched_pose_is_framed_on_its_own(card, normalization):
-    wm_n = api.load(card, normalization=normalization, moments_radius=0.3)
+    wm_n = api.load(card, budget="robust", normalization=normalization, moments_radius=0.3)
     pts = torch.randn(4, 50, 3, generator=torch.Generator().manual_seed(0), dtype=torch.float64)
     pts = pts * torch.tensor([1.0, 2.0, 3.0, 0.5]).view(4, 1, 1).double() + 5.0  # other scales and centres
     framed = wm_n._pose_frame(pts)
@@ -183,7 +188,7 @@ def test_embedding_follows_the_input_scale_and_position(card, wm):
     m = ico()
     moved = m.copy()
     moved.vertices = m.vertices * 250.0 + np.array([1000.0, -20.0, 3.0])
-    no_lattice = api.load(card, lattice=False)
+    no_lattice = api.load(card, budget="robust", lattice=False)
     d = no_lattice.embed(m, "HI").vertices - m.vertices
     d_moved = no_lattice.embed(moved, "HI").vertices - moved.vertices
     assert np.allclose(d_moved, 250.0 * d, atol=1e-4 * 250)
@@ -193,7 +198,7 @@ def test_embedding_follows_the_input_scale_and_position(card, wm):
 
 
 def test_moments_normalization_is_a_similarity_frame_that_the_watermark_barely_moves(card):
-    moments = api.load(card, normalization="moments", moments_radius=0.25)
+    moments = api.load(card, budget="robust", normalization="moments", moments_radius=0.25)
     assert "normalization='moments'" in repr(moments)
     m = trimesh.creation.capsule(height=1.0, radius=0.3)
     v = np.asarray(m.vertices) * np.array([1.0, 0.6, 0.8])  # no symmetric bounding box to hide behind
@@ -205,12 +210,12 @@ def test_moments_normalization_is_a_similarity_frame_that_the_watermark_barely_m
     assert np.allclose(c2, 3.0 * center + 7.0) and s2 == pytest.approx(3.0 * scale)
     d = np.zeros_like(v)
     d[np.argmax(v[:, 2])] = [0, 0, 0.05]  # the extreme vertex of the longest side moves: the bounding box follows it, moments hardly
-    _, s_bbox = api.load(card)._frame(v + d, used)
-    _, s_bbox0 = api.load(card)._frame(v, used)
+    _, s_bbox = api.load(card, budget="robust")._frame(v + d, used)
+    _, s_bbox0 = api.load(card, budget="robust")._frame(v, used)
     _, s_mom = moments._frame(v + d, used)
     assert abs(s_mom / scale - 1) < 0.1 * abs(s_bbox / s_bbox0 - 1)
     with pytest.raises(api.MeshWMError, match="normalization"):
-        api.load(card, normalization="pca")
+        api.load(card, budget="robust", normalization="pca")
 
 
 def test_strength_sets_the_displacement_budget_of_models_that_have_one(wm):
@@ -222,22 +227,22 @@ def test_strength_sets_the_displacement_budget_of_models_that_have_one(wm):
     m = ico()
     scale = float(np.ptp(m.vertices, axis=0).max())
     for strength in (0.01, 0.02):
-        out = MeshWatermarker(emb, wm.extractor, strength=strength, refine_retries=0).embed(m, "HI").vertices
+        out = RobustWatermarker(emb, wm.extractor, strength=strength, refine_retries=0).embed(m, "HI").vertices
         rms = np.sqrt(((out - m.vertices) ** 2).sum(1).mean()) / scale  # unit-cube units
         assert rms == pytest.approx(strength, rel=1e-3)
-        retried = MeshWatermarker(emb, wm.extractor, strength=strength)  # this untrained pair never reads right
+        retried = RobustWatermarker(emb, wm.extractor, strength=strength)  # this untrained pair never reads right
         out = retried.embed(m, "HI").vertices
         assert retried.last_timings["refine_rounds"] == 3  # so every retry ran, within the same budget
         assert np.sqrt(((out - m.vertices) ** 2).sum(1).mean()) / scale <= strength * (1 + 1e-3)
     with pytest.raises(api.MeshWMError, match="strength"):
-        MeshWatermarker(wm.embedder, wm.extractor, strength=0.01)  # trained without a budget
+        RobustWatermarker(wm.embedder, wm.extractor, strength=0.01)  # trained without a budget
 
 
 def test_refine_zero_is_the_embedder_alone_and_refinement_is_read_better(card):
     """``refine=0`` is one embedder pass; with steps the output moves, within the same budget, and reads
     at least as many of the bits (how much better: tests/test_refine.py, with the shipped model)."""
     m = ico(3)
-    plain, refined = (api.load(card, lattice=False, **kw) for kw in (dict(refine=0), dict(refine=dict(steps=40))))
+    plain, refined = (api.load(card, budget="robust", lattice=False, **kw) for kw in (dict(refine=0), dict(refine=dict(steps=40))))
     assert plain.refine.steps == 0 and "refine_steps=40" in repr(refined)
     bits = plain.encode_message("ACME-0042")
     out_plain = plain.embed_bits(m.vertices, m.faces, bits)
@@ -253,14 +258,14 @@ def test_refine_zero_is_the_embedder_alone_and_refinement_is_read_better(card):
     assert rms[1] <= rms[0] * (1 + 1e-4)  # the same budget
     for bad in (-1, "many", dict(steps=3, speed=2)):
         with pytest.raises(api.MeshWMError, match="refine"):
-            api.load(card, refine=bad)
+            api.load(card, budget="robust", refine=bad)
 
 
 # ---- messages, keys, detection (oracle extractor) -------------------------------------------
 
 
 def test_refinement_retries_until_the_mesh_reads_back_right():
-    wm_k = api.load(refine=20, rotation_search=False)  # the shipped default model, short rounds
+    wm_k = api.load(budget="robust", refine=20, rotation_search=False)  # the shipped default model, short rounds
     rounds = []
     for text in ("HI", "ACME-0042", "ZZ-TOP 9"):
         bits = wm_k.encode_message(text, key="k")
@@ -268,10 +273,10 @@ def test_refinement_retries_until_the_mesh_reads_back_right():
         rounds.append(wm_k.last_timings["refine_rounds"])
         right = bool(((wm_k.extract_logits(v_w, ico(3).faces) > 0) == bits).all())
         assert right or rounds[-1] == 1 + wm_k.refine_retries  # it stops only when the read is right
-    assert api.load(refine=20, refine_retries=0).refine_retries == 0
+    assert api.load(budget="robust", refine=20, refine_retries=0).refine_retries == 0
     for bad in (-1, 1.5, True):
         with pytest.raises(api.MeshWMError, match="refine_retries"):
-            api.load(refine_retries=bad)
+            api.load(budget="robust", refine_retries=bad)
 
 
 def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(card, wm):
@@ -287,7 +292,7 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(
     assert res.message == "ACME-0042" and wm.last_timings["channel"] == "lattice"  # read first: no eigensolve
     assert res.channel == "lattice" and res.to_dict()["channel"] == "lattice"
     assert wm.last_timings["coherence"] is None
-    off = api.load(card, lattice=False)
+    off = api.load(card, budget="robust", lattice=False)
     assert off.extract((marked, f), key="k").message == "ACME-0042" and off.last_timings["channel"] == "spectral"
     assert off.last_timings["coherence"] == pytest.approx(np.sqrt(128), rel=1e-4)  # every carrier on its lattice
     noisy = attack_arrays(marked, f, AttackSpec("gaussian_noise", 0.03, ""), seed=1)
@@ -325,7 +330,7 @@ def test_the_spectral_basis_is_solved_once_per_connectivity(card, monkeypatch):
     calls = []
     solve = SpectralChannel.basis
     monkeypatch.setattr(SpectralChannel, "basis", lambda self, f, n: calls.append(n) or solve(self, f, n))
-    wm_c = api.load(card, refine=0)
+    wm_c = api.load(card, budget="robust", refine=0)
     v, f = irregular_sphere()
     marked = wm_c.embed((v, f), "ACME-0042", key="k")[0]
     wm_c.extract((marked, f), key="k")
@@ -337,7 +342,7 @@ def test_the_spectral_basis_is_solved_once_per_connectivity(card, monkeypatch):
 
 def test_spectral_step_zero_is_the_network_alone(card, wm):
     v, f = irregular_sphere()
-    off = api.load(card, spectral_step=0)
+    off = api.load(card, budget="robust", spectral_step=0)
     assert off.spectral is None
     plain = off.embed((v, f), "ACME-0042", key="k")[0]
     both = wm.embed((v, f), "ACME-0042", key="k")[0]
@@ -345,12 +350,12 @@ def test_spectral_step_zero_is_the_network_alone(card, wm):
     assert 0.003 < extra < 0.06  # the channel's smooth displacement (0.045 here), on top of the network's
     off.extract((both, f), key="k")
     assert off.last_timings["channel"] == "lattice" and off.last_timings["coherence"] is None
-    neither = api.load(card, spectral_step=0, lattice=False)
+    neither = api.load(card, budget="robust", spectral_step=0, lattice=False)
     neither.extract((both, f), key="k")
     assert neither.last_timings["channel"] == "network"
     for bad in (-1.0, float("nan")):
         with pytest.raises(api.MeshWMError, match="spectral_step"):
-            api.load(card, spectral_step=bad)
+            api.load(card, budget="robust", spectral_step=bad)
 
 
 def test_text_int_and_raw_bits_come_back_through_the_codec(wm):
@@ -367,7 +372,7 @@ def test_a_few_flipped_low_confidence_bits_are_corrected(wm):
     bits = wm.encode_message("ACME-0042", key="k")
     logits = np.where(bits > 0, 4.0, -4.0)
     logits[[3, 40]] = -0.3 * logits[[3, 40]]  # two wrong bits, read with little confidence
-    res = MeshWatermarker(wm.embedder, OracleExtractor(logits)).extract(ico(), key="k")
+    res = RobustWatermarker(wm.embedder, OracleExtractor(logits)).extract(ico(), key="k")
     assert res.ok and res.message == "ACME-0042" and res.num_bit_errors == 2
 
 
@@ -498,7 +503,7 @@ def test_merge_seams_closes_seams_and_soups_but_not_vertices_an_attack_snapped_t
 def test_extraction_rebuilds_the_embedding_proxy_and_reads_the_text(card):
     from lit_meshwm.roundtrip import AttackSpec, attack_arrays
 
-    wm_k = api.load(proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False)
+    wm_k = api.load(budget="robust", proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False)
     m = ico(4)  # 2562 vertices through a 600-vertex proxy, with the shipped default model
     v_w, _ = wm_k.embed((m.vertices, m.faces), "ACME-0042", key="k")
 
@@ -520,7 +525,7 @@ def test_extraction_rebuilds_the_embedding_proxy_and_reads_the_text(card):
 def test_attack_views_read_the_attacked_mesh_as_extraction_builds_it(card, proxy):
     from lit_meshwm.attacks.crop import crop_mask
 
-    wm_v = api.load(card, proxy_threshold=300 if proxy else 5000, proxy_vertices=150)
+    wm_v = api.load(card, budget="robust", proxy_threshold=300 if proxy else 5000, proxy_vertices=150)
     m = ico(3)  # 642 vertices
     v, f = np.asarray(m.vertices), np.asarray(m.faces)
     net = wm_v._net_mesh(v, f, wm_v._stages(len(v), False, 4, "test"))
@@ -544,7 +549,7 @@ def test_attack_views_read_the_attacked_mesh_as_extraction_builds_it(card, proxy
         moved, _ = view(pos + torch.tensor([0.01, 0.0, 0.0]))
         shift = torch.tensor([0.01 / read.scale, 0.0, 0.0])
         assert torch.allclose(moved - base, shift.expand_as(base), atol=1e-5)
-    assert api.load(card, attack_views=False)._attack_views(net) == []
+    assert api.load(card, budget="robust", attack_views=False)._attack_views(net) == []
 
 
 def test_uv_seam_copies_move_together(wm):
@@ -556,7 +561,7 @@ def test_uv_seam_copies_move_together(wm):
 
 
 def test_meshes_above_the_threshold_go_through_a_proxy(card):
-    wm_small = api.load(card, proxy_threshold=300, proxy_vertices=120)
+    wm_small = api.load(card, budget="robust", proxy_threshold=300, proxy_vertices=120)
     m = ico(3)  # 642 vertices
     v_w, _ = wm_small.embed((m.vertices, m.faces), "HI")
     assert wm_small.last_timings["mode"] == "proxy" and 100 <= wm_small.last_timings["network_vertices"] <= 140
@@ -588,13 +593,13 @@ def test_proxy_smoothing_lowers_the_curvature_change_of_the_full_mesh(card):
     m = ico(4)  # 2562 vertices through a 160-vertex proxy
     lcur = {}
     for k in (0.0, 3.0):
-        wm_k = api.load(card, proxy_threshold=300, proxy_vertices=160, proxy_smoothing=k, curvature_repair=0, refine=0,
+        wm_k = api.load(card, budget="robust", proxy_threshold=300, proxy_vertices=160, proxy_smoothing=k, curvature_repair=0, refine=0,
                         lattice=False)  # the field's kinks alone
         v_w, _ = wm_k.embed((m.vertices, m.faces), "HI")
         lcur[k] = mesh_distortion(m.vertices, v_w, m.faces)["l_cur"]
     assert lcur[3.0] < 0.5 * lcur[0.0]
     with pytest.raises(api.MeshWMError, match="proxy_smoothing"):
-        api.load(card, proxy_smoothing=-1)
+        api.load(card, budget="robust", proxy_smoothing=-1)
 
 
 def test_curvature_repair_removes_the_dents_of_the_carried_displacement():
@@ -605,7 +610,7 @@ def test_curvature_repair_removes_the_dents_of_the_carried_displacement():
                 "repaired": {}}  # the default repairs (and smoothing does not run then)
     l_cur, rms, bits = {}, {}, {}
     for name, kwargs in settings.items():
-        wm_k = api.load(proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False, **kwargs)
+        wm_k = api.load(budget="robust", proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False, **kwargs)
         assert wm_k.curvature_repair == (50 if name == "repaired" else 0)
         runs = []
         for text in ("HI", "ACME-0042"):
@@ -620,7 +625,7 @@ def test_curvature_repair_removes_the_dents_of_the_carried_displacement():
     assert bits["repaired"] >= bits["smoothed"] - 0.05 and bits["repaired"] > 0.6  # reads like the smoothed mark
     for bad in (-1, 2.5, True):
         with pytest.raises(api.MeshWMError, match="curvature_repair"):
-            api.load(curvature_repair=bad)
+            api.load(budget="robust", curvature_repair=bad)
 
 
 def test_repair_curvature_keeps_a_smooth_field_and_its_budget():
@@ -653,7 +658,7 @@ def test_very_large_meshes_share_the_transfer_look_ups_per_grid_cluster(card, mo
     calls = []
     cluster = api.cluster_vertices
     monkeypatch.setattr(api, "cluster_vertices", lambda *a, **k: calls.append(len(a[0])) or cluster(*a, **k))
-    wm_small = api.load(card, proxy_threshold=300, proxy_vertices=100, lattice=False)  # the network reads
+    wm_small = api.load(card, budget="robust", proxy_threshold=300, proxy_vertices=100, lattice=False)  # the network reads
     m = ico(4)  # 2562 vertices
     v_w, _ = wm_small.embed((m.vertices, m.faces), "HI")
     assert calls == [2562] and wm_small.last_timings["mode"] == "proxy"

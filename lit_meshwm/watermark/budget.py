@@ -1,0 +1,124 @@
+"""The distortion budget of an embedding, and the distortion a mark costs on the user's own mesh.
+
+A budget is what a user asks for: a preset or an MRMS, as a fraction of the mesh's bounding-box
+diagonal (the mesh watermarking benchmark's convention, METRO's MRMS)::
+
+    preset      MRMS / diagonal   channels
+    invisible   2.5e-4            keyed pose-invariant spectral channel + keyed coordinate lattice (default)
+    balanced    1e-3              the same channels, four times the amplitude
+    robust      (none)            the trained networks with informed embedding, the spectral channel of
+                                  the connectivity, the lattice: the pipeline of the paper's protocol,
+                                  robust to cropping and remeshing, and visible (MRMS 7-9e-3 measured)
+
+A numeric budget (``0 < mrms <= 0.01``) runs the invisible channels at that MRMS. Every channel of a
+numeric or preset budget fits inside it, and an embedding that would turn a face over by more than
+``max_normal_deg`` at its 99th percentile, or fold one (over 90 deg), is made weaker until it does not.
+
+:func:`measure_distortion` is what ``meshwm embed`` reports: in the mesh's own units, relative to the
+diagonal, computed from the vertex displacement (no surface sampling, milliseconds):
+
+- ``mrms_diag``: the area-weighted RMS over the surface of the displacement's component along the
+  original face normals (each face integrated exactly, the displacement linear on it): to first order
+  the RMS surface-to-surface distance that METRO (and ``tools/distortion.py``) samples;
+- ``hd_diag``: the largest vertex displacement, an upper bound of the Hausdorff distance;
+- ``ndev_mean``, ``ndev_p99`` (degrees): the change of each face's normal; ``flipped``: faces turned by
+  more than 90 degrees.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional, Union
+
+import numpy as np
+
+__all__ = ["BUDGETS", "Budget", "measure_distortion", "resolve_budget"]
+
+MAX_NUMERIC_BUDGET = 0.01
+
+
+@dataclass(frozen=True)
+class Budget:
+    """A distortion budget: ``name`` (a preset or ``"custom"``) and ``mrms`` (fraction of the diagonal;
+    ``None`` for ``robust``, which has none), ``max_normal_deg`` (99th percentile of the face-normal
+    change the invisible channels may reach)."""
+
+    name: str
+    mrms: Optional[float]
+    max_normal_deg: float = 5.0
+
+    @property
+    def invisible_channels(self) -> bool:
+        """Whether the mark is written by the budgeted channels (not the robust networks)."""
+        return self.mrms is not None
+
+
+BUDGETS = {
+    "invisible": Budget("invisible", 2.5e-4),
+    "balanced": Budget("balanced", 1e-3),
+    "robust": Budget("robust", None),
+}
+
+
+def resolve_budget(budget: Union[str, float, Budget, None]) -> Budget:
+    """A :class:`Budget` from a preset name, an MRMS fraction (``0 < x <= 0.01``, also as a string)
+    or a :class:`Budget`; ``None``: ``invisible``.
+
+    Raises:
+        ValueError: unknown preset, or a number outside ``(0, 0.01]``.
+    """
+    if budget is None:
+        return BUDGETS["invisible"]
+    if isinstance(budget, Budget):
+        return budget
+    if isinstance(budget, str) and budget.strip().lower() in BUDGETS:
+        return BUDGETS[budget.strip().lower()]
+    try:
+        value = float(budget)
+    except (TypeError, ValueError):
+        raise ValueError(f"budget: expected one of {', '.join(BUDGETS)} or an MRMS fraction of the "
+                         f"diagonal in (0, {MAX_NUMERIC_BUDGET:g}], got {budget!r}") from None
+    if not 0.0 < value <= MAX_NUMERIC_BUDGET:
+        raise ValueError(f"budget: an MRMS fraction of the diagonal must be in (0, {MAX_NUMERIC_BUDGET:g}], "
+                         f"got {budget!r}")
+    return Budget("custom", value)
+
+
+def _face_normals(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(unit normals (F, 3), areas (F,))``; degenerate faces get a zero normal."""
+    n = np.cross(x[faces[:, 1]] - x[faces[:, 0]], x[faces[:, 2]] - x[faces[:, 0]])  # (F, 3)
+    norm = np.linalg.norm(n, axis=1)
+    return n / np.maximum(norm, 1e-300)[:, None], norm / 2.0
+
+
+def measure_distortion(original: np.ndarray, marked: np.ndarray, faces: np.ndarray,
+                       diag: Optional[float] = None) -> dict:
+    """Distortion of ``marked (V, 3)`` against ``original (V, 3)`` on ``faces (F, 3)`` (see the module
+    docstring): ``mrms_diag``, ``hd_diag``, ``ndev_mean``, ``ndev_p99``, ``flipped``.
+
+    Args:
+        diag: The bounding-box diagonal to divide by (default: of the vertices in ``faces``).
+    """
+    x = np.asarray(original, dtype=np.float64)
+    y = np.asarray(marked, dtype=np.float64)
+    faces = np.asarray(faces, dtype=np.int64)
+    if diag is None:
+        used = x[np.unique(faces)]
+        diag = float(np.linalg.norm(used.max(0) - used.min(0)))
+    diag = max(float(diag), 1e-300)
+    d = y - x  # (V, 3)
+    n0, area = _face_normals(x, faces)
+    n1, _ = _face_normals(y, faces)
+    e = np.einsum("fkc,fc->fk", d[faces], n0)  # (F, 3) normal component at each corner
+    mean_sq = ((e**2).sum(1) + e[:, 0] * e[:, 1] + e[:, 1] * e[:, 2] + e[:, 2] * e[:, 0]) / 6.0  # (F,)
+    total = float(area.sum())
+    mrms = float(np.sqrt((mean_sq * area).sum() / total)) if total > 0 else 0.0
+    ok = (np.linalg.norm(n0, axis=1) > 0.5) & (np.linalg.norm(n1, axis=1) > 0.5)
+    angle = np.degrees(np.arccos(np.clip((n0[ok] * n1[ok]).sum(1), -1.0, 1.0)))
+    used = np.unique(faces)
+    return {
+        "mrms_diag": mrms / diag,
+        "hd_diag": float(np.linalg.norm(d[used], axis=1).max()) / diag if len(used) else 0.0,
+        "ndev_mean": float(angle.mean()) if len(angle) else 0.0,
+        "ndev_p99": float(np.percentile(angle, 99)) if len(angle) else 0.0,
+        "flipped": int((angle > 90.0).sum()),
+    }

@@ -1,0 +1,268 @@
+r"""A pose-invariant, keyed spectral channel: QIM of Laplacian coefficients in the spectrum's own frame.
+
+The connectivity's spectral channel (:mod:`lit_meshwm.spectral`) reads through noise, quantisation and
+smoothing, but its coefficients turn with the mesh: any rotation beyond a few degrees loses it. Here the
+same kind of coefficients are expressed in a frame the mesh's own spectrum defines, which turns with it:
+
+- **basis**: the smallest eigenpairs ``(mu_k, u_k)`` of the combinatorial Laplacian ``D - A`` of the
+  merged mesh (connectivity only); each ``u_k``'s sign is fixed by its skewness ``sum_i u_ik^3``
+  (the solver's sign is arbitrary; vertex order does not change the skewness);
+- **coefficients**: ``C = U^T (X - mean X)`` ``(K, 3)``; a rotation ``R`` and a scale ``s`` give
+  ``s C R^T``, a translation nothing;
+- **frame**: the SVD of the reference band ``C[1:r] = P S W^T`` (the smoothest eigenvectors, the
+  shape's coarse layout, which the carriers leave alone); ``W`` turns with the mesh (``W -> R W``) once
+  the columns' signs are fixed by the skewness of ``P``'s columns, so ``C W`` is invariant. A spectrum
+  whose reference singular values are nearly equal (a sphere-like layout) has no stable frame: the
+  channel declines;
+- **scale**: ``S = ||C[:r]||``;
+- **bits**: ``M = repeat * L`` coefficients of ``C W / S`` (x, y, z of the next eigenvectors whose
+  eigenvalue is apart from its neighbours and whose skewness fixes its sign) each carry one bit, by
+  dithered QIM with step ``d = beta sqrt(12 / M)``: the bit ``b`` of coefficient ``m`` sits on the
+  lattice ``d (j + dither_m + b / 2)``. The key draws which bit each coefficient carries (every bit
+  ``repeat`` times) and the dithers: without it the lattice is unknown, the raw read is chance and the
+  presence statistic is ``N(0, 1)``;
+- **amplitude**: the QIM error is uniform, so the vertex RMS of the mark is ``beta S / sqrt(N)``;
+  ``beta = base 2^(j / 4)`` is chosen per mesh at embedding to fit the distortion budget, and the reader
+  tries every ``j`` of the grid.
+
+Reading is blind but keyed: ``u_m = v_m / d - dither_m``, coefficient logit ``-amplitude cos(2 pi u_m)``
+summed per bit, presence ``z = sum_m cos(4 pi u_m) / sqrt(M / 2)`` (the bits do not change it). The
+reader also undoes Laplacian smoothing: ``n`` iterations of ``x <- x - lambda L_rw x`` act on the
+coefficients, to first order, as the ``K x K`` matrix ``T^n``, ``T = U^T (I - lambda D^-1 (D - A)) U``
+(what leaks in from the eigenvectors beyond ``K`` is ignored), so ``T^-n C`` is read for each ``n`` of a
+grid. The ``(j, n)`` of largest ``z`` wins; its
+p-value is Bernstein's bound for a sum of ``M`` terms in ``[-1, 1]`` of variance ``1/2``, times the
+number of ``(j, n)`` tried (a family-wise bound).
+
+Like every spectral channel it needs the embedding's connectivity: simplification, subdivision,
+remeshing and cropping take it away (the coordinate lattice reads most of those).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Optional
+
+import numpy as np
+
+from lit_meshwm.messages import Key, key_seed
+from lit_meshwm.spectral import laplacian_basis
+from lit_meshwm.watermark.budget import Budget, measure_distortion
+
+__all__ = ["InvariantChannel", "InvariantRead"]
+
+SMOOTHING_ITERATIONS = (0, 1, 2, 3, 5, 7, 10, 14, 20, 30, 40, 50)  # hypotheses of the reader (lambda 0.1)
+SMOOTHING_LAMBDA = 0.1
+
+
+@dataclass(frozen=True)
+class InvariantRead:
+    """What :meth:`InvariantChannel.read` found: bit ``logits (L,)``, presence ``coherence`` (``z``), its
+    family-wise ``pvalue``, the step index ``j`` and the smoothing iterations ``n`` undone."""
+
+    logits: np.ndarray
+    coherence: float
+    pvalue: float
+    step: int
+    smoothing: int
+
+
+@dataclass
+class _Layout:
+    vectors: np.ndarray  # (N, K) sign-fixed eigenvectors
+    ref: int  # reference band [0, ref)
+    carriers: np.ndarray  # (C,) eigenvector indices
+    signed: np.ndarray  # (K,) bool: the eigenvector's sign is fixed by its skewness
+    smoothing: np.ndarray  # (K, K): one smoothing iteration in this basis, U^T (I - lambda L_rw) U
+
+
+def bernstein_pvalue(z: float, m: int) -> float:
+    """Upper bound of ``P(sum of m i.i.d. terms in [-1, 1], mean 0, variance 1/2 >= z sqrt(m / 2))``."""
+    t = float(z) * math.sqrt(m / 2.0)
+    if t <= 0:
+        return 1.0
+    return float(math.exp(-t * t / (2.0 * (m / 2.0 + t / 3.0))))
+
+
+@dataclass(frozen=True)
+class InvariantChannel:
+    """The pose-invariant keyed spectral channel (see the module docstring).
+
+    Args:
+        num_bits: ``L``.
+        repeat: Coefficients per bit (``M = repeat L``).
+        num_ref: Reference eigenvectors (the first is the constant one).
+        spares: Eigenpairs computed beyond the reference band and the carriers, for the ones skipped.
+        base: ``beta`` at ``j = 0`` (vertex RMS in units of ``S / sqrt(N)``).
+        steps: Range ``(lo, hi)`` of ``j`` (4 per octave) the embedder may choose and the reader tries.
+        gap: Relative eigenvalue gap (of the largest computed) below which neighbours count as degenerate.
+        min_skew: Smallest ``|sum u^3| / sum |u|^3`` that fixes an eigenvector's sign.
+        min_frame_gap: Smallest relative gap of the reference singular values (a stable frame).
+        amplitude: Logit of a coefficient read exactly on its lattice point.
+    """
+
+    num_bits: int = 64
+    repeat: int = 2
+    num_ref: int = 8
+    spares: int = 16
+    base: float = 2e-3
+    steps: tuple = (-12, 12)
+    gap: float = 1e-5
+    min_skew: float = 1e-3
+    min_frame_gap: float = 0.02
+    amplitude: float = 3.0
+
+    @property
+    def num_coefficients(self) -> int:
+        return int(self.repeat) * int(self.num_bits)
+
+    @property
+    def num_carriers(self) -> int:
+        return -(-self.num_coefficients // 3)
+
+    @property
+    def num_tries(self) -> int:
+        """``(j, n)`` pairs the reader tries (the family-wise factor of its p-value)."""
+        return (int(self.steps[1]) - int(self.steps[0]) + 1) * len(SMOOTHING_ITERATIONS)
+
+    def beta(self, j: int) -> float:
+        return float(self.base) * 2.0 ** (int(j) / 4.0)
+
+    # ---- basis and frame ---------------------------------------------------------------------
+
+    def layout(self, faces: np.ndarray, num_vertices: int) -> Optional[_Layout]:
+        """The sign-fixed basis, reference band and carriers of a connectivity, or ``None`` (too few
+        usable eigenvectors: a tiny or very symmetric mesh). A mirror-symmetric connectivity has
+        antisymmetric eigenvectors of skewness 0, which cannot carry: up to three times the spares are
+        computed to find enough of the others."""
+        for spares in (int(self.spares), 3 * int(self.spares) + self.num_carriers):
+            lay = self._layout(faces, num_vertices, int(self.num_ref) + self.num_carriers + spares)
+            if lay is not None:
+                return lay
+        return None
+
+    def _layout(self, faces: np.ndarray, num_vertices: int, k: int) -> Optional[_Layout]:
+        if num_vertices < k + 2:
+            return None
+        basis = laplacian_basis(faces, num_vertices, k)
+        u, w = basis.vectors, basis.eigvals
+        skew = (u**3).sum(0)  # (K,)
+        u = u * np.where(skew < 0, -1.0, 1.0)[None, :]
+        signed = np.abs(skew) >= float(self.min_skew) * np.abs(u**3).sum(0)
+        tol = float(self.gap) * max(float(w[-1]), 1e-12)
+        apart = np.diff(w) > tol
+        lone = np.zeros(len(w), dtype=bool)
+        lone[1:-1] = apart[:-1] & apart[1:]
+        ref = int(self.num_ref)
+        carriers = np.flatnonzero(lone[ref:] & signed[ref:]) + ref
+        if len(carriers) < self.num_carriers:
+            return None
+        f = np.asarray(faces, dtype=np.int64)
+        e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+        e = np.unique(np.sort(e, axis=1), axis=0)
+        deg = np.bincount(e.ravel(), minlength=num_vertices).astype(np.float64)
+        g = u.T @ (u / np.maximum(deg, 1.0)[:, None])  # (K, K): U^T D^-1 U
+        step = np.eye(len(w)) - SMOOTHING_LAMBDA * g * w[None, :]  # U^T (I - lambda D^-1 (D - A)) U
+        return _Layout(u, ref, carriers[: self.num_carriers], signed, step)
+
+    def _frame(self, c: np.ndarray, lay: _Layout, strict: bool) -> Optional[tuple[np.ndarray, float]]:
+        """``(W (3, 3), S)`` of coefficients ``c (K, 3)``, or ``None`` without a stable frame. The
+        columns' signs come from the reference rows whose own sign is fixed (``W`` itself does not
+        depend on the rows' signs)."""
+        ref = lay.ref
+        p, sv, wt = np.linalg.svd(c[1:ref], full_matrices=False)  # (r-1, 3), (3,), (3, 3)
+        if not sv[0] > 0:
+            return None
+        gaps = -np.diff(sv) / sv[0]
+        if strict and (gaps.min() < float(self.min_frame_gap)):
+            return None
+        sign = np.where((p[lay.signed[1:ref]] ** 3).sum(0) < 0, -1.0, 1.0)  # (3,)
+        return wt.T * sign[None, :], float(np.sqrt((c[:ref] ** 2).sum()))
+
+    def _keyed(self, key: Key) -> tuple[np.ndarray, np.ndarray]:
+        """``(bit of each coefficient (M,), dither (M,))`` drawn from the key."""
+        rng = np.random.default_rng(key_seed(key, "invariant-spectral"))
+        bit_of = rng.permutation(self.num_coefficients) % int(self.num_bits)
+        return bit_of, rng.random(self.num_coefficients)
+
+    def _canonical(self, lay: _Layout, c: np.ndarray, strict: bool):
+        """``(v (M,), W, S)`` of coefficients ``c (K, 3)``, or ``None`` without a frame."""
+        frame = self._frame(c, lay, strict)
+        if frame is None:
+            return None
+        w, s = frame
+        if not s > 0:
+            return None
+        v = (c[lay.carriers] @ w).reshape(-1)[: self.num_coefficients] / s  # (M,)
+        return v, w, s
+
+    # ---- embed and read ------------------------------------------------------------------------
+
+    def displacement(self, lay: _Layout, x: np.ndarray, bits: np.ndarray, key: Key, j: int) -> Optional[np.ndarray]:
+        """The displacement ``(N, 3)`` that writes ``bits (L,)`` into ``x (N, 3)`` at step ``j``."""
+        parts = self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True)
+        if parts is None:
+            return None
+        v, w, s = parts
+        bit_of, dither = self._keyed(key)
+        d = self.beta(j) * math.sqrt(12.0 / self.num_coefficients)
+        offset = dither + np.asarray(bits, dtype=np.float64)[bit_of] / 2.0  # (M,)
+        q = d * (np.round(v / d - offset) + offset)
+        delta = np.zeros(len(lay.carriers) * 3)
+        delta[: self.num_coefficients] = (q - v) * s
+        return lay.vectors[:, lay.carriers] @ (delta.reshape(-1, 3) @ w.T)  # back to the mesh's axes
+
+    def embed(self, x: np.ndarray, faces: np.ndarray, bits: np.ndarray, key: Key, budget: Budget,
+              diag: Optional[float] = None) -> Optional[tuple[np.ndarray, int]]:
+        """``(displacement (N, 3), j)``: the largest step of the grid whose mark fits ``budget`` (its MRMS
+        and its normal-change limit, no face folded), or ``None`` when the mesh has no layout or frame,
+        or even the smallest step does not fit."""
+        x = np.asarray(x, dtype=np.float64)
+        lay = self.layout(faces, len(x))
+        if lay is None:
+            return None
+        lo, hi = int(self.steps[0]), int(self.steps[1])
+        probe = self.displacement(lay, x, bits, key, 0)
+        if probe is None:
+            return None
+        est = measure_distortion(x, x + probe, faces, diag)["mrms_diag"]
+        j = hi if not est > 0 else min(hi, int(math.floor(4.0 * math.log2(float(budget.mrms) / est))))
+        for j in range(max(j, lo), lo - 1, -1):
+            disp = probe if j == 0 else self.displacement(lay, x, bits, key, j)
+            m = measure_distortion(x, x + disp, faces, diag)
+            if m["mrms_diag"] <= budget.mrms and m["ndev_p99"] <= budget.max_normal_deg and m["flipped"] == 0:
+                return disp, j
+        return None
+
+    def read(self, x: np.ndarray, faces: np.ndarray, key: Key) -> Optional[InvariantRead]:
+        """The most coherent read over the step and smoothing grids, or ``None`` without a layout."""
+        x = np.asarray(x, dtype=np.float64)
+        lay = self.layout(faces, len(x))
+        if lay is None:
+            return None
+        bit_of, dither = self._keyed(key)
+        m = self.num_coefficients
+        best = None
+        c = lay.vectors.T @ (x - x.mean(0))  # (K, 3) as read
+        undo = np.linalg.inv(lay.smoothing)
+        done = 0
+        for n in SMOOTHING_ITERATIONS:
+            for _ in range(n - done):  # the coefficients before n smoothing iterations
+                c = undo @ c
+            done = n
+            parts = self._canonical(lay, c, strict=False)
+            if parts is None:
+                continue
+            v = parts[0]
+            for j in range(int(self.steps[0]), int(self.steps[1]) + 1):
+                d = self.beta(j) * math.sqrt(12.0 / m)
+                u = 2.0 * np.pi * (v / d - dither)
+                z = float(np.cos(2.0 * u).sum() / math.sqrt(m / 2.0))
+                if best is None or z > best[0]:
+                    best = (z, u, j, n)
+        if best is None:
+            return None
+        z, u, j, n = best
+        logits = np.bincount(bit_of, -float(self.amplitude) * np.cos(u), minlength=int(self.num_bits))
+        pvalue = min(1.0, bernstein_pvalue(z, m) * self.num_tries)
+        return InvariantRead(logits, z, pvalue, j, n)

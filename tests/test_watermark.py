@@ -1,0 +1,189 @@
+"""The invisible default: distortion budgets, the keyed pose-invariant channel, the keyed lattice, and
+the API's budgeted embed / extract / detect (tiny procedural meshes; the trained networks are not used)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from helpers import irregular_sphere
+from lit_meshwm import api
+from lit_meshwm.errors import MeshWMError
+from lit_meshwm.lattice import LatticeChannel
+from lit_meshwm.roundtrip import procedural_meshes
+from lit_meshwm.watermark import BUDGETS, InvariantChannel, measure_distortion, resolve_budget
+from lit_meshwm.watermark.invariant import bernstein_pvalue
+
+
+def blob(seed=0, n=6000):
+    """An irregular, elongated closed mesh (distinct principal extents: a stable spectral frame)."""
+    v, f = irregular_sphere(seed, n)
+    return v * np.array([1.6, 1.0, 0.6]), f
+
+
+def smooth(v, f, iterations, lam=0.1):
+    """The benchmark's iterated uniform Laplacian smoothing."""
+    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    e = np.unique(np.sort(e, axis=1), axis=0)
+    nbr_sum = np.zeros_like(v)
+    deg = np.bincount(e.ravel(), minlength=len(v)).astype(float)[:, None]
+    for _ in range(iterations):
+        nbr_sum[:] = 0
+        np.add.at(nbr_sum, e[:, 0], v[e[:, 1]])
+        np.add.at(nbr_sum, e[:, 1], v[e[:, 0]])
+        v = v + lam * (nbr_sum / deg - v)
+    return v
+
+
+BITS = np.random.default_rng(3).integers(0, 2, 64)
+
+
+# ---- budgets and distortion -------------------------------------------------------------------
+
+
+def test_budget_presets_and_numbers():
+    assert resolve_budget(None) is BUDGETS["invisible"] and BUDGETS["invisible"].mrms == 2.5e-4
+    assert resolve_budget("Balanced").mrms == 1e-3
+    assert resolve_budget("robust").mrms is None and not resolve_budget("robust").invisible_channels
+    assert resolve_budget("5e-4").mrms == 5e-4 and resolve_budget(5e-4).name == "custom"
+    for bad in ("loud", 0, -1e-4, 0.5, float("nan")):
+        with pytest.raises(ValueError, match="budget"):
+            resolve_budget(bad)
+
+
+def test_measure_distortion_of_a_known_move():
+    g = np.stack(np.meshgrid(np.linspace(0, 1, 11), np.linspace(0, 1, 11), indexing="ij"), -1).reshape(-1, 2)
+    v = np.c_[g, np.zeros(len(g))]
+    q = np.arange(121).reshape(11, 11)[:-1, :-1].ravel()
+    f = np.concatenate([np.c_[q, q + 11, q + 1], np.c_[q + 1, q + 11, q + 12]])
+    same = measure_distortion(v, v, f)
+    assert same["mrms_diag"] == 0 and same["hd_diag"] == 0 and same["flipped"] == 0 and same["ndev_p99"] < 1e-6
+    lifted = measure_distortion(v, v + [0, 0, 0.01], f)  # the whole sheet along its normal
+    assert lifted["mrms_diag"] == pytest.approx(0.01 / np.sqrt(2)) and lifted["ndev_mean"] < 1e-6
+    slid = measure_distortion(v, v + [0.01, 0, 0], f)  # along the surface: no surface distance
+    assert slid["mrms_diag"] == pytest.approx(0.0, abs=1e-12) and slid["hd_diag"] == pytest.approx(0.01 / np.sqrt(2))
+    folded = v.copy()
+    folded[60, 2] = 0.0
+    folded[60, :2] += [0.25, 0.25]  # the centre vertex dragged over its neighbours: faces turn over
+    assert measure_distortion(v, folded, f)["flipped"] > 0
+
+
+def test_bernstein_bound_is_a_probability_that_falls():
+    assert bernstein_pvalue(0.0, 128) == 1.0 and bernstein_pvalue(-3.0, 128) == 1.0
+    assert 1e-9 < bernstein_pvalue(6.0, 128) < bernstein_pvalue(4.0, 128) < 1e-2
+
+
+# ---- the pose-invariant channel ---------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def marked():
+    mesh = procedural_meshes(5)[4]  # genus-4 of the general corpus: 2982 vertices, irregular
+    v, f = mesh.vertices, mesh.faces
+    ch = InvariantChannel()
+    disp, j = ch.embed(v, f, BITS, "owner", BUDGETS["invisible"])
+    return ch, v, f, v + disp, j
+
+
+def test_invariant_embedding_fits_its_budget(marked):
+    ch, v, f, w, j = marked
+    d = measure_distortion(v, w, f)
+    assert 0 < d["mrms_diag"] <= 2.5e-4 and d["ndev_p99"] <= 5.0 and d["flipped"] == 0
+    louder = ch.embed(v, f, BITS, "owner", resolve_budget(1e-3))
+    assert louder[1] > j and measure_distortion(v, v + louder[0], f)["mrms_diag"] > d["mrms_diag"]
+
+
+@pytest.mark.parametrize("degrees", [0, 5, 45, 90, 180])
+def test_invariant_channel_reads_any_pose(marked, degrees):
+    ch, v, f, w, _ = marked
+    rot = Rotation.from_rotvec(np.deg2rad(degrees) * np.array([0.3, -0.8, 0.5]) / np.linalg.norm([0.3, -0.8, 0.5]))
+    perm = np.random.default_rng(degrees).permutation(len(w))
+    inv = np.argsort(perm)
+    moved = 2.5 * rot.apply(w)[perm] + [10.0, -3.0, 7.0]  # turned, scaled, moved, reordered
+    read = ch.read(moved, inv[f], "owner")
+    assert read.pvalue < 1e-6 and np.array_equal(read.logits > 0, BITS.astype(bool))
+
+
+def test_invariant_channel_reads_through_noise_and_smoothing(marked):
+    ch, v, f, w, _ = marked
+    rng = np.random.default_rng(0)
+    radius = np.linalg.norm(w - w.mean(0), axis=1).mean()
+    noisy = w + rng.uniform(-1, 1, w.shape) * 0.003 * radius  # the benchmark's uniform noise 0.3 %
+    for attacked in (noisy, smooth(w, f, 10)):
+        read = ch.read(attacked, f, "owner")
+        assert read.pvalue < 1e-6 and (np.asarray(read.logits > 0) == BITS.astype(bool)).mean() >= 0.95
+    assert ch.read(smooth(w, f, 10), f, "owner").smoothing > 0  # the reader undid the smoothing
+
+
+def test_invariant_channel_needs_the_key(marked):
+    ch, v, f, w, _ = marked
+    for other in ("intruder", None):
+        read = ch.read(w, f, other)
+        assert read.pvalue > 1e-3 and 16 <= (np.asarray(read.logits > 0) == BITS.astype(bool)).sum() <= 48
+    assert ch.read(v, f, "owner").pvalue > 1e-3  # the unmarked mesh
+
+
+def test_invariant_channel_declines_a_mesh_too_small_or_too_round():
+    tiny = irregular_sphere(1, 80)  # fewer vertices than eigenpairs
+    assert InvariantChannel().embed(*tiny, BITS, "k", BUDGETS["invisible"]) is None
+    v, f = irregular_sphere(1, 3000)
+    squashed = v * [1.0, 1.0, 0.5]  # two equal principal extents: the frame could turn about the third
+    ch = InvariantChannel(min_frame_gap=0.5)
+    assert ch.embed(squashed, f, BITS, "k", BUDGETS["invisible"]) is None
+
+
+# ---- the keyed lattice -------------------------------------------------------------------------
+
+
+def test_lattice_is_keyed():
+    v, f = blob(1, 800)
+    lat = LatticeChannel()
+    on = lat.embed(v, f, BITS, salt=1234)
+    assert np.array_equal(lat.read(on, f, salt=1234).logits > 0, BITS.astype(bool))
+    other = lat.read(on, f, salt=99)
+    assert other is None or (np.asarray(other.logits > 0) == BITS.astype(bool)).mean() < 0.8
+
+
+# ---- the API's default -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def wm():
+    return api.load()  # the shipped card; the invisible default writes no network displacement
+
+
+def test_default_is_invisible_and_reports_its_distortion(wm):
+    v, f = blob(2)
+    w, _ = wm.embed((v, f), "ACME-0042", key="k")
+    assert wm.budget.name == "invisible" and wm.last_timings["invariant_channel"]
+    d = wm.last_distortion
+    assert d == measure_distortion(v, w, f) and d["mrms_diag"] <= 2.5e-4 and d["flipped"] == 0
+    res = wm.extract((w, f), key="k")
+    assert res.ok and res.message == "ACME-0042" and res.channel == "lattice+invariant"
+
+
+def test_default_reads_after_a_similarity_and_never_invents(wm):
+    v, f = blob(4)
+    w, _ = wm.embed((v, f), "LOT-7", key="k")
+    turned = 3.0 * Rotation.from_euler("xyz", [120, -75, 40], degrees=True).apply(w) + 5.0
+    res = wm.extract((turned, f), key="k")
+    assert res.ok and res.message == "LOT-7" and res.channel == "invariant"
+    for mesh, key in (((w, f), "wrong"), ((w, f), None), ((v, f), "k")):  # another key, no key, unmarked
+        miss = wm.extract(mesh, key=key)
+        assert miss.message is None and not miss.ok and miss.channel is None
+        assert not wm.detect(mesh, key=key) and not wm.detect(mesh, key=key, message="LOT-7")
+
+
+def test_a_copied_raw_read_does_not_forge_the_owners_mark(wm):
+    v, f = blob(5)
+    w, _ = wm.embed((v, f), "ACME-0042", key="owner")
+    raw = wm.extract((w, f), key=None, kind="bits")  # what an attacker without the key can read
+    other_v, other_f = blob(6)
+    forged, _ = wm.embed((other_v, other_f), raw.bits, key=None)
+    assert not wm.detect((forged, other_f), key="owner", message="ACME-0042")
+    assert wm.extract((forged, other_f), key="owner").message is None
+
+
+def test_budget_setting_is_validated():
+    with pytest.raises(MeshWMError, match="budget"):
+        api.load(budget="loud")
