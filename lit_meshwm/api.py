@@ -113,6 +113,7 @@ __all__ = [
 ]
 
 DEFAULT_FPR = 1e-6
+BUDGET_TRIES = 4  # rounds of a 10 % smaller share for the invariant channel when both channels exceed the budget
 FUSED_RMS = 4.0  # each budgeted channel's logits are scaled to this RMS before they are summed
 DEFAULT_PROXY_THRESHOLD = 5000
 DEFAULT_PROXY_VERTICES = 5000
@@ -1077,7 +1078,7 @@ class MeshWatermarker:
             810-vertex hand, 2e-5 and 1.5e-4 on the 50k-vertex skull) and costs about 0.1 s per 100k
             vertices to write or read. Extraction reads it first; ``False``: off.
         budget: The distortion budget (:mod:`lit_meshwm.watermark.budget`): ``"invisible"`` (default,
-            MRMS 2.5e-4 of the diagonal), ``"balanced"`` (1e-3) or an MRMS fraction write the mark with the
+            MRMS 2.7e-4 of the diagonal), ``"balanced"`` (1e-3) or an MRMS fraction write the mark with the
             keyed pose-invariant spectral channel (:mod:`lit_meshwm.watermark.invariant`) and the keyed
             lattice, within the budget, and read only those two; ``"robust"`` is the network pipeline
             above (network, spectral channel, lattice), robust to cropping and remeshing but visible.
@@ -1358,7 +1359,7 @@ class MeshWatermarker:
                         progress: Optional[bool]) -> np.ndarray:
         """The budgeted channels: the pose-invariant spectral channel within the budget less the
         lattice's share, then the lattice."""
-        stages = self._stages(len(v), progress, 4, f"embed {len(v)} vertices")
+        stages = self._stages(len(v), progress, 2, f"embed {len(v)} vertices")
         try:
             net = self._net_mesh(v, f, stages, proxy=False)
             x, faces = v[net.rep], self._merged_faces(net)  # merged vertices, the input's units
@@ -1369,18 +1370,21 @@ class MeshWatermarker:
             k = None if self.lattice is None else self.lattice.exponent(x, faces)
             if k is not None:  # the lattice's RMS (a uniform error of one step at most) comes off the budget
                 share = math.sqrt(max(share**2 - (2.0**k / math.sqrt(12.0) / diag) ** 2, (share / 2) ** 2))
-            found = self.invariant.embed(x, faces, bits, key, dataclasses.replace(self.budget, mrms=share), diag)
-            stages.step("invariant")
-            out = v.copy()
+            for _ in range(BUDGET_TRIES):  # both channels together must fit: a smaller share if they do not
+                found = self.invariant.embed(x, faces, bits, key, dataclasses.replace(self.budget, mrms=share), diag)
+                out = v.copy()
+                if found is not None:
+                    inside = net.inverse >= 0
+                    out[inside] = (x + found[0])[net.inverse[inside]]
+                on_lattice = self._lattice_embed(net, out, bits, key)
+                if found is None or measure_distortion(x, out[net.rep], faces, diag)["mrms_diag"] <= self.budget.mrms:
+                    break
+                share *= 0.9
+            stages.step("channels")
             if found is None:
-                logger.warning("mesh: the pose-invariant channel could not be written (too few vertices, a "
-                               "spectrum without a stable frame, or no step within the budget): only the "
+                logger.warning("mesh: the pose-invariant channel could not be written (too few vertices or more "
+                               "than 100k, a spectrum without a stable frame, or no step within the budget): only the "
                                "coordinate lattice carries the mark, and it does not survive rotation or noise")
-            else:
-                inside = net.inverse >= 0
-                out[inside] = (x + found[0])[net.inverse[inside]]
-            on_lattice = self._lattice_embed(net, out, bits, key)
-            stages.step("lattice")
         finally:
             stages.close()
         self.last_timings = {**stages.timings, "mode": "budgeted", "budget": self.budget.name,

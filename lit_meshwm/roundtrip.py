@@ -370,7 +370,7 @@ def _read(wm, mesh, key, text: str) -> dict:
         "detected": bool(det.detected),
         "detected_blind": bool(blind.detected),
         "spectral": channel == "spectral",  # read through the spectral channel
-        "lattice": channel == "lattice",  # read through the coordinate lattice (neither: the network)
+        "lattice": channel is not None and "lattice" in channel,  # the coordinate lattice took part
         "invariant": channel is not None and "invariant" in channel,  # the pose-invariant channel took part
         "coherence": None if coherence is None else round(float(coherence), 3),
         "lattice_coherence": None if lattice_z is None else round(float(lattice_z), 3),
@@ -569,7 +569,8 @@ def run_roundtrip(wm, meshes: Sequence[MeshCase], attacks: Optional[Sequence[Att
                   "normalization": getattr(wm, "normalization", "bbox"),
                   "proxy_vertices": wm.proxy_vertices, "proxy_smoothing": getattr(wm, "proxy_smoothing", None),
                   "curvature_repair": getattr(wm, "curvature_repair", None),
-                  "refine": dataclasses.asdict(wm.refine) if hasattr(wm, "refine") else None},
+                  "refine": dataclasses.asdict(wm.refine) if hasattr(wm, "refine") else None,
+                  "budget": dataclasses.asdict(wm.budget) if hasattr(wm, "budget") else None},
         "settings": {"messages_per_mesh": num_messages, "key": key if isinstance(key, (str, int)) else repr(key),
                      "wrong_keys": num_wrong_keys, "seed": seed, "files": bool(files), "target": TARGET,
                      "detect_fpr": 1e-6, "detect_blind_fpr": max(1e-6, codec.blind_pvalue(0))},
@@ -613,8 +614,12 @@ def table_md(res: dict) -> str:
                  f"{st['messages_per_mesh']} texts per mesh (up to {model['text_capacity']} characters), "
                  f"{len(res['attacks'])} attacks, key {'set' if st['key'] is not None else 'none'}, seed {st['seed']}"
                  f"{', through files' if st['files'] else ''}; {res.get('elapsed_s', 0):.0f} s.")
-    refine = model.get("refine")
-    if refine is not None:
+    refine, budget = model.get("refine"), model.get("budget")
+    if budget is not None and budget.get("mrms") is not None:
+        lines.append(f"Embedding: budget {budget['name']} (MRMS {budget['mrms']:g} of the diagonal, normal change "
+                     f"<= {budget['max_normal_deg']:g} deg at the 99th percentile): keyed pose-invariant spectral "
+                     "channel and keyed coordinate lattice, no network.")
+    elif refine is not None:
         lines.append("Embedding: " + (f"informed, {refine['steps']} steps (lr {refine['lr']:g}, margin "
                                       f"{refine['margin']:g}, w_curvature {refine['w_curvature']:g})"
                                       if refine["steps"] else "one network pass (refine 0)")
@@ -632,18 +637,19 @@ def table_md(res: dict) -> str:
     lines += ["", "Per attack, mean over meshes of the per-mesh rates (%): exact = the text back exactly; bits = "
               "raw bit accuracy; clean = a code word decoded (ok); det = detected with the expected text "
               f"(FPR {st['detect_fpr']:g}); blind = detected without it (FPR {st['detect_blind_fpr']:.2g}); "
-              "spec = read through the spectral channel, lat = through the coordinate lattice (neither: the "
-              "network).", ""]
-    head = "| attack | strength | from |" + "".join(f" {g}: exact | bits | clean | det | blind | spec | lat |"
+              "spec = read through the connectivity's spectral channel, lat = the coordinate lattice took part, "
+              "inv = the pose-invariant channel took part (none of them: the network).", ""]
+    head = "| attack | strength | from |" + "".join(f" {g}: exact | bits | clean | det | blind | spec | lat | inv |"
                                                    for g in groups)
-    lines += [head, "|" + "---|" * (3 + 7 * len(groups))]
+    lines += [head, "|" + "---|" * (3 + 8 * len(groups))]
     for a in res["attacks"]:
         strength = "-" if a["strength"] is None else f"{a['strength']:g}"
         row = f"| {a['family']} | {strength} ({a['label']}) | {a['source']} |"
         for g in groups:
             r = summ[g]["attacks"][a["key"]]
             row += f" {_pct(r['exact'])} | {_pct1(r['bit_acc'])} | {_pct(r['ok'])} | {_pct(r['detected'])} | " \
-                   f"{_pct(r['detected_blind'])} | {_pct(r.get('spectral'))} | {_pct(r.get('lattice'))} |"
+                   f"{_pct(r['detected_blind'])} | {_pct(r.get('spectral'))} | {_pct(r.get('lattice'))} | " \
+                   f"{_pct(r.get('invariant'))} |"
         lines.append(row)
     lines += ["", "False positives (% of reads; all should be 0): unmarked = each original read with the key and "
               f"each embedded text as the expected message; wrong key = each watermarked mesh read with "

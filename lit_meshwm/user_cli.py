@@ -68,7 +68,7 @@ def _add_model(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", default=None, metavar="NAME|PATH",
                    help=f"model card name, card .yaml or Lightning .ckpt (default: {DEFAULT_MODEL})")
     p.add_argument("--budget", default=None, metavar="NAME|MRMS",
-                   help="distortion budget: invisible (default, MRMS 2.5e-4 of the bounding-box diagonal), "
+                   help="distortion budget: invisible (default, MRMS 2.7e-4 of the bounding-box diagonal), "
                         "balanced (1e-3), an MRMS fraction such as 5e-4, or robust (the network pipeline: "
                         "survives cropping and remeshing, visibly). Read with the budget family you embedded "
                         "with (robust, or any of the others)")
@@ -182,7 +182,7 @@ EMBED_HELP = f"""\
 Watermark a mesh file ({_FORMATS}) with a short text, an integer ID or raw bits.
 
 The output keeps the input's vertex order, faces, scale and position, UVs and colours; only vertex
-positions move. At the default budget (invisible) the surface moves by an RMS of at most 2.5e-4 of the
+positions move. At the default budget (invisible) the surface moves by an RMS of at most 2.7e-4 of the
 bounding-box diagonal, no face normal turns by more than 5 degrees at the 99th percentile and none
 folds; the mark then survives any rotation, scaling, translation, reordering, noise, quantisation and
 smoothing (keyed spectral channel) and cropping, simplification and midpoint subdivision (keyed

@@ -42,7 +42,7 @@ BITS = np.random.default_rng(3).integers(0, 2, 64)
 
 
 def test_budget_presets_and_numbers():
-    assert resolve_budget(None) is BUDGETS["invisible"] and BUDGETS["invisible"].mrms == 2.5e-4
+    assert resolve_budget(None) is BUDGETS["invisible"] and BUDGETS["invisible"].mrms == 2.7e-4
     assert resolve_budget("Balanced").mrms == 1e-3
     assert resolve_budget("robust").mrms is None and not resolve_budget("robust").invisible_channels
     assert resolve_budget("5e-4").mrms == 5e-4 and resolve_budget(5e-4).name == "custom"
@@ -88,7 +88,7 @@ def marked():
 def test_invariant_embedding_fits_its_budget(marked):
     ch, v, f, w, j = marked
     d = measure_distortion(v, w, f)
-    assert 0 < d["mrms_diag"] <= 2.5e-4 and d["ndev_p99"] <= 5.0 and d["flipped"] == 0
+    assert 0 < d["mrms_diag"] <= 2.7e-4 and d["ndev_p99"] <= 5.0 and d["flipped"] == 0
     louder = ch.embed(v, f, BITS, "owner", resolve_budget(1e-3))
     assert louder[1] > j and measure_distortion(v, v + louder[0], f)["mrms_diag"] > d["mrms_diag"]
 
@@ -157,7 +157,7 @@ def test_default_is_invisible_and_reports_its_distortion(wm):
     w, _ = wm.embed((v, f), "ACME-0042", key="k")
     assert wm.budget.name == "invisible" and wm.last_timings["invariant_channel"]
     d = wm.last_distortion
-    assert d == measure_distortion(v, w, f) and d["mrms_diag"] <= 2.5e-4 and d["flipped"] == 0
+    assert d == measure_distortion(v, w, f) and d["mrms_diag"] <= 2.7e-4 and d["flipped"] == 0
     res = wm.extract((w, f), key="k")
     assert res.ok and res.message == "ACME-0042" and res.channel == "lattice+invariant"
 

@@ -140,12 +140,3 @@ def _adjacency(faces: np.ndarray, num_verts: int) -> sp.csr_matrix:
     adj = sp.csr_matrix((np.ones(rows.shape[0]), (rows, cols)), shape=(num_verts, num_verts))
     adj.data[:] = 1.0  # duplicates were summed
     return adj
-
-
-def _face_normals(verts: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit face normals ``(F, 3)`` (zero for degenerate faces) and face areas ``(F,)``."""
-    tri = verts[faces]  # (F, 3, 3)
-    cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])  # (F, 3)
-    norm = np.linalg.norm(cross, axis=1)  # (F,)
-    normals = np.where(norm[:, None] > 0, cross / np.maximum(norm, 1e-300)[:, None], 0.0)
-    return normals, 0.5 * norm

@@ -16,8 +16,9 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import least_squares
 
-from lit_meshwm.baselines.base import BaselineInputError, _face_normals
+from lit_meshwm.baselines.base import BaselineInputError
 from lit_meshwm.baselines.bin import _EDGE_EPS, BinWatermarker, _BinLayout
+from lit_meshwm.watermark.budget import face_normals_np
 
 logger = logging.getLogger(__name__)
 
@@ -260,7 +261,7 @@ def _surface_metric_cholesky(
     ``|R_i d|^2`` is then the mean squared distance of ``v_i + d`` to the planes of the original
     faces around ``v_i``, plus ``lambda |d|^2``.
     """
-    normals, _ = _face_normals(verts, faces)  # (F, 3)
+    normals, _ = face_normals_np(verts, faces)  # (F, 3)
     outer = normals[:, :, None] * normals[:, None, :]  # (F, 3, 3)
     metric = np.zeros((verts.shape[0], 3, 3))
     for corner in range(3):

@@ -4,15 +4,16 @@ A budget is what a user asks for: a preset or an MRMS, as a fraction of the mesh
 diagonal (the mesh watermarking benchmark's convention, METRO's MRMS)::
 
     preset      MRMS / diagonal   channels
-    invisible   2.5e-4            keyed pose-invariant spectral channel + keyed coordinate lattice (default)
+    invisible   2.7e-4            keyed pose-invariant spectral channel + keyed coordinate lattice (default)
     balanced    1e-3              the same channels, four times the amplitude
     robust      (none)            the trained networks with informed embedding, the spectral channel of
                                   the connectivity, the lattice: the pipeline of the paper's protocol,
                                   robust to cropping and remeshing, and visible (MRMS 7-9e-3 measured)
 
 A numeric budget (``0 < mrms <= 0.01``) runs the invisible channels at that MRMS. Every channel of a
-numeric or preset budget fits inside it, and an embedding that would turn a face over by more than
-``max_normal_deg`` at its 99th percentile, or fold one (over 90 deg), is made weaker until it does not.
+numeric or preset budget fits inside it, and an embedding that would turn face normals by more than
+``max_normal_deg`` at the 99th percentile (5 deg for ``invisible`` and numbers up to 3e-4, 10 deg above
+and for ``balanced``), or fold a face (over 90 deg), is made weaker until it does not.
 
 :func:`measure_distortion` is what ``meshwm embed`` reports: in the mesh's own units, relative to the
 diagonal, computed from the vertex displacement (no surface sampling, milliseconds):
@@ -31,7 +32,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-__all__ = ["BUDGETS", "Budget", "measure_distortion", "resolve_budget"]
+__all__ = ["BUDGETS", "Budget", "face_normals_np", "measure_distortion", "resolve_budget"]
 
 MAX_NUMERIC_BUDGET = 0.01
 
@@ -53,8 +54,8 @@ class Budget:
 
 
 BUDGETS = {
-    "invisible": Budget("invisible", 2.5e-4),
-    "balanced": Budget("balanced", 1e-3),
+    "invisible": Budget("invisible", 2.7e-4),
+    "balanced": Budget("balanced", 1e-3, max_normal_deg=10.0),
     "robust": Budget("robust", None),
 }
 
@@ -80,11 +81,12 @@ def resolve_budget(budget: Union[str, float, Budget, None]) -> Budget:
     if not 0.0 < value <= MAX_NUMERIC_BUDGET:
         raise ValueError(f"budget: an MRMS fraction of the diagonal must be in (0, {MAX_NUMERIC_BUDGET:g}], "
                          f"got {budget!r}")
-    return Budget("custom", value)
+    return Budget("custom", value, max_normal_deg=5.0 if value <= 3e-4 else 10.0)
 
 
-def _face_normals(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(unit normals (F, 3), areas (F,))``; degenerate faces get a zero normal."""
+def face_normals_np(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(unit normals (F, 3), areas (F,))`` of ``x (V, 3)``, ``faces (F, 3)`` in numpy; degenerate faces
+    get a zero normal (the torch version for training is :func:`lit_meshwm.geometry.face_normals`)."""
     n = np.cross(x[faces[:, 1]] - x[faces[:, 0]], x[faces[:, 2]] - x[faces[:, 0]])  # (F, 3)
     norm = np.linalg.norm(n, axis=1)
     return n / np.maximum(norm, 1e-300)[:, None], norm / 2.0
@@ -106,8 +108,8 @@ def measure_distortion(original: np.ndarray, marked: np.ndarray, faces: np.ndarr
         diag = float(np.linalg.norm(used.max(0) - used.min(0)))
     diag = max(float(diag), 1e-300)
     d = y - x  # (V, 3)
-    n0, area = _face_normals(x, faces)
-    n1, _ = _face_normals(y, faces)
+    n0, area = face_normals_np(x, faces)
+    n1, _ = face_normals_np(y, faces)
     e = np.einsum("fkc,fc->fk", d[faces], n0)  # (F, 3) normal component at each corner
     mean_sq = ((e**2).sum(1) + e[:, 0] * e[:, 1] + e[:, 1] * e[:, 2] + e[:, 2] * e[:, 0]) / 6.0  # (F,)
     total = float(area.sum())

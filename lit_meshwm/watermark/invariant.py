@@ -22,8 +22,8 @@ same kind of coefficients are expressed in a frame the mesh's own spectrum defin
   ``repeat`` times) and the dithers: without it the lattice is unknown, the raw read is chance and the
   presence statistic is ``N(0, 1)``;
 - **amplitude**: the QIM error is uniform, so the vertex RMS of the mark is ``beta S / sqrt(N)``;
-  ``beta = base 2^(j / 4)`` is chosen per mesh at embedding to fit the distortion budget, and the reader
-  tries every ``j`` of the grid.
+  ``beta = base 2^(j / 4)`` is chosen per mesh at embedding, the largest that fits the distortion
+  budget, and the reader tries every ``j`` of the grid.
 
 Reading is blind but keyed: ``u_m = v_m / d - dither_m``, coefficient logit ``-amplitude cos(2 pi u_m)``
 summed per bit, presence ``z = sum_m cos(4 pi u_m) / sqrt(M / 2)`` (the bits do not change it). The
@@ -35,11 +35,15 @@ p-value is Bernstein's bound for a sum of ``M`` terms in ``[-1, 1]`` of variance
 number of ``(j, n)`` tried (a family-wise bound).
 
 Like every spectral channel it needs the embedding's connectivity: simplification, subdivision,
-remeshing and cropping take it away (the coordinate lattice reads most of those).
+remeshing and cropping take it away (the coordinate lattice reads most of those). Its cost is one sparse
+eigensolve of about 70 eigenpairs (measured on one core: 0.05 s at 810 vertices, 1 s at 15k, 5 s at
+50k), so meshes of more than ``MAX_VERTICES`` merged vertices get none (the lattice alone).
 """
 from __future__ import annotations
 
+import hashlib
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Optional
 
@@ -53,6 +57,10 @@ __all__ = ["InvariantChannel", "InvariantRead"]
 
 SMOOTHING_ITERATIONS = (0, 1, 2, 3, 5, 7, 10, 14, 20, 30, 40, 50)  # hypotheses of the reader (lambda 0.1)
 SMOOTHING_LAMBDA = 0.1
+SEARCH_ABOVE = 2  # steps above the estimate the embedder also tries
+MAX_VERTICES = 100_000  # the eigensolve costs ~5 s at 50k vertices on one core: above this, no channel
+_LAYOUTS: "OrderedDict[tuple, Optional[_Layout]]" = OrderedDict()  # the last few connectivities' layouts
+_CACHED_LAYOUTS = 4
 
 
 @dataclass(frozen=True)
@@ -134,7 +142,24 @@ class InvariantChannel:
         """The sign-fixed basis, reference band and carriers of a connectivity, or ``None`` (too few
         usable eigenvectors: a tiny or very symmetric mesh). A mirror-symmetric connectivity has
         antisymmetric eigenvectors of skewness 0, which cannot carry: up to three times the spares are
-        computed to find enough of the others."""
+        computed to find enough of the others. The layout depends on the connectivity alone (not on the
+        positions or the key), so the last few are cached: an embedding's read-back, and every key or
+        attack that keeps the faces, reuse the eigensolve."""
+        if num_vertices > MAX_VERTICES:
+            return None
+        faces = np.ascontiguousarray(faces, dtype=np.int64)
+        tag = (hashlib.sha1(faces.tobytes()).digest(), int(num_vertices), self.num_ref, self.num_carriers,
+               self.spares, self.gap, self.min_skew)
+        if tag in _LAYOUTS:
+            _LAYOUTS.move_to_end(tag)
+            return _LAYOUTS[tag]
+        lay = self._search_layout(faces, num_vertices)
+        _LAYOUTS[tag] = lay
+        while len(_LAYOUTS) > _CACHED_LAYOUTS:
+            _LAYOUTS.popitem(last=False)
+        return lay
+
+    def _search_layout(self, faces: np.ndarray, num_vertices: int) -> Optional[_Layout]:
         for spares in (int(self.spares), 3 * int(self.spares) + self.num_carriers):
             lay = self._layout(faces, num_vertices, int(self.num_ref) + self.num_carriers + spares)
             if lay is not None:
@@ -226,8 +251,8 @@ class InvariantChannel:
         if probe is None:
             return None
         est = measure_distortion(x, x + probe, faces, diag)["mrms_diag"]
-        j = hi if not est > 0 else min(hi, int(math.floor(4.0 * math.log2(float(budget.mrms) / est))))
-        for j in range(max(j, lo), lo - 1, -1):
+        j = hi if not est > 0 else min(hi, int(math.floor(4.0 * math.log2(float(budget.mrms) / est))) + SEARCH_ABOVE)
+        for j in range(max(j, lo), lo - 1, -1):  # the QIM error is random: the distortion is not monotone in j
             disp = probe if j == 0 else self.displacement(lay, x, bits, key, j)
             m = measure_distortion(x, x + disp, faces, diag)
             if m["mrms_diag"] <= budget.mrms and m["ndev_p99"] <= budget.max_normal_deg and m["flipped"] == 0:
