@@ -93,8 +93,8 @@ import numpy as np
 
 from lit_meshwm.coarsen import cluster_faces, cluster_mean, coarsen_mesh
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.watermark import Budget, InvariantChannel, measure_distortion, resolve_budget
 from lit_meshwm.messages import Key, MessageCodec, MessageError, key_seed
+from lit_meshwm.watermark import Budget, InvariantChannel, measure_distortion, resolve_budget
 
 logger = logging.getLogger(__name__)
 
@@ -1623,14 +1623,17 @@ class MeshWatermarker:
         return out.cpu().numpy()
 
     def extract_logits(self, vertices: Any, faces: Any, progress: Optional[bool] = None, *,
-                       search: Optional[bool] = None, poses: bool = False, key: Key = None) -> np.ndarray:
+                       search: Optional[bool] = None, poses: bool = False, key: Key = None,
+                       gated: bool = True) -> np.ndarray:
         """Channel logits ``(L,)`` float64 (``> 0`` = bit 1; no codec) of a mesh, read with ``key``.
 
         Budgeted marks (``budget`` other than ``"robust"``): the keyed coordinate lattice and the keyed
         pose-invariant channel are read, and the logits of those present (lattice coherence at least its
         ``min_coherence``; invariant channel at a family-wise p-value of at most ``DEFAULT_FPR``) are
         summed, each scaled to an RMS of ``FUSED_RMS``; ``last_timings["channel"]`` names them, and is
-        ``None`` (zero logits) when neither is there.
+        ``None`` (zero logits) when neither is there. ``gated=False`` (what :meth:`detect` with a message
+        uses, whose binomial test bounds the false positives itself): when neither is present, the
+        invariant channel's logits are returned all the same (where the mesh has its layout).
 
         ``robust``: the coordinate lattice (``lattice``) is read first, and returned when present (most vertices
         where they were: no attack, a crop, a simplification; under noise it reads all or nothing,
@@ -1648,7 +1651,7 @@ class MeshWatermarker:
 
         v, f = self._check_arrays(vertices, faces)
         if self.budget.invisible_channels:
-            arr = self._read_budgeted(v, f, key, progress)[None, :]
+            arr = self._read_budgeted(v, f, key, progress, gated)[None, :]
             return arr if poses else arr[0]
         search = self.rotation_search if search is None else bool(search)
         stages = self._stages(len(v), progress, 6, f"extract {len(v)} vertices")
@@ -1681,7 +1684,8 @@ class MeshWatermarker:
                              "lattice_coherence": None if lattice is None else lattice.coherence}
         return arr if poses else most_confident(arr)
 
-    def _read_budgeted(self, v: np.ndarray, f: np.ndarray, key: Key, progress: Optional[bool]) -> np.ndarray:
+    def _read_budgeted(self, v: np.ndarray, f: np.ndarray, key: Key, progress: Optional[bool],
+                       gated: bool = True) -> np.ndarray:
         """Fused logits ``(L,)`` of the keyed lattice and pose-invariant channel (see :meth:`extract_logits`)."""
         stages = self._stages(len(v), progress, 3, f"extract {len(v)} vertices")
         try:
@@ -1690,16 +1694,27 @@ class MeshWatermarker:
             lattice = None if self.lattice is None else self.lattice.read(x, faces, _lattice_salt(key))
             stages.step("lattice")
             invariant = self.invariant.read(x, faces, key)
+            if len(x) < int(net.referenced.sum()) and (invariant is None or invariant.pvalue > DEFAULT_FPR):
+                # merging joined vertices: seam copies, or vertices an attack snapped together (quantisation);
+                # the embedding's connectivity may be the unmerged one: read that too (two tries: p x 2)
+                raw_x, raw_faces, _ = _compact(v, _drop_degenerate(f))
+                unmerged = self.invariant.read(raw_x, raw_faces, key)
+                found = [r for r in (invariant, unmerged) if r is not None]
+                invariant = None if not found else dataclasses.replace(
+                    min(found, key=lambda r: r.pvalue), pvalue=min(1.0, 2.0 * min(r.pvalue for r in found)))
             stages.step("invariant")
         finally:
             stages.close()
         found = []
         if lattice is not None:
             found.append(("lattice", lattice.logits))
-        if invariant is not None and invariant.pvalue <= DEFAULT_FPR:
+        present = invariant is not None and invariant.pvalue <= DEFAULT_FPR
+        if present:
             found.append(("invariant", invariant.logits))
         logits = np.zeros(self.num_bits)
-        for _, part in found:
+        # ungated and nothing present: the invariant read is the only evidence, for the binomial test to weigh
+        summed = found if gated or found or invariant is None else [("", invariant.logits)]
+        for _, part in summed:
             rms = float(np.sqrt(np.mean(part**2)))
             logits += part * (FUSED_RMS / rms) if rms > 0 else 0.0
         self.last_timings = {**stages.timings, "mode": "budgeted", "poses": 1,
@@ -1926,7 +1941,7 @@ class MeshWatermarker:
             fpr = DEFAULT_FPR if fpr is None else float(fpr)
             from lit_meshwm.messages import detect as binomial_detect
 
-            poses = self._logits_of(mesh, progress, poses=True, key=key)  # (K, L): the union bound is over K
+            poses = self._logits_of(mesh, progress, poses=True, key=key, gated=False)  # (K, L): union bound over K
             res = binomial_detect(poses, expected, fpr)
             shown = message if isinstance(message, (str, int)) else None
             return Detection(res.detected, res.pvalue, res.num_matching, res.threshold, self.num_bits, fpr, False,

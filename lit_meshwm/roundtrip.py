@@ -334,11 +334,11 @@ def memoised_logits(wm) -> Iterator[dict]:
     cache: dict[tuple, tuple[np.ndarray, dict]] = {}
     original = wm.extract_logits
 
-    def cached(vertices, faces, progress=None, search=None, poses=False, key=None):
-        k = (_content_key(vertices, faces), search, repr(key))
+    def cached(vertices, faces, progress=None, search=None, poses=False, key=None, gated=True):
+        k = (_content_key(vertices, faces), search, repr(key), gated)
         if k not in cache:  # every pose once; extract picks the most confident as the API does
-            cache[k] = (original(vertices, faces, progress=progress, search=search, poses=True, key=key),
-                        dict(wm.last_timings))
+            cache[k] = (original(vertices, faces, progress=progress, search=search, poses=True, key=key,
+                                 gated=gated), dict(wm.last_timings))
         arr, wm.last_timings = cache[k][0], dict(cache[k][1])  # as if it had run (the channel read)
         return arr.copy() if poses else most_confident(arr).copy()
 

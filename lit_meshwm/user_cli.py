@@ -184,9 +184,9 @@ Watermark a mesh file ({_FORMATS}) with a short text, an integer ID or raw bits.
 The output keeps the input's vertex order, faces, scale and position, UVs and colours; only vertex
 positions move. At the default budget (invisible) the surface moves by an RMS of at most 2.7e-4 of the
 bounding-box diagonal, no face normal turns by more than 5 degrees at the 99th percentile and none
-folds; the mark then survives any rotation, scaling, translation, reordering, noise, quantisation and
-smoothing (keyed spectral channel) and cropping, simplification and midpoint subdivision (keyed
-coordinate lattice). What it cost is printed (MRMS and Hausdorff over the diagonal, normal change).
+folds; the mark then survives any rotation, scaling, translation and reordering, moderate noise,
+quantisation and smoothing (keyed spectral channel), and cropping, simplification up to about half the
+faces and midpoint subdivision (keyed coordinate lattice); docs/invisible.md has the measurements. What it cost is printed (MRMS and Hausdorff over the diagonal, normal change).
 --strength, --refine and --spectral-step tune the robust budget only. Same-format output is a faithful
 rewrite of the input file; another suffix converts. The input is never overwritten unless --force.
 
@@ -292,7 +292,8 @@ def extract_main(argv: list[str]) -> int:
         if args.json:
             print(json.dumps({"input": str(inp), "model": wm.name, "kind": kind,
                               "coherence": {"lattice": wm.last_timings.get("lattice_coherence"),
-                                            "spectral": wm.last_timings.get("coherence")},
+                                            ("invariant" if wm.budget.invisible_channels else "spectral"):
+                                                wm.last_timings.get("coherence")},
                               "invariant_pvalue": wm.last_timings.get("invariant_pvalue"), **res.to_dict()}))
         elif kind == "bits":
             print("".join(map(str, res.bits.tolist())))

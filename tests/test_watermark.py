@@ -187,3 +187,12 @@ def test_a_copied_raw_read_does_not_forge_the_owners_mark(wm):
 def test_budget_setting_is_validated():
     with pytest.raises(MeshWMError, match="budget"):
         api.load(budget="loud")
+
+
+def test_a_second_mark_under_another_key_leaves_the_first_detectable(wm):
+    mesh = procedural_meshes(5)[4]  # genus-4: 2982 vertices
+    v, f = mesh.vertices, mesh.faces
+    w, _ = wm.embed((v, f), "ACME-0042", key="owner")
+    both, _ = wm.embed((w, f), "EVIL-9999", key="other")  # the pools overlap in half of their coefficients
+    assert wm.detect((both, f), key="owner", message="ACME-0042")
+    assert wm.extract((both, f), key="other").message == "EVIL-9999"

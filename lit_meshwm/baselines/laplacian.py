@@ -10,9 +10,7 @@ Smoke-run: see ``tests/baselines/test_laplacian.py``.
 
 from __future__ import annotations
 
-import hashlib
 import logging
-from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +19,7 @@ import scipy.sparse.csgraph
 import scipy.sparse.linalg
 
 from lit_meshwm.baselines.base import BaselineInputError, ClassicalWatermarker, _adjacency
+from lit_meshwm.spectral import ConnectivityCache
 
 logger = logging.getLogger(__name__)
 
@@ -62,7 +61,7 @@ class _PatchBasis:
         return (self.eigvecs @ delta_coeffs) / self.sqrt_deg[:, None]
 
 
-_BASES_CACHE: OrderedDict[tuple, list[_PatchBasis]] = OrderedDict()
+_BASES_CACHE = ConnectivityCache(_CACHE_SIZE)
 
 
 class LaplacianWatermarker(ClassicalWatermarker):
@@ -162,16 +161,8 @@ class LaplacianWatermarker(ClassicalWatermarker):
         """Patches and their spectral bases: a function of the connectivity only."""
         if not self.cache_bases or num_verts > _CACHE_MAX_VERTS:
             return self._compute_bases(faces, num_verts)
-        digest = hashlib.blake2b(np.ascontiguousarray(faces).tobytes()).hexdigest()
-        key = (num_verts, faces.shape[0], digest, self.patch_size, self.skip_low, self.num_coeffs)
-        if key in _BASES_CACHE:
-            _BASES_CACHE.move_to_end(key)
-            return _BASES_CACHE[key]
-        bases = self._compute_bases(faces, num_verts)
-        _BASES_CACHE[key] = bases
-        if len(_BASES_CACHE) > _CACHE_SIZE:
-            _BASES_CACHE.popitem(last=False)
-        return bases
+        params = (self.patch_size, self.skip_low, self.num_coeffs)
+        return _BASES_CACHE.get(faces, num_verts, params, lambda: self._compute_bases(faces, num_verts))
 
     def _compute_bases(self, faces: np.ndarray, num_verts: int) -> list[_PatchBasis]:
         adj = _adjacency(faces, num_verts)

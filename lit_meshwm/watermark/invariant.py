@@ -15,8 +15,9 @@ same kind of coefficients are expressed in a frame the mesh's own spectrum defin
   whose reference singular values are nearly equal (a sphere-like layout) has no stable frame: the
   channel declines;
 - **scale**: ``S = ||C[:r]||``;
-- **bits**: ``M = repeat * L`` coefficients of ``C W / S`` (x, y, z of the next eigenvectors whose
-  eigenvalue is apart from its neighbours and whose skewness fixes its sign) each carry one bit, by
+- **bits**: ``M = repeat * L`` coefficients of ``C W / S``, drawn by the key from a pool of ``pool``
+  (x, y, z of the next eigenvectors whose eigenvalue is apart from its neighbours and whose skewness
+  fixes its sign; two keys share ``M / pool`` of them), each carry one bit, by
   dithered QIM with step ``d = beta sqrt(12 / M)``: the bit ``b`` of coefficient ``m`` sits on the
   lattice ``d (j + dither_m + b / 2)``. The key draws which bit each coefficient carries (every bit
   ``repeat`` times) and the dithers: without it the lattice is unknown, the raw read is chance and the
@@ -41,16 +42,14 @@ eigensolve of about 70 eigenpairs (measured on one core: 0.05 s at 810 vertices,
 """
 from __future__ import annotations
 
-import hashlib
 import math
-from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
 
 from lit_meshwm.messages import Key, key_seed
-from lit_meshwm.spectral import laplacian_basis
+from lit_meshwm.spectral import ConnectivityCache, laplacian_basis
 from lit_meshwm.watermark.budget import Budget, measure_distortion
 
 __all__ = ["InvariantChannel", "InvariantRead"]
@@ -59,8 +58,7 @@ SMOOTHING_ITERATIONS = (0, 1, 2, 3, 5, 7, 10, 14, 20, 30, 40, 50)  # hypotheses 
 SMOOTHING_LAMBDA = 0.1
 SEARCH_ABOVE = 2  # steps above the estimate the embedder also tries
 MAX_VERTICES = 100_000  # the eigensolve costs ~5 s at 50k vertices on one core: above this, no channel
-_LAYOUTS: "OrderedDict[tuple, Optional[_Layout]]" = OrderedDict()  # the last few connectivities' layouts
-_CACHED_LAYOUTS = 4
+_LAYOUTS = ConnectivityCache(4)  # the last few connectivities' layouts
 
 
 @dataclass(frozen=True)
@@ -107,6 +105,9 @@ class InvariantChannel:
         min_skew: Smallest ``|sum u^3| / sum |u|^3`` that fixes an eigenvector's sign.
         min_frame_gap: Smallest relative gap of the reference singular values (a stable frame).
         amplitude: Logit of a coefficient read exactly on its lattice point.
+        pool: The key picks its ``M`` coefficients from the first ``pool`` (at most ``M``: all of them):
+            two keys share only ``M / pool`` of their carriers, so a second mark re-quantises only that
+            part of the first (measured: the first mark is still detected with its key and message).
     """
 
     num_bits: int = 64
@@ -119,14 +120,20 @@ class InvariantChannel:
     min_skew: float = 1e-3
     min_frame_gap: float = 0.02
     amplitude: float = 3.0
+    pool: int = 256
 
     @property
     def num_coefficients(self) -> int:
         return int(self.repeat) * int(self.num_bits)
 
     @property
+    def pool_size(self) -> int:
+        """Coefficients the key chooses its ``M`` from (``pool``, at least ``M``)."""
+        return max(int(self.pool), self.num_coefficients)
+
+    @property
     def num_carriers(self) -> int:
-        return -(-self.num_coefficients // 3)
+        return -(-self.pool_size // 3)
 
     @property
     def num_tries(self) -> int:
@@ -141,26 +148,18 @@ class InvariantChannel:
     def layout(self, faces: np.ndarray, num_vertices: int) -> Optional[_Layout]:
         """The sign-fixed basis, reference band and carriers of a connectivity, or ``None`` (too few
         usable eigenvectors: a tiny or very symmetric mesh). A mirror-symmetric connectivity has
-        antisymmetric eigenvectors of skewness 0, which cannot carry: up to three times the spares are
-        computed to find enough of the others. The layout depends on the connectivity alone (not on the
+        antisymmetric eigenvectors of skewness 0, which cannot carry: more spares are computed (twice at
+        most) to find enough of the others. The layout depends on the connectivity alone (not on the
         positions or the key), so the last few are cached: an embedding's read-back, and every key or
         attack that keeps the faces, reuse the eigensolve."""
         if num_vertices > MAX_VERTICES:
             return None
-        faces = np.ascontiguousarray(faces, dtype=np.int64)
-        tag = (hashlib.sha1(faces.tobytes()).digest(), int(num_vertices), self.num_ref, self.num_carriers,
-               self.spares, self.gap, self.min_skew)
-        if tag in _LAYOUTS:
-            _LAYOUTS.move_to_end(tag)
-            return _LAYOUTS[tag]
-        lay = self._search_layout(faces, num_vertices)
-        _LAYOUTS[tag] = lay
-        while len(_LAYOUTS) > _CACHED_LAYOUTS:
-            _LAYOUTS.popitem(last=False)
-        return lay
+        params = (self.num_ref, self.num_carriers, self.spares, self.gap, self.min_skew)
+        return _LAYOUTS.get(faces, num_vertices, params, lambda: self._search_layout(faces, num_vertices))
 
     def _search_layout(self, faces: np.ndarray, num_vertices: int) -> Optional[_Layout]:
-        for spares in (int(self.spares), 3 * int(self.spares) + self.num_carriers):
+        spares = int(self.spares)
+        for spares in (spares, spares + self.num_carriers // 2, 3 * spares + self.num_carriers):
             lay = self._layout(faces, num_vertices, int(self.num_ref) + self.num_carriers + spares)
             if lay is not None:
                 return lay
@@ -204,21 +203,24 @@ class InvariantChannel:
         sign = np.where((p[lay.signed[1:ref]] ** 3).sum(0) < 0, -1.0, 1.0)  # (3,)
         return wt.T * sign[None, :], float(np.sqrt((c[:ref] ** 2).sum()))
 
-    def _keyed(self, key: Key) -> tuple[np.ndarray, np.ndarray]:
-        """``(bit of each coefficient (M,), dither (M,))`` drawn from the key."""
+    def _keyed(self, key: Key) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(bit of each coefficient (M,), dither (M,), which pool coefficients (M,))`` from the key."""
         rng = np.random.default_rng(key_seed(key, "invariant-spectral"))
         bit_of = rng.permutation(self.num_coefficients) % int(self.num_bits)
-        return bit_of, rng.random(self.num_coefficients)
+        dither = rng.random(self.num_coefficients)
+        m, pool = self.num_coefficients, self.pool_size
+        which = np.arange(m) if pool == m else np.sort(rng.permutation(pool)[:m])
+        return bit_of, dither, which
 
     def _canonical(self, lay: _Layout, c: np.ndarray, strict: bool):
-        """``(v (M,), W, S)`` of coefficients ``c (K, 3)``, or ``None`` without a frame."""
+        """``(v (pool,), W, S)`` of coefficients ``c (K, 3)``, or ``None`` without a frame."""
         frame = self._frame(c, lay, strict)
         if frame is None:
             return None
         w, s = frame
         if not s > 0:
             return None
-        v = (c[lay.carriers] @ w).reshape(-1)[: self.num_coefficients] / s  # (M,)
+        v = (c[lay.carriers] @ w).reshape(-1)[: self.pool_size] / s  # (pool,)
         return v, w, s
 
     # ---- embed and read ------------------------------------------------------------------------
@@ -229,12 +231,13 @@ class InvariantChannel:
         if parts is None:
             return None
         v, w, s = parts
-        bit_of, dither = self._keyed(key)
+        bit_of, dither, which = self._keyed(key)
+        v = v[which]  # (M,) the key's coefficients
         d = self.beta(j) * math.sqrt(12.0 / self.num_coefficients)
         offset = dither + np.asarray(bits, dtype=np.float64)[bit_of] / 2.0  # (M,)
         q = d * (np.round(v / d - offset) + offset)
         delta = np.zeros(len(lay.carriers) * 3)
-        delta[: self.num_coefficients] = (q - v) * s
+        delta[which] = (q - v) * s
         return lay.vectors[:, lay.carriers] @ (delta.reshape(-1, 3) @ w.T)  # back to the mesh's axes
 
     def embed(self, x: np.ndarray, faces: np.ndarray, bits: np.ndarray, key: Key, budget: Budget,
@@ -265,7 +268,7 @@ class InvariantChannel:
         lay = self.layout(faces, len(x))
         if lay is None:
             return None
-        bit_of, dither = self._keyed(key)
+        bit_of, dither, which = self._keyed(key)
         m = self.num_coefficients
         best = None
         c = lay.vectors.T @ (x - x.mean(0))  # (K, 3) as read
@@ -278,7 +281,7 @@ class InvariantChannel:
             parts = self._canonical(lay, c, strict=False)
             if parts is None:
                 continue
-            v = parts[0]
+            v = parts[0][which]
             for j in range(int(self.steps[0]), int(self.steps[1]) + 1):
                 d = self.beta(j) * math.sqrt(12.0 / m)
                 u = 2.0 * np.pi * (v / d - dither)
