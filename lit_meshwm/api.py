@@ -114,6 +114,7 @@ __all__ = [
 
 DEFAULT_FPR = 1e-6
 BUDGET_TRIES = 4  # rounds of a 10 % smaller share for the invariant channel when both channels exceed the budget
+MAX_CORRECTED_BITS = 2  # budgeted extraction reports a message only within this many corrected bits
 FUSED_RMS = 4.0  # each budgeted channel's logits are scaled to this RMS before they are summed
 DEFAULT_PROXY_THRESHOLD = 5000
 DEFAULT_PROXY_VERTICES = 5000
@@ -1906,6 +1907,10 @@ class MeshWatermarker:
             res = codec.decode_bits(logits)
             return Extraction(res.bits.copy(), True, res.bits, confidence, payload, channel=channel)
         res = codec.decode_text(logits) if kind == "text" else codec.decode_int(logits)
+        if res.ok and self.budget.invisible_channels and res.num_bit_errors > MAX_CORRECTED_BITS:
+            # a mark is there (a keyed channel is present) but so damaged that the decoder had to reach far:
+            # the nearest code word may be another message (measured after a second key's mark: 3-4 bits)
+            res = dataclasses.replace(res, ok=False)
         message = (res.text if kind == "text" else res.value) if res.ok else None
         return Extraction(message, bool(res.ok), res.bits, confidence, payload,
                           num_bit_errors=res.num_bit_errors if res.ok else 0, value=res.value if res.ok else None,

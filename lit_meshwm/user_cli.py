@@ -307,6 +307,9 @@ def extract_main(argv: list[str]) -> int:
         elif res.channel is None and wm.budget.invisible_channels:
             print("no watermark found: no channel of this key is present (not watermarked, another key, "
                   "another budget family, or too damaged)")
+        elif wm.budget.invisible_channels:
+            print(f"a watermark of this key is present ({res.channel}), but its message is too damaged to "
+                  f"decode; `meshwm detect {args.input} --message TEXT` tests a text you expect")
         else:
             print(f"no message: the extracted bits are not a code word (mean confidence "
                   f"{res.confidence.mean():.2f}); not watermarked, another key or model, or too damaged")

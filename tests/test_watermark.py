@@ -196,3 +196,6 @@ def test_a_second_mark_under_another_key_leaves_the_first_detectable(wm):
     both, _ = wm.embed((w, f), "EVIL-9999", key="other")  # the pools overlap in half of their coefficients
     assert wm.detect((both, f), key="owner", message="ACME-0042")
     assert wm.extract((both, f), key="other").message == "EVIL-9999"
+    owner = wm.extract((both, f), key="owner")  # damaged: the text or nothing, never another text
+    assert owner.message in (None, "ACME-0042")
+    assert owner.message is None or owner.num_bit_errors <= api.MAX_CORRECTED_BITS
