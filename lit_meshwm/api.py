@@ -114,6 +114,10 @@ __all__ = [
 
 DEFAULT_FPR = 1e-6
 BUDGET_TRIES = 4  # rounds of a 10 % smaller share for the invariant channel when both channels exceed the budget
+# Budgeted extraction claims a mark when either keyed channel is present: the lattice at coherence >= 6 (a
+# ~N(0, 1) statistic over 7 step exponents: <= 7e-9) or the invariant channel at a family-wise p-value <=
+# INVARIANT_FPR, so that together they stay within DEFAULT_FPR per read.
+INVARIANT_FPR = 0.99e-6
 MAX_CORRECTED_BITS = 2  # budgeted extraction reports a message only within this many corrected bits
 FUSED_RMS = 4.0  # each budgeted channel's logits are scaled to this RMS before they are summed
 DEFAULT_PROXY_THRESHOLD = 5000
@@ -1630,7 +1634,7 @@ class MeshWatermarker:
 
         Budgeted marks (``budget`` other than ``"robust"``): the keyed coordinate lattice and the keyed
         pose-invariant channel are read, and the logits of those present (lattice coherence at least its
-        ``min_coherence``; invariant channel at a family-wise p-value of at most ``DEFAULT_FPR``) are
+        ``min_coherence``; invariant channel at a family-wise p-value of at most ``INVARIANT_FPR``) are
         summed, each scaled to an RMS of ``FUSED_RMS``; ``last_timings["channel"]`` names them, and is
         ``None`` (zero logits) when neither is there. ``gated=False`` (what :meth:`detect` with a message
         uses, whose binomial test bounds the false positives itself): when neither is present, the
@@ -1695,7 +1699,7 @@ class MeshWatermarker:
             lattice = None if self.lattice is None else self.lattice.read(x, faces, _lattice_salt(key))
             stages.step("lattice")
             invariant = self.invariant.read(x, faces, key)
-            if len(x) < int(net.referenced.sum()) and (invariant is None or invariant.pvalue > DEFAULT_FPR):
+            if len(x) < int(net.referenced.sum()) and (invariant is None or invariant.pvalue > INVARIANT_FPR):
                 # merging joined vertices: seam copies, or vertices an attack snapped together (quantisation);
                 # the embedding's connectivity may be the unmerged one: read that too (two tries: p x 2)
                 raw_x, raw_faces, _ = _compact(v, _drop_degenerate(f))
@@ -1709,7 +1713,7 @@ class MeshWatermarker:
         found = []
         if lattice is not None:
             found.append(("lattice", lattice.logits))
-        present = invariant is not None and invariant.pvalue <= DEFAULT_FPR
+        present = invariant is not None and invariant.pvalue <= INVARIANT_FPR
         if present:
             found.append(("invariant", invariant.logits))
         logits = np.zeros(self.num_bits)

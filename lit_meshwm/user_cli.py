@@ -70,8 +70,10 @@ def _add_model(p: argparse.ArgumentParser) -> None:
     p.add_argument("--budget", default=None, metavar="NAME|MRMS",
                    help="distortion budget: invisible (default, MRMS 2.7e-4 of the bounding-box diagonal), "
                         "balanced (1e-3), an MRMS fraction such as 5e-4, or robust (the network pipeline: "
-                        "survives cropping and remeshing, visibly). Read with the budget family you embedded "
-                        "with (robust, or any of the others)")
+                        "survives cropping and remeshing, visibly; its network and spectral channels are not "
+                        "keyed, so their raw read can be copied onto another mesh, and a read can decode a "
+                        "text that is not there: only detect --message is an ownership test there). Read with "
+                        "the budget family you embedded with (robust, or any of the others)")
 
 
 def _add_key(p: argparse.ArgumentParser) -> None:

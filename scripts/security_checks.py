@@ -10,8 +10,9 @@ corpus; Hand stand-ins), a text is embedded with the owner's key, then:
   still detected?
 - **false positives**: ``extract``, ``detect`` with the text and blind ``detect`` on each unmarked mesh
   and its variants (noise 0.1 %, coordinates rounded to 1e-4 of the diagonal, float16 and float32 copies,
-  10-bit quantisation, a random similarity) read with the owner's key and ``--keys`` others, and on each
-  marked mesh (as is and noisy) read with other keys. A false positive is any detection, and any text
+  10-bit quantisation, a random similarity) read with the owner's key and ``--keys`` others, on each
+  marked mesh (as is and noisy) read with other keys, and on large unmarked torus grids (``--large``, as
+  is and rounded, five keys). A false positive is any detection, and any text
   ``extract`` reports.
 
 Usage::
@@ -30,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 import lit_meshwm
+from lit_meshwm.bench import torus_grid
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.messages import remove_key
 from lit_meshwm.roundtrip import (AttackSpec, MeshCase, attack_arrays, hand_meshes, load_mesh_files,
@@ -67,6 +69,7 @@ def main() -> int:
     p.add_argument("--hands", type=int, default=4)
     p.add_argument("--keys", type=int, default=9, help="other keys each unmarked variant is read with")
     p.add_argument("--wrong_keys", type=int, default=20, help="other keys each marked mesh is read with")
+    p.add_argument("--large", default="1000000", help="vertex counts of unmarked torus grids read too ('' for none)")
     p.add_argument("--out", default="results/security/security.json")
     args = p.parse_args()
     t0 = time.perf_counter()
@@ -107,6 +110,15 @@ def main() -> int:
             fp.append({"mesh": mesh.name, "group": mesh.group, "what": "marked, wrong key",
                        **false_claims(wm, target, f"wrong-{i}-{j}", text)})
         print(f"[{i + 1}/{len(marked)}] {mesh.name}: {json.dumps(row)}", flush=True)
+    for size in [int(n) for n in args.large.split(",") if n]:
+        v, f = torus_grid(size)
+        large = MeshCase(f"torus grid {len(v)}", "procedural", "lit_meshwm.bench.torus_grid", v, f)
+        step = 1e-4 * float(np.linalg.norm(v.max(0) - v.min(0)))
+        for name, variant in (("as is", (v, f)), ("rounded 1e-4", (np.round(v / step) * step, f))):
+            for k in [owner] + [f"large-{j}" for j in range(4)]:
+                fp.append({"mesh": large.name, "group": large.group, "what": f"unmarked large, {name}",
+                           **false_claims(wm, variant, k, "ACME-0000")})
+        print(f"{large.name}: read {2 * 5} times", flush=True)
     ok = [r for r in rows if "error" not in r]
     summary = {
         "meshes": len(ok), "skipped": [r for r in rows if "error" in r],
