@@ -7,7 +7,7 @@ corpus; Hand stand-ins), a text is embedded with the owner's key, then:
 - **copy (forgery)**: those raw bits embedded, without a key, into the next mesh of the list; is the copy
   detected with the owner's key and text, or does ``extract`` with the owner's key give the text?
 - **re-embedding**: another text embedded under another key over the marked mesh; is the owner's mark
-  still detected?
+  still detected (``--reembeds`` texts on each real mesh, one on the others)?
 - **false positives**: ``extract``, ``detect`` with the text and blind ``detect`` on each unmarked mesh
   and its variants (noise 0.1 %, coordinates rounded to 1e-4 of the diagonal, float16 and float32 copies,
   10-bit quantisation, a random similarity) read with the owner's key and ``--keys`` others, on each
@@ -69,6 +69,8 @@ def main() -> int:
     p.add_argument("--hands", type=int, default=4)
     p.add_argument("--keys", type=int, default=9, help="other keys each unmarked variant is read with")
     p.add_argument("--wrong_keys", type=int, default=20, help="other keys each marked mesh is read with")
+    p.add_argument("--reembeds", type=int, default=4,
+                   help="texts per real mesh for the re-embedding check (each: mark, re-mark under another key)")
     p.add_argument("--large", default="1000000", help="vertex counts of unmarked torus grids read too ('' for none)")
     p.add_argument("--out", default="results/security/security.json")
     args = p.parse_args()
@@ -98,8 +100,14 @@ def main() -> int:
         forged, _ = wm.embed((other.vertices, other.faces), raw.bits, key=None)
         row["forgery_detected"] = bool(wm.detect((forged, other.faces), key=owner, message=text).detected)
         row["forgery_text"] = wm.extract((forged, other.faces), key=owner).message == text
-        wiped, _ = wm.embed((w, f), "EVIL-9999", key="other-key")
-        row["reembedded_owner_detected"] = bool(wm.detect((wiped, f), key=owner, message=text).detected)
+        tries = [(w, text)] + ([(wm.embed((mesh.vertices, f), f"OWN-{i}-{r}", key=owner)[0], f"OWN-{i}-{r}")
+                                for r in range(1, args.reembeds)] if mesh.group == "real" else [])
+        detected = 0
+        for r, (marked_w, marked_text) in enumerate(tries):
+            wiped, _ = wm.embed((marked_w, f), f"EVIL-{r:04d}", key=f"other-key-{r}")
+            detected += bool(wm.detect((wiped, f), key=owner, message=marked_text).detected)
+        row["reembedded_owner_detected"] = detected
+        row["reembedded_cases"] = len(tries)
         rows.append(row)
         for name, variant in variants(mesh, i).items():
             for k in [owner] + [f"guess-{i}-{j}" for j in range(args.keys)]:
@@ -126,6 +134,9 @@ def main() -> int:
         "raw_agreement_mean": float(np.mean([r["raw_agreement"] for r in ok])),
         "forgery_detected": sum(r["forgery_detected"] for r in ok), "forgery_text": sum(r["forgery_text"] for r in ok),
         "reembedded_owner_detected": sum(r["reembedded_owner_detected"] for r in ok),
+        "reembedded_cases": sum(r["reembedded_cases"] for r in ok),
+        "reembedded_real": [sum(r["reembedded_owner_detected"] for r in ok if r["group"] == "real"),
+                            sum(r["reembedded_cases"] for r in ok if r["group"] == "real")],
         "false_positive_reads": len(fp), "false_texts": sum(r["text"] for r in fp),
         "false_detections": sum(r["detected"] for r in fp), "false_blind_detections": sum(r["detected_blind"] for r in fp),
         "seconds": time.perf_counter() - t0,
@@ -139,7 +150,9 @@ def main() -> int:
              f"| raw read without the key: payload bits agreeing, mean | {summary['raw_agreement_mean']:.1f} / 64 |",
              f"| copy of the raw read onto another mesh: detected with the owner's key | {summary['forgery_detected']} / {len(ok)} |",
              f"| ... gives the owner's text | {summary['forgery_text']} / {len(ok)} |",
-             f"| re-embedded under another key: owner's mark still detected | {summary['reembedded_owner_detected']} / {len(ok)} |",
+             f"| re-embedded under another key: owner's mark still detected, real meshes | "
+             f"{summary['reembedded_real'][0]} / {summary['reembedded_real'][1]} |",
+             f"| ... all meshes | {summary['reembedded_owner_detected']} / {summary['reembedded_cases']} |",
              f"| false-positive reads (unmarked variants x keys, marked x wrong keys) | {n} |",
              f"| ... texts reported / detections / blind detections | {summary['false_texts']} / "
              f"{summary['false_detections']} / {summary['false_blind_detections']} |"]

@@ -199,3 +199,14 @@ def test_a_second_mark_under_another_key_leaves_the_first_detectable(wm):
     owner = wm.extract((both, f), key="owner")  # damaged: the text or nothing, never another text
     assert owner.message in (None, "ACME-0042")
     assert owner.message is None or owner.num_bit_errors <= api.MAX_CORRECTED_BITS
+
+
+def test_rotation_by_5_deg_and_loop_subdivision_never_give_a_wrong_text(wm):
+    from lit_meshwm.roundtrip import AttackSpec, attack_arrays
+
+    mesh = procedural_meshes(5)[4]
+    w, _ = wm.embed((mesh.vertices, mesh.faces), "ACME-0042", key="k")
+    turned = attack_arrays(w, mesh.faces, AttackSpec("rotation", 5.0), 0)
+    assert wm.extract(turned, key="k").message == "ACME-0042"  # the invariant channel reads any pose
+    loop = attack_arrays(w, mesh.faces, AttackSpec("subdivision_loop", 1.0), 0)
+    assert wm.extract(loop, key="k").message in (None, "ACME-0042")  # no channel reads it: nothing claimed
