@@ -1263,7 +1263,7 @@ class MeshWatermarker:
         return center, scale
 
     def _net_mesh(self, vertices: np.ndarray, faces: np.ndarray, stages: _Stages, warn: bool = True,
-                  proxy: bool = True) -> _NetMesh:
+                  proxy: bool = True, doing: str = "watermarking", notes: Optional[list] = None) -> _NetMesh:
         """What the network reads of a mesh (see :class:`_NetMesh`). ``proxy=False``: above the proxy
         threshold, leave ``pos`` / ``faces`` / ``labels`` unset until :meth:`_with_proxy` (the other
         channels read the merged mesh only)."""
@@ -1280,8 +1280,12 @@ class MeshWatermarker:
         zero_area, non_manifold = (0, 0) if clustered else _count_problems(merged, good)  # (cost above it)
         num_bad = len(mfaces) - len(good) + zero_area
         if warn and (num_bad or non_manifold):
-            logger.warning("mesh has %d degenerate faces and %d non-manifold edges: watermarking anyway "
-                           "(degenerate faces are ignored; robustness may suffer)", num_bad, non_manifold)
+            note = (f"mesh has {num_bad} degenerate faces and {non_manifold} non-manifold edges: {doing} anyway "
+                    "(degenerate faces are ignored; robustness may suffer)")
+            if notes is None:
+                logger.warning(note)
+            else:
+                notes.append(note)
         pos, mfaces, new_id = _compact(merged, good)
         if len(pos) < 4:
             raise MeshInputError(f"mesh: only {len(pos)} distinct vertices in faces (need at least 4)")
@@ -1366,11 +1370,12 @@ class MeshWatermarker:
         lattice's share, then the lattice."""
         stages = self._stages(len(v), progress, 2, f"embed {len(v)} vertices")
         try:
-            net = self._net_mesh(v, f, stages, proxy=False)
+            notes: list = []  # warnings, logged once the mark is known to read back (a refusal is one line)
+            net = self._net_mesh(v, f, stages, proxy=False, notes=notes)
             x, faces = v[net.rep], self._merged_faces(net)  # merged vertices, the input's units
             diag = float(np.linalg.norm(x.max(0) - x.min(0)))
             if len(x) < FEW_VERTICES:
-                logger.warning("mesh has only %d distinct vertices: %d bits may not read back", len(x), self.num_bits)
+                notes.append(f"mesh has only {len(x)} distinct vertices: {self.num_bits} bits may not read back")
             share = float(self.budget.mrms)
             k = None if self.lattice is None else self.lattice.exponent(x, faces)
             if k is not None:  # the lattice's RMS (a uniform error of one step at most) comes off the budget
@@ -1387,9 +1392,9 @@ class MeshWatermarker:
                 share *= 0.9
             stages.step("channels")
             if found is None:
-                logger.warning("mesh: the pose-invariant channel could not be written (too few vertices or more "
-                               "than 100k, a spectrum without a stable frame, or no step within the budget): only the "
-                               "coordinate lattice carries the mark, and it does not survive rotation or noise")
+                notes.append("mesh: the pose-invariant channel could not be written (too few vertices or more than "
+                             "100k, a spectrum without a stable frame, or no step within the budget): only the "
+                             "coordinate lattice carries the mark, and it does not survive rotation or noise")
         finally:
             stages.close()
         self.last_timings = {**stages.timings, "mode": "budgeted", "budget": self.budget.name,
@@ -1398,6 +1403,16 @@ class MeshWatermarker:
         if found is None and not on_lattice:
             raise MeshInputError("mesh: no channel can carry the mark within the budget (too few distinct "
                                  "vertices, or a degenerate spectrum): nothing written")
+        timings, t0 = self.last_timings, time.perf_counter()
+        back = self._read_budgeted(out, f, key, False)  # as extraction will read it (the layout is cached)
+        self.last_timings = {**timings, "read_back": time.perf_counter() - t0}
+        wrong = int(((back > 0) != bits.astype(bool)).sum())
+        if wrong:
+            raise MeshInputError(f"mesh: the mark does not read back from the watermarked mesh ({wrong} of "
+                                 f"{self.num_bits} bits wrong: too few distinct vertices, or degenerate faces): "
+                                 "nothing written")
+        for note in notes:
+            logger.warning(note)
         return out
 
     def _embed_robust(self, v: np.ndarray, f: np.ndarray, bits: np.ndarray, key: Key,
@@ -1661,7 +1676,7 @@ class MeshWatermarker:
         search = self.rotation_search if search is None else bool(search)
         stages = self._stages(len(v), progress, 6, f"extract {len(v)} vertices")
         try:
-            net = self._net_mesh(v, f, stages, proxy=False)  # the proxy only if the network reads
+            net = self._net_mesh(v, f, stages, proxy=False, doing="reading")  # the proxy only if the network reads
             lattice = None if self.lattice is None else self.lattice.read(v[net.rep], self._merged_faces(net),
                                                                           _lattice_salt(key))
             stages.step("lattice")
@@ -1694,7 +1709,7 @@ class MeshWatermarker:
         """Fused logits ``(L,)`` of the keyed lattice and pose-invariant channel (see :meth:`extract_logits`)."""
         stages = self._stages(len(v), progress, 3, f"extract {len(v)} vertices")
         try:
-            net = self._net_mesh(v, f, stages, proxy=False)
+            net = self._net_mesh(v, f, stages, proxy=False, doing="reading")
             x, faces = v[net.rep], self._merged_faces(net)
             lattice = None if self.lattice is None else self.lattice.read(x, faces, _lattice_salt(key))
             stages.step("lattice")

@@ -78,8 +78,13 @@ def lightning_main(args: Optional[list[str]] = None, run: bool = True):
         sys.argv = argv0
 
 
+def _prog() -> str:
+    """How the user called us: ``meshwm`` (the console script) or ``python -m lit_meshwm``."""
+    return "meshwm" if os.path.basename(sys.argv[0] or "").startswith("meshwm") else "python -m lit_meshwm"
+
+
 def usage() -> str:
-    lines = ["usage: python -m lit_meshwm {fit,validate,test,predict," + ",".join(COMMANDS) + "} ...", ""]
+    lines = [f"usage: {_prog()} {{fit,validate,test,predict," + ",".join(COMMANDS) + "} ...", ""]
     lines.append("  fit/validate/test/predict   train or evaluate a model (LightningCLI; --help for options)")
     for name, (_, _, help_) in COMMANDS.items():
         lines.append(f"  {name:<27s} {help_}")

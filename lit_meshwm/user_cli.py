@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import os
 import sys
 import time
 from pathlib import Path
@@ -60,6 +61,12 @@ def _run(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str], body: 
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `meshwm extract ... | head`: the reader left; nothing more to say
+        try:  # so that the interpreter's final flush does not fail too
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (AttributeError, OSError, ValueError):  # a stdout without a descriptor (a test's capture)
+            pass
+        return EXIT_OK
 
 
 def _add_model(p: argparse.ArgumentParser) -> None:
@@ -107,6 +114,8 @@ def _key(args: argparse.Namespace) -> Optional[str]:
         if not text or not text[0].strip():
             raise MeshWMError(f"{path}: the key file is empty")
         return text[0].strip()
+    if args.key is not None and not args.key.strip():
+        raise MeshWMError("--key: an empty key is no secret (omit --key for the public whitening)")
     return args.key
 
 
@@ -116,6 +125,8 @@ def _message(args: argparse.Namespace) -> Any:
     from lit_meshwm.messages import MessageError
 
     if args.message is not None:
+        if not args.message.strip():
+            raise MessageError("--message: the text is empty (nothing to prove ownership with)")
         return args.message
     if args.int_message is not None:
         return int(args.int_message)

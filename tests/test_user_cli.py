@@ -311,3 +311,67 @@ def test_extract_says_how_likely_a_clean_decode_is_by_chance(tmp_path, capsys, m
     captured = capsys.readouterr()
     assert "message: 'HI'" in captured.out and "probability" in captured.out
     assert "could be chance" in captured.err and "meshwm detect" in captured.err
+
+
+# ---- inputs and faults at the default (invisible) budget ----------------------------------------
+
+
+@pytest.fixture
+def tet_file(tmp_path):
+    path = tmp_path / "tet.obj"
+    trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1.0]], [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]],
+                    process=False).export(path)
+    return path
+
+
+def test_a_mesh_the_mark_cannot_live_on_is_refused(tet_file, tmp_path, capsys):
+    out = tmp_path / "tet_wm.obj"
+    before = tet_file.read_bytes()
+    code = embed_main([str(tet_file), str(out), "-m", "HI", "--key", "k", "-q"])
+    one_line_error(capsys, code, "does not read back")
+    assert not out.exists() and tet_file.read_bytes() == before
+
+
+def test_empty_key_and_empty_message_are_refused(ball, tmp_path, capsys):
+    out = tmp_path / "b.obj"
+    one_line_error(capsys, embed_main([str(ball), str(out), "-m", "HI", "--key", ""]), "empty key")
+    one_line_error(capsys, embed_main([str(ball), str(out), "-m", "", "--key", "k"]), "empty")
+    assert not out.exists()
+
+
+def test_a_closed_pipe_is_a_quiet_exit(ball, tmp_path):
+    import subprocess
+    import sys
+
+    out = tmp_path / "b.obj"
+    assert embed_main([str(ball), str(out), "-m", "HI", "--key", "k", "-q"]) == 0
+    # `true` exits without reading: every write of the extraction meets a closed pipe
+    cmd = f"set -o pipefail; {sys.executable} -m lit_meshwm extract {out} --key k --json | true"
+    proc = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, cwd=ROOT, timeout=120)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+
+
+def test_console_script_help_names_itself():
+    import shutil
+    import subprocess
+    import sys
+
+    script = Path(sys.executable).with_name("meshwm")
+    script = script if script.exists() else shutil.which("meshwm")
+    if not script:
+        pytest.skip("the meshwm console script is not installed")
+    proc = subprocess.run([str(script), "--help"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stdout.startswith("usage: meshwm ")
+
+
+def test_extract_says_reading_not_watermarking(tmp_path, caplog):
+    import logging
+
+    from lit_meshwm import api
+
+    m = trimesh.creation.icosphere(subdivisions=2)
+    faces = np.vstack([m.faces, [[0, 0, 1]]])  # one degenerate face
+    with caplog.at_level(logging.WARNING, logger="lit_meshwm"):
+        api.load().extract((np.asarray(m.vertices), faces), key="k")
+    text = " ".join(r.getMessage() for r in caplog.records)
+    assert "reading anyway" in text and "watermarking anyway" not in text
