@@ -2,8 +2,11 @@
 # and trainer of conf/hand.yaml (L = 64 bits, Adam lr 1e-4), batch 400, 7503 train / 500 test.
 # Data: FEM deformations of one tet mesh (959 vertices; graph = every tet edge, faces = 4 triangles
 # per tet). Real data with --data.init_args.root DIR (Zhou et al.'s train.npy / test.npy / eval.npy
-# + sample.veg or sample_tet.obj, a .veg template + frames, or a folder of meshes), else the
-# procedural dragon stand-in (7503 / 100 / 500 frames, built once and cached under data/asiadragon).
+# + sample.veg or sample_tet.obj, a .veg template + frames, or a folder of meshes), else (source: fem)
+# finite-element frames of the real Vega asianDragon.veg (959 vertices, 2591 tets; shipped in
+# lit_meshwm/data/assets/asiandragon), simulated by lit_meshwm.data.fem (7503 / 100 / 500 frames,
+# built once, a few minutes on one core, cached under data/asiadragon; see docs/asiadragon.md).
+# --data.init_args.source standin gives the procedural stand-in dragon instead.
 # Note: batch 400 is the paper's (two GPUs); on a CPU lower it, e.g. --data.init_args.batch_size 32.
 seed_everything: 0
 model:
@@ -33,7 +36,7 @@ model:
       init_args: {lr: 1.0e-4}
 data:
   class_path: lit_meshwm.data.datamodules.AsiadragonDataModule
-  init_args: {root: null, template: null, split_file: null, num_train: 7503, num_val: 100, num_test: 500, batch_size: 400, num_workers: 0, seed: 0}
+  init_args: {root: null, template: null, split_file: null, num_train: 7503, num_val: 100, num_test: 500, batch_size: 400, num_workers: 0, seed: 0, source: fem}
 trainer:
   accelerator: auto
   devices: auto

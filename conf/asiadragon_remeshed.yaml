@@ -2,7 +2,8 @@
 # every Asiadragon shape remeshed independently to 1024 vertices, so every mesh has its own topology
 # (a non-template set); model, loss, attack layers, optimizer and trainer of conf/hand.yaml, batch 400.
 # Data: the Asiadragon source of conf/asiadragon.yaml (real with --data.init_args.root DIR, else the
-# stand-in), remeshed once (subdivision + quadric decimation to exactly 1024 vertices) and cached
+# FEM frames of the real asianDragon.veg; --data.init_args.source_frames standin: the stand-in),
+# remeshed once (subdivision + quadric decimation to exactly 1024 vertices) and cached
 # under data/asiadragon_remeshed. Note: on a CPU lower the batch, e.g. --data.init_args.batch_size 32.
 seed_everything: 0
 model:
@@ -32,7 +33,7 @@ model:
       init_args: {lr: 1.0e-4}
 data:
   class_path: lit_meshwm.data.datamodules.RemeshedDataModule
-  init_args: {source: asiadragon, target_vertices: 1024, root: null, template: null, split_file: null, num_train: 7503, num_val: 100, num_test: 500, batch_size: 400, num_workers: 0, seed: 0}
+  init_args: {source: asiadragon, target_vertices: 1024, root: null, template: null, split_file: null, num_train: 7503, num_val: 100, num_test: 500, batch_size: 400, num_workers: 0, seed: 0, source_frames: fem}
 trainer:
   accelerator: auto
   devices: auto

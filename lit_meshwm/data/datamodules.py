@@ -1,7 +1,8 @@
 """Lightning DataModules: Hand, Asiadragon, their remeshed variants, procedural debug meshes, stand-ins.
 
 Real data is read in the layouts it is published in (:mod:`lit_meshwm.data.readers`); without it,
-procedural stand-ins are used and logged as such (``data_source == "stand-in"``). Processed
+procedural stand-ins are used and logged as such (``data_source == "stand-in"``; Asiadragon's
+default is instead finite-element frames of the real template, ``data_source == "fem"``). Processed
 datasets are cached under ``<cache_dir>/processed/`` (default ``data/<name>/processed/``, or
 ``$LIT_MESHWM_DATA/<name>/processed/``) with a key of everything that determines them (input files'
 paths, sizes and modification times, or the stand-in's version, size and seed; the remeshing
@@ -131,6 +132,7 @@ class SyntheticMeshDataModule(MeshDataModule):
 
 READER_VERSION = 1  # bump when the readers' processed output changes (invalidates real-data caches)
 SPLITS = ("train", "val", "test")
+ASIADRAGON_SOURCES = ("fem", "standin")
 
 
 def split_indices(n: int, parts: dict, num_train: int, num_val: int, num_test: int,
@@ -359,10 +361,20 @@ class AsiadragonDataModule(TemplateDataModule):
     Splits: :func:`split_indices` (the paper's 7503 / 500 when there are that many frames, else
     10 % test; validation carved from the end of the training split), or ``split_file``.
 
-    Without ``root``, the procedural stand-in (:mod:`lit_meshwm.data.asiadragon_standin`: a
-    959-vertex dragon-like tet mesh, 2659 tets, deformed by spine skinning) is generated once,
-    cached and used, with ``num_train`` / ``num_val`` / ``num_test`` frames (default 7503 / 100 /
-    500, the paper's train and test counts plus a validation split).
+    Without ``root``, ``source`` picks the frames:
+
+    * ``"fem"`` (default): the real template, Vega FEM's ``asianDragon.veg`` (959 vertices, 2591
+      tets; shipped in ``lit_meshwm/data/assets/asiandragon/``), deformed by the finite-element
+      simulation of :mod:`lit_meshwm.data.fem` (Vega's material and fixed vertices, random drags);
+      the train / val / test frames come from separate trajectories (streams 0 / 1 / 2 of the
+      seed). Generated once (minutes on one core) and cached under ``cache_dir``;
+      ``data_source == "fem"``. These are new simulated frames, not Zhou et al.'s.
+    * ``"standin"``: the procedural stand-in (:mod:`lit_meshwm.data.asiadragon_standin`: a
+      959-vertex dragon-like tet mesh, 2659 tets, deformed by spine skinning);
+      ``data_source == "stand-in"``.
+
+    Both use ``num_train`` / ``num_val`` / ``num_test`` frames (default 7503 / 100 / 500, the
+    paper's train and test counts plus a validation split).
 
     Args:
         root (str, optional): real Asiadragon data (folder or ``.npy``).
@@ -370,6 +382,8 @@ class AsiadragonDataModule(TemplateDataModule):
         split_file (str, optional): JSON / text file listing the train / test names.
         cache_dir (str, optional): cache folder (default: ``$LIT_MESHWM_DATA/asiadragon`` or
             ``data/asiadragon``).
+        source (str): without ``root``: ``"fem"`` (simulated frames of the real mesh) or
+            ``"standin"`` (the procedural stand-in).
     """
 
     name = "asiadragon"
@@ -386,9 +400,69 @@ class AsiadragonDataModule(TemplateDataModule):
         batch_size: int = 400,
         num_workers: int = 0,
         seed: int = 0,
+        source: Literal["fem", "standin"] = "fem",
     ):
         super().__init__(root, template, split_file, cache_dir, num_train, num_val, num_test, batch_size,
                          num_workers, seed)
+        if source not in ASIADRAGON_SOURCES:
+            raise DataError(f"asiadragon: source must be one of {', '.join(ASIADRAGON_SOURCES)}, got {source!r}")
+        self.source = source
+        self.fem_stats: Optional[dict] = None
+
+    def build_splits(self) -> dict:
+        if not self.root and not (self.template or self.split_file) and self.source == "fem":
+            return self._fem_splits()
+        return super().build_splits()
+
+    def _fem_splits(self) -> dict:
+        from lit_meshwm.data import fem
+        from lit_meshwm.data.tet import tet_faces
+
+        sizes = {"train": self.num_train, "val": self.num_val, "test": self.num_test}
+        params = {"kind": "asiadragon_fem", "version": fem.VERSION, "template": fem.template_sha256(),
+                  "sizes": sizes, "seed": self.seed, "format": 1}
+        self.source_key = cache_key(params)
+        path = self.cache_dir / "processed" / f"fem-{self.source_key}.pt"
+
+        def build() -> dict:
+            tpl = fem.asiandragon_template()
+            parts, stats = [], []
+            for stream, k in enumerate(SPLITS):
+                frames, st = fem.generate_dragon_frames(sizes[k], self.seed, stream=stream)
+                parts.append(frames)
+                stats.append(st)
+            numeric = [st for k, st in zip(SPLITS, stats) if sizes[k] > 0]
+            summary = {
+                "seconds": float(sum(s["seconds"] for s in stats)),
+                "steps": int(sum(s["steps"] for s in stats)),
+                "rejected_steps": int(sum(s["rejected_steps"] for s in stats)),
+                "trajectories": int(sum(s["trajectories"] for s in stats)),
+                "min_signed_volume": float(min(s["min_signed_volume"] for s in numeric)),
+                "min_volume_ratio": float(min(s["min_volume_ratio"] for s in numeric)),
+                "rest_min_signed_volume": float(stats[0]["rest_min_signed_volume"]),
+            }
+            return {
+                "frames": torch.from_numpy(np.concatenate(parts)),
+                "faces": torch.from_numpy(tet_faces(tpl.tets)),
+                "tets": torch.from_numpy(tpl.tets.copy()),
+                "edge_index": _edge_index(tet_faces(tpl.tets), tpl.tets, tpl.num_vertices),
+                "fem_stats": summary,
+            }
+
+        obj = self._cached(path, build)
+        self.fem_stats = dict(obj["fem_stats"])
+        self.data_source, self.source_path = "fem", str(fem.ASSET_DIR / "asianDragon.veg")
+        self.tets = obj["tets"].numpy()
+        st = self.fem_stats
+        log.info("%s: using FEM frames of the real asianDragon.veg (simulated here, not Zhou et al.'s; cached at %s; "
+                 "generated in %.1f s, min signed volume %.3g)", self.name, path, st["seconds"],
+                 st["min_signed_volume"])
+        data = TemplateMeshDataset(obj["frames"], obj["faces"].t(), obj["edge_index"])
+        a, b = self.num_train, self.num_train + self.num_val
+        idx = np.arange(b + self.num_test)
+        self.split_rule = (f"FEM trajectories per split (seed {self.seed}, streams 0/1/2): frames 0-{a - 1} train, "
+                           f"{a}-{b - 1} val, {b}-{len(idx) - 1} test")
+        return self._subsets(data, {"train": idx[:a], "val": idx[a:b], "test": idx[b:]})
 
     @property
     def standin_version(self) -> int:  # type: ignore[override]
@@ -533,6 +607,8 @@ class RemeshedDataModule(MeshDataModule):
     Args:
         source (str): ``"hand"`` or ``"asiadragon"``.
         target_vertices (int): vertices per remeshed shape.
+        source_frames (str): Asiadragon without ``root``: ``"fem"`` (default) or ``"standin"``
+            (see :class:`AsiadragonDataModule`); ignored for Hand.
     """
 
     name = "remeshed"
@@ -551,13 +627,16 @@ class RemeshedDataModule(MeshDataModule):
         batch_size: int = 32,
         num_workers: int = 0,
         seed: int = 0,
+        source_frames: Literal["fem", "standin"] = "fem",
     ):
         super().__init__(batch_size, num_workers, seed)
         if source not in ("hand", "asiadragon"):
             raise DataError(f"source must be 'hand' or 'asiadragon', got {source!r}")
         if target_vertices < 4:
             raise DataError(f"target_vertices must be at least 4, got {target_vertices}")
-        self.source, self.target_vertices = source, target_vertices
+        if source_frames not in ASIADRAGON_SOURCES:
+            raise DataError(f"source_frames must be one of {', '.join(ASIADRAGON_SOURCES)}, got {source_frames!r}")
+        self.source, self.target_vertices, self.source_frames = source, target_vertices, source_frames
         self.name = f"{source}_remeshed"
         self.root, self.template, self.split_file = root, template, split_file
         self.cache_dir = Path(cache_dir) if cache_dir else default_data_dir() / self.name
@@ -569,6 +648,8 @@ class RemeshedDataModule(MeshDataModule):
         """The template DataModule whose shapes are remeshed."""
         cls = HandDataModule if self.source == "hand" else AsiadragonDataModule
         kwargs = {k: getattr(self, k) for k in ("num_train", "num_val", "num_test") if getattr(self, k) is not None}
+        if cls is AsiadragonDataModule:
+            kwargs["source"] = self.source_frames
         return cls(root=self.root, template=self.template, split_file=self.split_file,
                    cache_dir=str(self.source_cache_dir), seed=self.seed, **kwargs)
 
@@ -581,6 +662,7 @@ class RemeshedDataModule(MeshDataModule):
         source_splits = src.build_splits()  # (from its own cache) gives the key of the exact source frames
         self.cache_info.extend(src.cache_info)
         self.data_source, self.source_path = src.data_source, src.source_path
+        self.fem_stats = getattr(src, "fem_stats", None)
         self.split_rule = f"as the {src.name} source: {src.split_rule}"
         sizes = {k: len(source_splits[k]) for k in SPLITS}
         params.update(source=src.source_key, source_name=src.name, sizes=sizes)

@@ -74,6 +74,7 @@ def describe(dm) -> dict:
         "distinct_topologies_in_20": distinct,
         "split_rule": getattr(dm, "split_rule", ""),
         "caches": list(getattr(dm, "cache_info", [])),
+        "fem": getattr(dm, "fem_stats", None),
         "families": dm.family_table() if hasattr(dm, "family_table") else None,  # mixed corpora (GeneralMeshDataModule)
     }
 
@@ -86,6 +87,9 @@ def format_report(info: dict, setup_seconds: float) -> str:
     c = info["counts"]
     if info["source"] == "real":
         source = f"real: {info['source_path']}"
+    elif info["source"] == "fem":
+        source = (f"FEM: the real Vega asianDragon tet mesh ({info['source_path']}) deformed by lit_meshwm.data.fem "
+                  "(simulated here; not Zhou et al.'s frames)")
     elif info["source"] == "procedural":
         source = "PROCEDURAL corpus (synthetic shapes generated from seeds; no real meshes)"
     else:
@@ -112,6 +116,11 @@ def format_report(info: dict, setup_seconds: float) -> str:
         f"faces     {_stat(s['faces'])}",
         f"edges     {_stat(s['edges'])} (directed, both directions)",
     ]
+    if info.get("fem"):
+        f = info["fem"]
+        lines.append(f"fem       {f['trajectories']} trajectories, {f['steps']} steps ({f['rejected_steps']} rejected), "
+                     f"generated in {f['seconds']:.1f} s; min signed volume {f['min_signed_volume']:.3g} "
+                     f"(rest {f['rest_min_signed_volume']:.3g}), min volume ratio {f['min_volume_ratio']:.3f}")
     for row in info.get("families") or []:
         n, v = row["counts"], row["vertices"]
         closed = row["closed"]

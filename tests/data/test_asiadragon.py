@@ -1,4 +1,5 @@
-"""The Asiadragon DataModule: the procedural stand-in, the real-data layouts and their bad-data errors."""
+"""The Asiadragon DataModule: the procedural stand-in, the real-data layouts and their bad-data errors
+(the default FEM source: tests/data/test_fem.py)."""
 import logging
 from pathlib import Path
 
@@ -45,7 +46,7 @@ def test_standin_frames_are_deterministic_prefixes_and_deform_smoothly_without_i
 
 def test_standin_datamodule_is_logged_cached_and_uses_tet_connectivity(tmp_path, caplog):
     caplog.set_level(logging.INFO, logger="lit_meshwm")
-    dm = AsiadragonDataModule(cache_dir=str(tmp_path), **SMALL)
+    dm = AsiadragonDataModule(cache_dir=str(tmp_path), source="standin", **SMALL)
     dm.setup()
     assert dm.data_source == "stand-in" and "Asiadragon STAND-IN" in caplog.text
     assert {k: len(v) for k, v in dm.splits.items()} == {"train": 12, "val": 3, "test": 5}
@@ -55,11 +56,11 @@ def test_standin_datamodule_is_logged_cached_and_uses_tet_connectivity(tmp_path,
     assert torch.equal(d.edge_index, tet_edge_index(tets, 959))
     assert abs(float((d.pos.max(0).values - d.pos.min(0).values).max()) - 1.0) < 1e-5  # unit cube
     assert dm.cache_info[0]["built"] and Path(dm.cache_info[0]["path"]).parent == tmp_path / "processed"
-    again = AsiadragonDataModule(cache_dir=str(tmp_path), **SMALL)
+    again = AsiadragonDataModule(cache_dir=str(tmp_path), source="standin", **SMALL)
     again.setup()
     assert not again.cache_info[0]["built"]
     torch.testing.assert_close(again.splits["test"][4].pos, dm.splits["test"][4].pos)
-    other = AsiadragonDataModule(cache_dir=str(tmp_path), seed=1, **SMALL)
+    other = AsiadragonDataModule(cache_dir=str(tmp_path), seed=1, source="standin", **SMALL)
     other.setup()
     assert other.cache_info[0]["built"]  # another seed is another dataset
 
@@ -162,5 +163,5 @@ def test_fit_fast_dev_run_on_the_asiadragon_config(tmp_path):
         "--trainer.devices=1", f"--data.init_args.cache_dir={tmp_path / 'cache'}", "--data.init_args.num_train=4",
         "--data.init_args.num_val=2", "--data.init_args.num_test=2", f"--trainer.default_root_dir={tmp_path}",
     ])
-    assert cli.trainer.state.finished and cli.datamodule.data_source == "stand-in"
+    assert cli.trainer.state.finished and cli.datamodule.data_source == "fem"  # the default: FEM frames of the real mesh
     assert cli.datamodule.batch_size == 4 and cli.model.num_bits == 64

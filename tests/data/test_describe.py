@@ -19,7 +19,7 @@ def small(tmp_path, train=6, val=2, test=2):
 def test_describe_asiadragon_reports_the_standin_its_counts_and_writes_a_png(tmp_path, capsys):
     png = tmp_path / "asiadragon.png"
     code = main(["data", "describe", "--config", str(ROOT / "conf/asiadragon.yaml"), "--out", str(png),
-                 *small(tmp_path)])
+                 "--data.init_args.source=standin", *small(tmp_path)])
     out = capsys.readouterr().out
     assert code == 0
     assert "STAND-IN" in out and "train 6, val 2, test 2 (total 10)" in out

@@ -89,7 +89,8 @@ def test_remeshed_hand_is_a_cached_non_template_set_of_1024_vertex_shapes(tmp_pa
 
 
 def test_remeshed_asiadragon_remeshes_the_closed_boundary_surface(tmp_path):
-    dm = RemeshedDataModule("asiadragon", cache_dir=str(tmp_path), num_train=3, num_val=1, num_test=1)
+    dm = RemeshedDataModule("asiadragon", cache_dir=str(tmp_path), num_train=3, num_val=1, num_test=1,
+                            source_frames="standin")
     dm.setup()
     d = dm.splits["train"][1]
     m = trimesh.Trimesh(d.pos.numpy(), d.face.t().numpy(), process=False)
