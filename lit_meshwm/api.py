@@ -1148,9 +1148,12 @@ class MeshWatermarker:
             raise MeshWMError(f"normalization must be 'bbox' or 'moments' (moments_radius > 0), got {normalization!r}")
         self.normalization, self.moments_radius = normalization, float(moments_radius)
         if strength is not None:
-            if getattr(self.embedder, "displacement_rms", None) is None or not float(strength) > 0:
-                raise MeshWMError(f"strength: needs a positive value and a model trained with a displacement "
-                                  f"budget ({name} has none)")
+            if getattr(self.embedder, "displacement_rms", None) is None:
+                raise MeshWMError(f"strength: {name} was trained without a displacement budget, so it has no "
+                                  "strength to set")
+            if not (float(strength) > 0 and math.isfinite(float(strength))):
+                raise MeshWMError(f"strength: expected a positive vertex RMS in the unit cube, got {strength!r} "
+                                  f"({name}'s default is {float(self.embedder.displacement_rms):g})")
             self.embedder.displacement_rms = float(strength)
         try:
             if isinstance(refine, RefineConfig):
@@ -1404,7 +1407,7 @@ class MeshWatermarker:
             raise MeshInputError("mesh: no channel can carry the mark within the budget (too few distinct "
                                  "vertices, or a degenerate spectrum): nothing written")
         timings, t0 = self.last_timings, time.perf_counter()
-        back = self._read_budgeted(out, f, key, False)  # as extraction will read it (the layout is cached)
+        back = self._read_budgeted(out, f, key, False, warn=False)  # as extraction will (the layout is cached)
         self.last_timings = {**timings, "read_back": time.perf_counter() - t0}
         wrong = int(((back > 0) != bits.astype(bool)).sum())
         if wrong:
@@ -1534,6 +1537,8 @@ class MeshWatermarker:
                 made_of = averaging(np.arange(len(xa)), np.flatnonzero(keep), (len(xa), n_x))
             else:
                 xa, fa, mapping = simplify_with_map(x, fx, strength)
+                if len(xa) < 4 or (mapping < 0).any():  # a mesh too small or too broken to simplify
+                    continue
                 made_of = averaging(mapping, np.arange(n_x), (len(xa), n_x))
             try:  # quiet: its mesh warnings are the input's, already given
                 read = self._net_mesh(xa, fa, _Stages(0, False, ""), warn=False)
@@ -1705,11 +1710,11 @@ class MeshWatermarker:
         return arr if poses else most_confident(arr)
 
     def _read_budgeted(self, v: np.ndarray, f: np.ndarray, key: Key, progress: Optional[bool],
-                       gated: bool = True) -> np.ndarray:
+                       gated: bool = True, warn: bool = True) -> np.ndarray:
         """Fused logits ``(L,)`` of the keyed lattice and pose-invariant channel (see :meth:`extract_logits`)."""
         stages = self._stages(len(v), progress, 3, f"extract {len(v)} vertices")
         try:
-            net = self._net_mesh(v, f, stages, proxy=False, doing="reading")
+            net = self._net_mesh(v, f, stages, proxy=False, doing="reading", warn=warn)
             x, faces = v[net.rep], self._merged_faces(net)
             lattice = None if self.lattice is None else self.lattice.read(x, faces, _lattice_salt(key))
             stages.step("lattice")

@@ -375,3 +375,19 @@ def test_extract_says_reading_not_watermarking(tmp_path, caplog):
         api.load().extract((np.asarray(m.vertices), faces), key="k")
     text = " ".join(r.getMessage() for r in caplog.records)
     assert "reading anyway" in text and "watermarking anyway" not in text
+
+
+def test_a_bad_strength_names_the_real_default(ball, tmp_path, capsys):
+    out = tmp_path / "b.obj"
+    for bad in ("-1", "nan"):
+        code = embed_main([str(ball), str(out), "-m", "HI", "--budget", "robust", "--strength", bad, "-q"])
+        one_line_error(capsys, code, "default is 0.03")
+    assert not out.exists()
+
+
+def test_a_tiny_non_manifold_mesh_gets_one_line(tmp_path, capsys):
+    path, out = tmp_path / "fin.obj", tmp_path / "fin_wm.obj"
+    trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0.5, 1, 0], [0.5, -1, 0], [0.5, 0, 1.0]],
+                    [[0, 1, 2], [0, 1, 3], [0, 1, 4]], process=False).export(path)  # 3 triangles on one edge
+    one_line_error(capsys, embed_main([str(path), str(out), "-m", "HI", "--key", "k", "-q"]), "does not read back")
+    assert not out.exists()
