@@ -113,7 +113,7 @@ __all__ = [
 ]
 
 DEFAULT_FPR = 1e-6
-BUDGET_TRIES = 4  # rounds of a 10 % smaller share for the invariant channel when both channels exceed the budget
+BUDGET_TRIES = 4  # rounds of 10 % smaller MRMS and normal-change shares for the invariant channel when both exceed
 # Budgeted extraction claims a mark when either keyed channel is present: the lattice at coherence >= 6 (a
 # ~N(0, 1) statistic over 7 step exponents: <= 7e-9) or the invariant channel at a family-wise p-value <=
 # INVARIANT_FPR, so that together they stay within DEFAULT_FPR per read.
@@ -1383,16 +1383,20 @@ class MeshWatermarker:
             k = None if self.lattice is None else self.lattice.exponent(x, faces)
             if k is not None:  # the lattice's RMS (a uniform error of one step at most) comes off the budget
                 share = math.sqrt(max(share**2 - (2.0**k / math.sqrt(12.0) / diag) ** 2, (share / 2) ** 2))
-            for _ in range(BUDGET_TRIES):  # both channels together must fit: a smaller share if they do not
-                found = self.invariant.embed(x, faces, bits, key, dataclasses.replace(self.budget, mrms=share), diag)
+            cap = float(self.budget.max_normal_deg)
+            for _ in range(BUDGET_TRIES):  # both channels together must fit: smaller shares if they do not
+                part = dataclasses.replace(self.budget, mrms=share, max_normal_deg=cap)
+                found = self.invariant.embed(x, faces, bits, key, part, diag)
                 out = v.copy()
                 if found is not None:
                     inside = net.inverse >= 0
                     out[inside] = (x + found[0])[net.inverse[inside]]
                 on_lattice = self._lattice_embed(net, out, bits, key)
-                if found is None or measure_distortion(x, out[net.rep], faces, diag)["mrms_diag"] <= self.budget.mrms:
+                total = measure_distortion(x, out[net.rep], faces, diag)
+                if found is None or (total["mrms_diag"] <= self.budget.mrms and total["flipped"] == 0
+                                     and total["ndev_p99"] <= self.budget.max_normal_deg):
                     break
-                share *= 0.9
+                share, cap = 0.9 * share, 0.9 * cap
             stages.step("channels")
             if found is None:
                 notes.append("mesh: the pose-invariant channel could not be written (too few vertices or more than "
