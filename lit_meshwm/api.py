@@ -546,14 +546,25 @@ class MeshFile:
     def suffix(self) -> str:
         return self.path.suffix.lower()
 
+    @property
+    def file_vertex_count(self) -> int:
+        """Vertices as the file stores them (an OBJ's ``v`` lines; trimesh splits UV seams apart)."""
+        if self.suffix == ".obj" and self.raw is not None:
+            return sum(1 for line in self.raw.splitlines() if line.startswith((b"v ", b"v\t")))
+        return len(self.mesh.vertices)
+
     def with_vertices(self, vertices_w: np.ndarray):
         """A copy of :attr:`mesh` with new vertices (visual kept)."""
         out = self.mesh.copy()
         out.vertices = vertices_w
         return out
 
-    def write(self, vertices_w: np.ndarray, out: PathLike) -> Path:
-        """Write the mesh with ``vertices_w (V, 3)`` (in :attr:`mesh` order) to ``out``, atomically."""
+    def write(self, vertices_w: np.ndarray, out: PathLike, expect: Any = "any") -> Path:
+        """Write the mesh with ``vertices_w (V, 3)`` (in :attr:`mesh` order) to ``out``, atomically.
+
+        ``expect``: ``out``'s :func:`~lit_meshwm.data.io.file_identity` when the work began (``"any"``:
+        no check); a file another writer put there since then is not overwritten.
+        """
         from lit_meshwm.data.io import MeshFileError, atomic_write
         from lit_meshwm.hub import default_permissions
 
@@ -562,23 +573,23 @@ class MeshFile:
         try:
             if same and self.suffix == ".obj" and self.raw is not None:
                 data = _rewrite_obj(self.raw, self.mesh.vertices, vertices_w)
-                atomic_write(out, lambda tmp: Path(tmp).write_bytes(data))
+                atomic_write(out, data, expect=expect)
                 _warn_missing_materials(self.raw, self.path, out)
             elif same and self.suffix == ".off" and self.raw is not None and (
                     data := _rewrite_off(self.raw, vertices_w)) is not None:
-                atomic_write(out, lambda tmp: Path(tmp).write_bytes(data))
+                atomic_write(out, data, expect=expect)
             elif same and self.suffix == ".ply" and self.raw is not None and (
                     data := _rewrite_ply(self.raw, vertices_w, self.mesh.faces)) is not None:
-                atomic_write(out, lambda tmp: Path(tmp).write_bytes(data))
+                atomic_write(out, data, expect=expect)
             elif self.scene is not None and out.suffix.lower() in (".glb", ".gltf"):
                 data = _scene_bytes(self.scene_with(vertices_w), out.suffix.lower())
-                atomic_write(out, lambda tmp: Path(tmp).write_bytes(data))
+                atomic_write(out, data, expect=expect)
             elif same and self.suffix == ".stl":
                 mesh = self.with_vertices(vertices_w)
                 ascii_ = self.raw is not None and _stl_is_ascii(self.raw)
-                atomic_write(out, lambda tmp: mesh.export(tmp, file_type="stl_ascii" if ascii_ else "stl"))
+                atomic_write(out, mesh.export(file_type="stl_ascii" if ascii_ else "stl"), expect=expect)
             else:
-                export_mesh(self.with_vertices(vertices_w), out)
+                export_mesh(self.with_vertices(vertices_w), out, expect=expect)
                 return out
         except MeshWMError:
             raise
@@ -599,7 +610,7 @@ class MeshFile:
         return scene
 
 
-def export_mesh(mesh, out: PathLike) -> Path:
+def export_mesh(mesh, out: PathLike, expect: Any = "any") -> Path:
     """Write a ``trimesh.Trimesh`` to ``out`` through trimesh (atomic; format from the suffix)."""
     from lit_meshwm.data.io import MeshFileError, atomic_write
     from lit_meshwm.hub import default_permissions
@@ -613,15 +624,15 @@ def export_mesh(mesh, out: PathLike) -> Path:
 
         text, extras = export_obj(mesh, include_texture=True, return_texture=True, mtl_name=f"{out.stem}.mtl")
         for name, data in (extras or {}).items():  # material and texture files next to the OBJ
-            atomic_write(out.parent / name, lambda tmp, d=data: Path(tmp).write_bytes(d))
-        atomic_write(out, lambda tmp: Path(tmp).write_text(text))
+            atomic_write(out.parent / name, data)
+        atomic_write(out, text, expect=expect)
     elif suffix in (".glb", ".gltf"):
         import trimesh
 
         data = _scene_bytes(trimesh.Scene(mesh), suffix)
-        atomic_write(out, lambda tmp: Path(tmp).write_bytes(data))
+        atomic_write(out, data, expect=expect)
     else:
-        atomic_write(out, lambda tmp: mesh.export(tmp, file_type=suffix[1:]))
+        atomic_write(out, mesh.export(file_type=suffix[1:]), expect=expect)
     default_permissions(out)
     return out
 
@@ -1861,6 +1872,10 @@ class MeshWatermarker:
             raise MeshFileError(out, f"unsupported output format {Path(out).suffix!r} (use .obj, .ply, .off, .stl or .glb)")
         if out is not None and not overwrite and Path(out).exists() and Path(out).resolve() == Path(mesh).resolve():
             raise MeshInputError(f"{out}: refusing to overwrite the input file (pass overwrite=True; CLI: --force)")
+        if out is not None:  # what OUT is now: another writer's file appearing meanwhile is not replaced
+            from lit_meshwm.data.io import file_identity
+
+            before = file_identity(out)
         t0 = time.perf_counter()
         vertices, faces, src = self._arrays_of(mesh)
         t_read = time.perf_counter() - t0
@@ -1878,7 +1893,7 @@ class MeshWatermarker:
             if out is None:
                 return src.with_vertices(vertices_w)
             t0 = time.perf_counter()
-            path = src.write(vertices_w, out)
+            path = src.write(vertices_w, out, expect=before)
             self.last_timings["write"] = time.perf_counter() - t0
             return path
         if isinstance(src, trimesh.Trimesh):

@@ -54,6 +54,7 @@ def _run(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str], body: 
         return EXIT_BAD_INPUT
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
+    restore = _signals_raise()
     try:
         return body(args)
     except (MeshWMError, MessageError) as exc:
@@ -61,12 +62,46 @@ def _run(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str], body: 
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
+    except _Terminated as exc:
+        print(f"{prog}: terminated (signal {exc.signum}); no partial output is left", file=sys.stderr)
+        return 128 + exc.signum
     except BrokenPipeError:  # `meshwm extract ... | head`: the reader left; nothing more to say
         try:  # so that the interpreter's final flush does not fail too
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         except (AttributeError, OSError, ValueError):  # a stdout without a descriptor (a test's capture)
             pass
         return EXIT_OK
+    finally:
+        restore()
+
+
+class _Terminated(BaseException):
+    """SIGTERM / SIGHUP as an exception, so that ``finally`` and temporary-file clean-up run."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _signals_raise() -> Callable[[], None]:
+    """Turn SIGTERM and SIGHUP into :class:`_Terminated` while a command runs; returns the undo."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def handler(signum, frame):
+        raise _Terminated(signum)
+
+    names = [n for n in ("SIGTERM", "SIGHUP") if hasattr(signal, n)]
+    old = {n: signal.signal(getattr(signal, n), handler) for n in names}
+
+    def restore() -> None:
+        for n, h in old.items():
+            signal.signal(getattr(signal, n), h)
+
+    return restore
 
 
 def _add_model(p: argparse.ArgumentParser) -> None:
@@ -510,9 +545,9 @@ def apply_attack_file(inp: Path, out: Path, name: str, strength: Optional[float]
     if same_topology and not getattr(entry.attack, "changes_topology", False):
         vertices_w = vertices + (pos - merged)[inverse]  # seam copies move together
         src.write(vertices_w, out)
-        n_out = len(vertices_w)
+        n_out = src.file_vertex_count  # the same file structure
     else:
         export_mesh(trimesh.Trimesh(pos, face, process=False), out)
         n_out = len(pos)
     return {"input": str(inp), "output": str(out), "attack": entry.family, "strength": s, "seed": int(seed),
-            "vertices_in": int(len(vertices)), "vertices_out": int(n_out)}
+            "vertices_in": int(src.file_vertex_count), "vertices_out": int(n_out)}

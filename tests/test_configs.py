@@ -43,3 +43,16 @@ def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
         assert model.watermarker.reframe_attacked
     else:
         assert model.embedder.frame == model.extractor.frame == "principal"
+
+
+@pytest.mark.parametrize("config", ["debug.yaml", "hand.yaml"])  # a CSV and a wandb logger
+def test_a_root_dir_on_the_command_line_moves_the_logs_and_checkpoints(config, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    cli = lightning_main(["--config", str(ROOT / "conf" / config), f"--trainer.default_root_dir={tmp_path / 'mine'}"],
+                         run=False)
+    assert Path(cli.trainer.logger.save_dir) == tmp_path / "mine"
+    assert not (tmp_path / "runs").exists()
+    explicit = tmp_path / "logs_here"
+    cli = lightning_main(["--config", str(ROOT / "conf" / config), f"--trainer.default_root_dir={tmp_path / 'mine'}",
+                          f"--trainer.logger.init_args.save_dir={explicit}"], run=False)
+    assert Path(cli.trainer.logger.save_dir) == explicit  # an explicit save_dir still wins

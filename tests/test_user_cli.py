@@ -391,3 +391,60 @@ def test_a_tiny_non_manifold_mesh_gets_one_line(tmp_path, capsys):
                     [[0, 1, 2], [0, 1, 3], [0, 1, 4]], process=False).export(path)  # 3 triangles on one edge
     one_line_error(capsys, embed_main([str(path), str(out), "-m", "HI", "--key", "k", "-q"]), "does not read back")
     assert not out.exists()
+
+
+def test_two_writers_of_one_output_cannot_both_claim_it(ball, tmp_path, capsys, monkeypatch):
+    from lit_meshwm import api
+
+    out = tmp_path / "b_wm.obj"
+    real = api.MeshWatermarker.embed_bits
+
+    def meanwhile(self, *args, **kwargs):  # a second `meshwm embed` finishes OUT while this one works
+        out.write_text("the other writer's file")
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(api.MeshWatermarker, "embed_bits", meanwhile)
+    code = embed_main([str(ball), str(out), "-m", "HI", "--key", "k", "-q"])
+    err = capsys.readouterr().err.strip().splitlines()  # (a small ball also warns of its invariant channel)
+    assert code == 2 and "another process" in err[-1] and "Traceback" not in "".join(err), err
+    assert out.read_text() == "the other writer's file"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b_wm.obj", "ball.obj"]
+
+
+def test_sigterm_during_a_write_leaves_no_temporary_file(ball, tmp_path, capsys, monkeypatch):
+    import signal
+
+    from lit_meshwm.data import io
+
+    out = tmp_path / "b_wm.obj"
+    real = io.os.replace
+
+    def killed(src, dst):  # the signal arrives just before the rename
+        os.kill(os.getpid(), signal.SIGTERM)
+        return real(src, dst)
+
+    monkeypatch.setattr(io.os, "replace", killed)
+    code = embed_main([str(ball), str(out), "-m", "HI", "--key", "k", "-q"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 128 + signal.SIGTERM and "terminated" in err[-1] and "Traceback" not in "".join(err), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ball.obj"]
+    assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL  # the command restores the handler
+
+
+def test_a_uv_seam_split_obj_is_counted_as_the_file_stores_it(tmp_path):
+    from lit_meshwm.user_cli import apply_attack_file
+    from lit_meshwm.viz.displacement import displacement_from_files
+
+    box = trimesh.creation.box()
+    lines = [f"v {x:.6g} {y:.6g} {z:.6g}" for x, y, z in box.vertices]
+    lines += [f"vt {u} {v}" for u, v in [(0, 0), (1, 0), (0, 1)]]
+    # every face its own UV triangle: trimesh splits each vertex into one copy per distinct UV
+    lines += [f"f {a + 1}/1 {b + 1}/2 {c + 1}/3" if i % 2 else f"f {a + 1}/3 {b + 1}/1 {c + 1}/2"
+              for i, (a, b, c) in enumerate(box.faces)]
+    src = tmp_path / "box.obj"
+    src.write_text("\n".join(lines) + "\n")
+    assert len(trimesh.load(src, process=False).vertices) > 8  # the split the counts must not report
+    info = apply_attack_file(src, tmp_path / "box_n.obj", "gaussian_noise", 0.001)
+    assert info["vertices_in"] == info["vertices_out"] == 8
+    res = displacement_from_files(src, tmp_path / "box_n.obj", out=tmp_path / "d.png", renderer="matplotlib")
+    assert len(res.displacement) == 8

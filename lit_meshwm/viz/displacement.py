@@ -351,6 +351,21 @@ def load_vertices_faces(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
 
 
+def _close_seams(verts: np.ndarray, verts_w: np.ndarray, faces: np.ndarray):
+    """Merge the copies trimesh makes of a vertex at a UV seam (same position in the original).
+
+    A file vertex then counts once in the statistics and the title, as in the file.
+    """
+    from lit_meshwm.api import merge_by_position
+
+    merged, inverse = merge_by_position(verts)
+    if len(merged) == len(verts):
+        return verts, verts_w, faces
+    first = np.full(len(merged), -1, dtype=np.int64)
+    first[inverse[::-1]] = np.arange(len(verts))[::-1]  # each position's first copy
+    return merged, verts_w[first], inverse[faces]
+
+
 def displacement_from_files(
     original: PathLike,
     watermarked: PathLike,
@@ -372,6 +387,7 @@ def displacement_from_files(
     vertex_displacement(verts, verts_w, names)  # fail early with the file names
     if faces_w.shape != faces.shape or not np.array_equal(faces_w, faces):
         log.warning("%s: faces differ from %s; drawing both with the original's faces", watermarked, original)
+    verts, verts_w, faces = _close_seams(verts, verts_w, faces)
     atk = None
     if attacked is not None:
         atk = load_vertices_faces(attacked)

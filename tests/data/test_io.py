@@ -1,3 +1,8 @@
+import os
+import signal
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import torch
@@ -5,7 +10,7 @@ import trimesh
 from torch_geometric.loader import DataLoader
 
 from lit_meshwm.data import MeshFileError, data_to_arrays, mesh_to_data, read_mesh, synthetic
-from lit_meshwm.data.io import atomic_write
+from lit_meshwm.data.io import atomic_write, file_identity
 
 
 @pytest.mark.parametrize("suffix", [".obj", ".ply", ".off", ".stl"])
@@ -69,3 +74,49 @@ def test_atomic_write_leaves_no_partial_file(tmp_path):
     with pytest.raises(RuntimeError):
         atomic_write(target, fail)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_atomic_write_of_bytes_and_text_sets_the_usual_permissions(tmp_path):
+    atomic_write(tmp_path / "a.obj", b"v 0 0 0\n")
+    atomic_write(tmp_path / "b.obj", "v 1 0 0\n")
+    assert (tmp_path / "a.obj").read_bytes() == b"v 0 0 0\n" and (tmp_path / "b.obj").read_text() == "v 1 0 0\n"
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (tmp_path / "a.obj").stat().st_mode & 0o777 == 0o666 & ~umask
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.obj", "b.obj"]
+
+
+def test_a_file_written_meanwhile_by_another_writer_is_not_replaced(tmp_path):
+    target = tmp_path / "out.obj"
+    before = file_identity(target)  # absent when "our" work began
+    target.write_text("the other writer's mesh")
+    with pytest.raises(MeshFileError, match="another process"):
+        atomic_write(target, b"ours", expect=before)
+    assert target.read_text() == "the other writer's mesh" and list(tmp_path.iterdir()) == [target]
+    atomic_write(target, b"ours", expect=file_identity(target))  # unchanged since: replaced
+    assert target.read_bytes() == b"ours"
+
+
+def test_a_killed_writers_temporary_file_is_removed_by_the_next_write(tmp_path):
+    code = ("import sys, time; from lit_meshwm.data.io import atomic_write\n"
+            "def slow(tmp):\n    open(tmp, 'w').close(); print('writing', flush=True); time.sleep(60)\n"
+            "atomic_write(sys.argv[1], slow)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "out.obj")], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "writing"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    left = [p.name for p in tmp_path.iterdir()]
+    assert len(left) == 1 and left[0].startswith(".out.obj.") and ".meshwm-tmp" in left[0]  # SIGKILL: no clean-up
+    atomic_write(tmp_path / "other.obj", b"v 0 0 0\n")  # the next write to the folder removes it
+    assert [p.name for p in tmp_path.iterdir()] == ["other.obj"]
+
+
+def test_a_live_writers_temporary_file_is_left_alone(tmp_path):
+    from lit_meshwm.data.io import _TMP_TAG, _host
+
+    live = tmp_path / f".x.obj.{_host()}-{os.getpid()}-abc123{_TMP_TAG}.obj"
+    foreign = tmp_path / f".x.obj.otherhost-1-abc123{_TMP_TAG}.obj"
+    live.write_bytes(b"")
+    foreign.write_bytes(b"")
+    atomic_write(tmp_path / "y.obj", b"v\n")
+    assert live.exists() and foreign.exists()
