@@ -63,3 +63,63 @@ class FitSummary(pl.Callback):
         for logger in trainer.loggers:
             lines.append(f"Logs ({type(logger).__name__}): {logger.log_dir if hasattr(logger, 'log_dir') and logger.log_dir else logger.save_dir}")
         print("\n".join(lines), flush=True)
+
+
+def idle_cores() -> int:
+    """Cores not busy with other work now: this process's CPUs minus the 1-minute load average (>= 1)."""
+    import os
+
+    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):
+        return n
+    return max(1, min(n, n - int(load + 0.5)))
+
+
+class StepBudget(pl.Callback):
+    """A fixed number of optimizer steps (``trainer.max_steps``) with a progress line and an ETA.
+
+    With ``threads="auto"`` torch uses as many threads as there are idle cores when fitting starts:
+    on a shared machine, two threads on one free core run several times slower than one.
+
+    Args:
+        threads: ``"auto"``, a number, or ``None`` to leave torch's setting alone.
+        every_n_steps: How often to print ``step s/S (p %), r steps/s, ETA ...``.
+    """
+
+    def __init__(self, threads: int | str | None = "auto", every_n_steps: int = 100):
+        super().__init__()
+        if not (threads is None or threads == "auto" or (isinstance(threads, int) and threads >= 1)):
+            raise ValueError(f"StepBudget: threads must be 'auto', a positive int or None, got {threads!r}")
+        self.threads, self.every_n_steps = threads, int(every_n_steps)
+        self._t0 = self._s0 = None
+
+    def on_fit_start(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
+        import torch
+
+        if trainer.max_steps is None or trainer.max_steps < 1:
+            raise ValueError("StepBudget: set trainer.max_steps (the fixed step budget)")
+        if self.threads is not None and pl_module.device.type == "cpu":
+            torch.set_num_threads(idle_cores() if self.threads == "auto" else int(self.threads))
+        self._report(f"{trainer.max_steps} optimizer steps on {torch.get_num_threads()} torch thread(s)")
+
+    def on_train_start(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
+        import time
+
+        self._t0, self._s0 = time.perf_counter(), trainer.global_step
+
+    def on_train_batch_end(self, trainer: pl.Trainer, pl_module: pl.LightningModule, outputs, batch, batch_idx) -> None:
+        import time
+
+        step = trainer.global_step
+        if self._t0 is None or step == self._s0 or step % self.every_n_steps:
+            return
+        rate = (step - self._s0) / max(time.perf_counter() - self._t0, 1e-9)
+        left = (trainer.max_steps - step) / rate
+        self._report(f"step {step}/{trainer.max_steps} ({100 * step / trainer.max_steps:.0f} %), "
+                     f"{rate:.2f} steps/s, ETA {int(left // 60)} min {int(left % 60):02d} s (training only)")
+
+    @rank_zero_only
+    def _report(self, text: str) -> None:
+        print(f"[lit_meshwm] {text}", flush=True)

@@ -54,6 +54,7 @@ def _run(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str], body: 
         return EXIT_BAD_INPUT
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
+    _quiet_trimesh()
     restore = _signals_raise()
     try:
         return body(args)
@@ -73,6 +74,15 @@ def _run(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str], body: 
         return EXIT_OK
     finally:
         restore()
+
+
+def _quiet_trimesh() -> None:
+    """trimesh logs parse failures with tracebacks (through logging's last-resort handler, on stderr);
+    our own one-line error says what went wrong with the file."""
+    log = logging.getLogger("trimesh")
+    if not any(isinstance(h, logging.NullHandler) for h in log.handlers):
+        log.addHandler(logging.NullHandler())
+    log.propagate = False
 
 
 class _Terminated(BaseException):

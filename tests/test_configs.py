@@ -26,7 +26,9 @@ def test_demo_overlay_composes_with_hand(tmp_path):
     cli = lightning_main(["--config", str(ROOT / "conf/hand.yaml"), "--config", str(ROOT / "conf/demo.yaml"),
                           "--trainer.logger=false", f"--trainer.default_root_dir={tmp_path}"], run=False)
     assert cli.datamodule.batch_size == 16
-    assert any(type(c).__name__ == 'Timer' for c in cli.trainer.callbacks)
+    assert cli.trainer.max_steps == 1200  # a fixed step budget: the same model on any machine
+    assert any(type(c).__name__ == 'StepBudget' for c in cli.trainer.callbacks)
+    assert not any(type(c).__name__ == 'Timer' for c in cli.trainer.callbacks)
 
 
 @pytest.mark.parametrize("overlay", ["principal_frame.yaml", "hand_curvature.yaml", "reframe.yaml"])

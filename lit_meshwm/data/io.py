@@ -46,6 +46,8 @@ def load_trimesh(path: PathLike, min_vertices: int = 4):
         raise MeshFileError(path, "empty file")
     if path.suffix.lower() not in MESH_SUFFIXES:
         raise MeshFileError(path, f"unsupported format {path.suffix!r} (expected one of {', '.join(MESH_SUFFIXES)})")
+    if path.suffix.lower() in (".glb", ".gltf"):
+        _check_gltf_graph(path)
     try:
         mesh = trimesh.load(path, process=False, force="mesh")
     except Exception as exc:  # trimesh raises many types for corrupt files
@@ -63,6 +65,59 @@ def load_trimesh(path: PathLike, min_vertices: int = 4):
     if faces.min() < 0 or faces.max() >= len(verts):
         raise MeshFileError(path, "face indices out of range")
     return mesh
+
+
+MAX_SCENE_NODES, MAX_SCENE_DEPTH = 100_000, 256
+
+
+def _check_gltf_graph(path: Path) -> None:
+    """Refuse a glTF/GLB scene graph that is cyclic, nested deeper than MAX_SCENE_DEPTH or larger than
+    MAX_SCENE_NODES before trimesh walks it (a 20000-deep chain takes it ~20 s; a cycle never ends)."""
+    import json
+    import struct
+
+    raw = path.read_bytes()
+    try:
+        if path.suffix.lower() == ".glb":
+            if raw[:4] != b"glTF" or len(raw) < 20:
+                raise MeshFileError(path, "not a GLB file (no glTF header)")
+            n, kind = struct.unpack_from("<I4s", raw, 12)
+            if kind != b"JSON" or 20 + n > len(raw):
+                raise MeshFileError(path, "truncated or corrupt GLB (its JSON chunk is cut short)")
+            doc = json.loads(raw[20:20 + n])
+        else:
+            doc = json.loads(raw)
+        nodes = doc.get("nodes", []) if isinstance(doc, dict) else None
+        if not isinstance(nodes, list):
+            raise MeshFileError(path, "not a glTF document (no node list)")
+        if len(nodes) > MAX_SCENE_NODES:
+            raise MeshFileError(path, f"scene graph of {len(nodes)} nodes (at most {MAX_SCENE_NODES} are read)")
+        children = [n.get("children", []) if isinstance(n, dict) else [] for n in nodes]
+    except (ValueError, UnicodeDecodeError, struct.error) as exc:
+        raise MeshFileError(path, f"not a readable glTF ({type(exc).__name__})") from None
+    state = [0] * len(nodes)  # depth-first from every node; 0 new, 1 on the current path, 2 done
+    for root in range(len(nodes)):
+        if state[root]:
+            continue
+        stack = [(root, 0)]
+        while stack:
+            node, i = stack.pop()
+            kids = children[node] if isinstance(children[node], list) else []
+            if i == 0:
+                state[node] = 1
+            if i < len(kids):
+                stack.append((node, i + 1))
+                kid = kids[i]
+                if not isinstance(kid, int) or not 0 <= kid < len(nodes):
+                    raise MeshFileError(path, f"scene graph node {node} has a child {kid!r} that does not exist")
+                if state[kid] == 1:
+                    raise MeshFileError(path, f"scene graph has a cycle (node {kid} is its own descendant)")
+                if state[kid] == 0:
+                    stack.append((kid, 0))
+                if len(stack) > MAX_SCENE_DEPTH:
+                    raise MeshFileError(path, f"scene graph nested more than {MAX_SCENE_DEPTH} deep")
+            else:
+                state[node] = 2
 
 
 def mesh_to_data(verts, faces, normalize: bool = True) -> Data:
