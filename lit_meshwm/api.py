@@ -1136,18 +1136,18 @@ class MeshWatermarker:
         budget: Union[str, float, Budget, None] = "invisible",
         device: Any = "cpu",
     ):
-        import torch
-
-        from lit_meshwm.attacks import paper_attacks
-        from lit_meshwm.refine import RefineConfig, bbox_frame, moments_frame
-
-        if int(embedder.num_bits) != int(extractor.num_bits):
-            raise MeshWMError(f"embedder has {embedder.num_bits} bits, extractor {extractor.num_bits}")
-        self.device = torch.device(device)
-        self.embedder = embedder.to(self.device).eval()
-        self.extractor = extractor.to(self.device).eval()
+        if callable(embedder) and not hasattr(embedder, "num_bits"):  # load(): the networks are built on first use
+            if extractor is None or isinstance(extractor, bool) or not isinstance(extractor, (int, np.integer)):
+                raise MeshWMError("a network builder needs num_bits as the second argument")
+            self._build, self._nets, self.num_bits = embedder, None, int(extractor)
+        else:
+            if int(embedder.num_bits) != int(extractor.num_bits):
+                raise MeshWMError(f"embedder has {embedder.num_bits} bits, extractor {extractor.num_bits}")
+            self._build, self._nets, self.num_bits = None, (embedder, extractor), int(embedder.num_bits)
+        self._device_spec, self._device = device, None
+        if self._nets is not None:
+            self._nets = tuple(net.to(self.device).eval() for net in self._nets)
         self.name = name
-        self.num_bits = int(embedder.num_bits)
         self.ecc_symbols = default_ecc_symbols(self.num_bits) if ecc_symbols is None else int(ecc_symbols)
         self.alphabet = alphabet
         if int(proxy_vertices) < 4 or int(proxy_threshold) < int(proxy_vertices):
@@ -1163,7 +1163,7 @@ class MeshWatermarker:
         if normalization not in ("bbox", "moments") or not float(moments_radius) > 0:
             raise MeshWMError(f"normalization must be 'bbox' or 'moments' (moments_radius > 0), got {normalization!r}")
         self.normalization, self.moments_radius = normalization, float(moments_radius)
-        if strength is not None:
+        if strength is not None:  # (builds the networks: the robust pipeline's setting)
             if getattr(self.embedder, "displacement_rms", None) is None:
                 raise MeshWMError(f"strength: {name} was trained without a displacement budget, so it has no "
                                   "strength to set")
@@ -1171,18 +1171,13 @@ class MeshWatermarker:
                 raise MeshWMError(f"strength: expected a positive vertex RMS in the unit cube, got {strength!r} "
                                   f"({name}'s default is {float(self.embedder.displacement_rms):g})")
             self.embedder.displacement_rms = float(strength)
-        try:
-            if isinstance(refine, RefineConfig):
-                self.refine = refine
-            elif isinstance(refine, dict):
-                self.refine = RefineConfig(**refine)
-            elif isinstance(refine, (int, np.integer)) and not isinstance(refine, bool):
-                self.refine = RefineConfig(steps=int(refine))
-            else:
-                raise ValueError(f"refine: expected steps (int), a dict or a RefineConfig, got {refine!r}")
-        except (TypeError, ValueError) as exc:
-            text = str(exc)
-            raise MeshWMError(text if text.startswith("refine") else f"refine: {text}") from None
+        if isinstance(refine, (int, np.integer)) and not isinstance(refine, bool):
+            if int(refine) < 0:
+                raise MeshWMError(f"refine: need steps >= 0, got {refine}")
+            self._refine: Any = int(refine)  # a RefineConfig on first use (it needs torch)
+        else:
+            self._refine = refine
+            self.refine  # noqa: B018 - validate a dict or RefineConfig now
         if isinstance(refine_retries, bool) or not isinstance(refine_retries, (int, np.integer)) or refine_retries < 0:
             raise MeshWMError(f"refine_retries must be a number of rounds >= 0, got {refine_retries!r}")
         self.refine_retries = int(refine_retries)
@@ -1203,17 +1198,82 @@ class MeshWatermarker:
         self.invariant = InvariantChannel(self.num_bits)
         self.last_distortion: Optional[dict] = None
         self._basis_cache: Optional[tuple[bytes, Any]] = None
-        self._refine_attacks = [a.to(self.device) for a in paper_attacks()]
-        self._net_frame = bbox_frame if normalization == "bbox" else moments_frame(self.moments_radius)
+        self._attacks_on_device: Optional[list] = None
         self.last_timings: dict[str, float] = {}
         self.codec()  # validate the codec settings now
+
+    # The robust pipeline's torch parts, made on first use: the budgeted (default) pipeline reads and
+    # writes with numpy and scipy alone, so a command line that embeds invisibly never imports torch.
+    @property
+    def device(self):
+        """Torch device of the networks."""
+        if self._device is None:
+            import torch
+
+            self._device = torch.device(self._device_spec)
+        return self._device
+
+    def _networks(self) -> tuple:
+        if self._nets is None:
+            embedder, extractor = self._build()
+            if int(embedder.num_bits) != self.num_bits or int(extractor.num_bits) != self.num_bits:
+                raise MeshWMError(f"{self.name}: the networks have {embedder.num_bits}/{extractor.num_bits} bits, "
+                                  f"the card {self.num_bits}")
+            self._nets = (embedder.to(self.device).eval(), extractor.to(self.device).eval())
+        return self._nets
+
+    @property
+    def embedder(self):
+        """The embedding network (tensor level: ``pos (N, 3)``, ``edge_index (2, E)``, message)."""
+        return self._networks()[0]
+
+    @property
+    def extractor(self):
+        """The extraction network."""
+        return self._networks()[1]
+
+    @property
+    def refine(self):
+        """The informed-embedding settings (:class:`lit_meshwm.refine.RefineConfig`)."""
+        from lit_meshwm.refine import RefineConfig
+
+        if not isinstance(self._refine, RefineConfig):
+            try:
+                if isinstance(self._refine, dict):
+                    self._refine = RefineConfig(**self._refine)
+                elif isinstance(self._refine, int):
+                    self._refine = RefineConfig(steps=self._refine)
+                else:
+                    raise ValueError(f"refine: expected steps (int), a dict or a RefineConfig, got {self._refine!r}")
+            except (TypeError, ValueError) as exc:
+                text = str(exc)
+                raise MeshWMError(text if text.startswith("refine") else f"refine: {text}") from None
+        return self._refine
+
+    @property
+    def refine_steps(self) -> int:
+        """Informed-embedding steps (without building the settings object)."""
+        return self._refine if isinstance(self._refine, int) else int(self.refine.steps)
+
+    @property
+    def _refine_attacks(self) -> list:
+        if self._attacks_on_device is None:
+            from lit_meshwm.attacks import paper_attacks
+
+            self._attacks_on_device = [a.to(self.device) for a in paper_attacks()]
+        return self._attacks_on_device
+
+    def _net_frame(self, pos):
+        from lit_meshwm.refine import bbox_frame, moments_frame
+
+        return bbox_frame(pos) if self.normalization == "bbox" else moments_frame(self.moments_radius)(pos)
 
     def __repr__(self) -> str:
         return (f"MeshWatermarker(name={self.name!r}, num_bits={self.num_bits}, ecc_symbols={self.ecc_symbols}, "
                 f"proxy_threshold={self.proxy_threshold}, proxy_vertices={self.proxy_vertices}, "
                 f"proxy_smoothing={self.proxy_smoothing:g}, curvature_repair={self.curvature_repair}, "
                 f"normalization={self.normalization!r}, "
-                f"refine_steps={self.refine.steps}, refine_retries={self.refine_retries}, "
+                f"refine_steps={self.refine_steps}, refine_retries={self.refine_retries}, "
                 f"rotation_search={self.rotation_search}, attack_views={self.attack_views}, device={self.device})")
 
     # ---- messages -------------------------------------------------------------------------
@@ -1692,12 +1752,12 @@ class MeshWatermarker:
             poses: Return every pose's logits ``(K, L)`` instead (``K = 1`` without the search, or from
                 the coordinate lattice or the spectral channel).
         """
-        import torch
-
         v, f = self._check_arrays(vertices, faces)
         if self.budget.invisible_channels:
             arr = self._read_budgeted(v, f, key, progress, gated)[None, :]
             return arr if poses else arr[0]
+        import torch
+
         search = self.rotation_search if search is None else bool(search)
         stages = self._stages(len(v), progress, 6, f"extract {len(v)} vertices")
         try:
@@ -1812,11 +1872,13 @@ class MeshWatermarker:
 
     def _arrays_of(self, mesh: Any) -> tuple[np.ndarray, np.ndarray, Any]:
         """``(vertices, faces, source)`` for any supported mesh object (files are read here)."""
-        import trimesh
-
         if _is_path(mesh):
             src = read_mesh_file(mesh)
             return np.asarray(src.mesh.vertices), np.asarray(src.mesh.faces), src
+        if isinstance(mesh, tuple) and len(mesh) == 2:  # arrays: no trimesh import (a third of a second)
+            return mesh[0], mesh[1], mesh
+        import trimesh
+
         if isinstance(mesh, trimesh.Trimesh):
             return np.asarray(mesh.vertices), np.asarray(mesh.faces), mesh
         if isinstance(mesh, trimesh.Scene):
@@ -1825,8 +1887,6 @@ class MeshWatermarker:
                 raise MeshInputError("scene: no triangle mesh in the scene")
             src = MeshFile(Path("<scene>"), parts[0], scene=mesh, parts=parts[1], is_file=False)
             return np.asarray(src.mesh.vertices), np.asarray(src.mesh.faces), src
-        if isinstance(mesh, tuple) and len(mesh) == 2:
-            return mesh[0], mesh[1], mesh
         if hasattr(mesh, "pos") and hasattr(mesh, "face"):
             pos = mesh.pos.detach().cpu().double().numpy()
             return pos, mesh.face.detach().cpu().numpy().T, mesh
@@ -1885,8 +1945,6 @@ class MeshWatermarker:
         except MeshInputError as exc:
             raise MeshInputError(f"{what}: {str(exc).removeprefix('mesh: ')}") from None
         self.last_timings["read"] = t_read
-        import trimesh
-
         if isinstance(src, MeshFile) and not src.is_file:
             return src.scene_with(vertices_w)
         if isinstance(src, MeshFile):
@@ -1896,15 +1954,15 @@ class MeshWatermarker:
             path = src.write(vertices_w, out, expect=before)
             self.last_timings["write"] = time.perf_counter() - t0
             return path
-        if isinstance(src, trimesh.Trimesh):
+        trimesh = sys.modules.get("trimesh")  # loaded when the input was a Trimesh
+        if trimesh is not None and isinstance(src, trimesh.Trimesh):
             copy = src.copy()
             copy.vertices = vertices_w
             return copy
-        import torch
-
+        torch = sys.modules.get("torch")  # a tensor input means torch is loaded already; arrays need no torch
         if isinstance(src, tuple):
             v_in = src[0]
-            if isinstance(v_in, torch.Tensor):
+            if torch is not None and isinstance(v_in, torch.Tensor):
                 dtype = v_in.dtype if v_in.is_floating_point() else torch.float64
                 return torch.as_tensor(vertices_w, dtype=dtype, device=v_in.device), src[1]
             dtype = np.asarray(v_in).dtype
@@ -2036,7 +2094,6 @@ def load(
     from lit_meshwm.hub import load_card
 
     card = load_card(name_or_path)
-    embedder, extractor = card.build(device)
     settings = {}
     for key_ in ("ecc_symbols", "alphabet"):
         if key_ in card.message:
@@ -2048,6 +2105,6 @@ def load(
             settings[key_] = card.inference[key_]
     settings.update(kwargs)
     try:
-        return MeshWatermarker(embedder, extractor, name=card.name, device=device, **settings)
+        return MeshWatermarker(lambda: card.build(device), card.num_bits, name=card.name, device=device, **settings)
     except TypeError as exc:
         raise MeshWMError(f"load: {exc}") from None

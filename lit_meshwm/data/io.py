@@ -11,12 +11,16 @@ import socket
 from pathlib import Path
 from typing import Any, Callable, Optional, Union
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import torch
-from torch_geometric.data import Data
 
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.geometry import Normalization, edges_from_faces, normalize_unit_cube
+
+if TYPE_CHECKING:  # torch and PyG load only where a Data is made: reading and writing files stays light
+    from torch_geometric.data import Data
+
+    from lit_meshwm.geometry import Normalization
 
 MESH_SUFFIXES = (".obj", ".ply", ".off", ".stl", ".glb", ".gltf")
 PathLike = Union[str, os.PathLike]
@@ -80,21 +84,23 @@ def _check_gltf_graph(path: Path) -> None:
     try:
         if path.suffix.lower() == ".glb":
             if raw[:4] != b"glTF" or len(raw) < 20:
-                raise MeshFileError(path, "not a GLB file (no glTF header)")
+                raise MeshFileError(path, "not a readable mesh (no GLB header)")
             n, kind = struct.unpack_from("<I4s", raw, 12)
             if kind != b"JSON" or 20 + n > len(raw):
-                raise MeshFileError(path, "truncated or corrupt GLB (its JSON chunk is cut short)")
+                raise MeshFileError(path, "not a readable mesh (truncated GLB: its JSON chunk is cut short)")
             doc = json.loads(raw[20:20 + n])
         else:
             doc = json.loads(raw)
         nodes = doc.get("nodes", []) if isinstance(doc, dict) else None
         if not isinstance(nodes, list):
-            raise MeshFileError(path, "not a glTF document (no node list)")
+            raise MeshFileError(path, "not a readable mesh (a glTF document without a node list)")
         if len(nodes) > MAX_SCENE_NODES:
             raise MeshFileError(path, f"scene graph of {len(nodes)} nodes (at most {MAX_SCENE_NODES} are read)")
         children = [n.get("children", []) if isinstance(n, dict) else [] for n in nodes]
-    except (ValueError, UnicodeDecodeError, struct.error) as exc:
-        raise MeshFileError(path, f"not a readable glTF ({type(exc).__name__})") from None
+    except MeshFileError:
+        raise
+    except (ValueError, UnicodeDecodeError, struct.error, AttributeError) as exc:
+        raise MeshFileError(path, f"not a readable mesh (glTF: {type(exc).__name__})") from None
     state = [0] * len(nodes)  # depth-first from every node; 0 new, 1 on the current path, 2 done
     for root in range(len(nodes)):
         if state[root]:
@@ -122,6 +128,11 @@ def _check_gltf_graph(path: Path) -> None:
 
 def mesh_to_data(verts, faces, normalize: bool = True) -> Data:
     """``(V, 3)`` vertices and ``(F, 3)`` faces (numpy or torch) -> ``Data`` (see module docstring)."""
+    import torch
+    from torch_geometric.data import Data
+
+    from lit_meshwm.geometry import Normalization, edges_from_faces, normalize_unit_cube
+
     pos = torch.tensor(np.asarray(verts), dtype=torch.float32)  # (N, 3), a copy: inputs may be read-only
     face = torch.tensor(np.asarray(faces), dtype=torch.long).t().contiguous()  # (3, F)
     if normalize:
@@ -145,6 +156,8 @@ def read_mesh(path: PathLike, normalize: bool = True) -> Data:
 
 def normalization_of(data: Data) -> Normalization:
     """The :class:`Normalization` stored in a single-mesh ``Data``."""
+    from lit_meshwm.geometry import Normalization
+
     return Normalization(tuple(float(c) for c in data.center.view(-1)), float(data.scale.view(-1)[0]))
 
 

@@ -158,16 +158,22 @@ class InvariantChannel:
         return _LAYOUTS.get(faces, num_vertices, params, lambda: self._search_layout(faces, num_vertices))
 
     def _search_layout(self, faces: np.ndarray, num_vertices: int) -> Optional[_Layout]:
-        spares = int(self.spares)
-        for spares in (spares, spares + self.num_carriers // 2, 3 * spares + self.num_carriers):
-            lay = self._layout(faces, num_vertices, int(self.num_ref) + self.num_carriers + spares)
+        sizes = [int(self.num_ref) + self.num_carriers + s
+                 for s in (self.spares, self.spares + self.num_carriers // 2, 3 * self.spares + self.num_carriers)]
+        for k in sizes:
+            lay, lone = self._layout(faces, num_vertices, k)
             if lay is not None:
                 return lay
+            if lone * sizes[-1] / k < self.num_carriers:
+                # Too few simple eigenvalues even at the largest size (a regular grid's spectrum is all
+                # pairs): more spares only help a mirror symmetry, whose simple eigenvectors lack sign.
+                return None
         return None
 
-    def _layout(self, faces: np.ndarray, num_vertices: int, k: int) -> Optional[_Layout]:
+    def _layout(self, faces: np.ndarray, num_vertices: int, k: int) -> tuple[Optional[_Layout], int]:
+        """The layout of the ``k`` lowest eigenvectors, or ``None``; and how many of them are simple."""
         if num_vertices < k + 2:
-            return None
+            return None, 0
         basis = laplacian_basis(faces, num_vertices, k)
         u, w = basis.vectors, basis.eigvals
         skew = (u**3).sum(0)  # (K,)
@@ -180,14 +186,14 @@ class InvariantChannel:
         ref = int(self.num_ref)
         carriers = np.flatnonzero(lone[ref:] & signed[ref:]) + ref
         if len(carriers) < self.num_carriers:
-            return None
+            return None, int(lone[ref:].sum())
         f = np.asarray(faces, dtype=np.int64)
         e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
         e = np.unique(np.sort(e, axis=1), axis=0)
         deg = np.bincount(e.ravel(), minlength=num_vertices).astype(np.float64)
         g = u.T @ (u / np.maximum(deg, 1.0)[:, None])  # (K, K): U^T D^-1 U
         step = np.eye(len(w)) - SMOOTHING_LAMBDA * g * w[None, :]  # U^T (I - lambda D^-1 (D - A)) U
-        return _Layout(u, ref, carriers[: self.num_carriers], signed, step)
+        return _Layout(u, ref, carriers[: self.num_carriers], signed, step), int(lone[ref:].sum())
 
     def _frame(self, c: np.ndarray, lay: _Layout, strict: bool) -> Optional[tuple[np.ndarray, float]]:
         """``(W (3, 3), S)`` of coefficients ``c (K, 3)``, or ``None`` without a stable frame. The
