@@ -183,16 +183,96 @@ def _message(args: argparse.Namespace) -> Any:
     return None
 
 
-def _load(args: argparse.Namespace):
-    from lit_meshwm.api import load
-
+def _load_kwargs(args: argparse.Namespace) -> dict:
     kwargs = {name: getattr(args, name) for name in ("strength", "refine", "spectral_step", "budget")
               if getattr(args, name, None) is not None}
     if getattr(args, "rotation_search", True) is False:
         kwargs["rotation_search"] = False
     if getattr(args, "lattice", True) is False:
         kwargs["lattice"] = False
-    return load(args.model, **kwargs)
+    return kwargs
+
+
+def _load(args: argparse.Namespace):
+    from lit_meshwm.batch import _watermarker
+
+    return _watermarker(args.model, tuple(sorted(_load_kwargs(args).items())))
+
+
+def _add_batch(p: argparse.ArgumentParser, writes: bool) -> None:
+    g = p.add_argument_group("many files (IN a folder, a glob such as 'scans/**/*.ply', or @list.txt)")
+    g.add_argument("--jobs", "-j", type=int, default=None, metavar="N",
+                   help="worker processes (default: all cores); each loads the model once")
+    g.add_argument("--report", default=None, metavar="FILE",
+                   help="per-file report, CSV (.csv) or JSON" + (" (default: OUT/meshwm_report.csv)" if writes else ""))
+    g.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="spread the files over a Dask cluster (tcp://host:8786; pip install 'lit_meshwm[cluster]'); "
+                        "every worker must see the same file system")
+    if writes:
+        g.add_argument("--redo", action="store_true", help="embed again files whose output exists (default: skip them)")
+
+
+def _batch(kind: str, args: argparse.Namespace, message: Any = None) -> int:
+    """Folder / glob / list mode of embed, extract and detect: one row per file, bad files skipped."""
+    from lit_meshwm import batch
+    from lit_meshwm.data.io import MESH_SUFFIXES, MeshFileError
+
+    if args.jobs is not None and args.jobs < 1:
+        raise MeshWMError(f"--jobs: expected at least 1, got {args.jobs}")
+    jobs = args.jobs or batch.default_jobs()
+    key = _key(args)
+    settings = tuple(sorted(_load_kwargs(args).items()))
+    wm = batch._watermarker(args.model, settings)  # fail on the model here; forked workers inherit it
+    pairs = batch.collect_inputs(args.input)
+    outdir = None
+    if kind == "embed":
+        outdir = Path(args.output)
+        if outdir.suffix.lower() in MESH_SUFFIXES or (outdir.exists() and not outdir.is_dir()):
+            raise MeshFileError(outdir, "with many inputs OUT must be a folder")
+        wm.encode_message(message, key)  # a message that does not fit fails before any file
+        inside = outdir.resolve()
+        pairs = [(f, r) for f, r in pairs if inside not in f.resolve().parents]  # not our own outputs
+    rows: list = [None] * len(pairs)
+    tasks, where = [], []
+    for i, (f, rel) in enumerate(pairs):
+        out = None if outdir is None else outdir / rel
+        if out is not None and out.exists() and not args.redo:
+            rows[i] = {"input": str(f), "output": str(out), "status": "skipped", "error": "output exists (--redo)"}
+            continue
+        tasks.append(batch.Task(kind, str(f), None if out is None else str(out), message, key, args.model, settings,
+                                getattr(args, "fpr", None)))
+        where.append(i)
+    prog = f"meshwm {kind}"
+
+    def on_row(row: dict) -> None:
+        if row["status"] == "error":
+            print(f"{prog}: error: {row['error']}", file=sys.stderr)
+
+    t0 = time.perf_counter()
+    for i, row in zip(where, batch.run_batch(tasks, jobs=jobs, scheduler=args.scheduler,
+                                             progress=not args.quiet, on_row=on_row)):
+        rows[i] = row
+    seconds = time.perf_counter() - t0
+    report = args.report or (str(outdir / "meshwm_report.csv") if outdir is not None else None)
+    if report:
+        batch.write_report(rows, report)
+    counts: dict = {}
+    for row in rows:
+        counts[row["status"]] = counts.get(row["status"], 0) + 1
+    if getattr(args, "json", False):
+        print(json.dumps(rows, default=str))
+    elif outdir is None:
+        for row in rows:
+            what = row.get("error") if row["status"] == "error" else row.get("message")
+            print(f"{row['input']}\t{row['status']}" + (f"\t{what}" if what else ""))
+    where_ = f"; report {report}" if report else ""
+    on = "a Dask cluster" if args.scheduler else f"{jobs} worker process(es)"
+    print(f"{prog}: {len(rows)} files in {seconds:.1f} s on {on}: "
+          + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())) + where_, file=sys.stderr)
+    if counts.get("error"):
+        return EXIT_BAD_INPUT
+    negative = {"embed": (), "extract": ("no watermark", "too damaged"), "detect": ("not detected",)}[kind]
+    return EXIT_NEGATIVE if any(counts.get(k) for k in negative) else EXIT_OK
 
 
 def _quiet(args: argparse.Namespace) -> Optional[bool]:
@@ -200,6 +280,12 @@ def _quiet(args: argparse.Namespace) -> Optional[bool]:
         logging.getLogger("lit_meshwm").setLevel(logging.WARNING)
         return False
     return None  # auto: a progress bar for meshes of 200k+ vertices
+
+
+def _is_batch(spec: str) -> bool:
+    from lit_meshwm.batch import is_batch_input
+
+    return is_batch_input(spec)
 
 
 def _check_input(path: str) -> Path:
@@ -258,8 +344,9 @@ examples:
 def embed_main(argv: list[str]) -> int:
     """``meshwm embed IN OUT --message TEXT | --int N | --bits B [--key K] [--model M] [--force]``."""
     p = _Parser(prog="meshwm embed", description=EMBED_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("input", metavar="IN", help=f"mesh file to watermark ({_FORMATS})")
-    p.add_argument("output", metavar="OUT", help="where to write the watermarked mesh (format from the suffix)")
+    p.add_argument("input", metavar="IN", help=f"mesh file to watermark ({_FORMATS}), or many: a folder, a glob or @list.txt")
+    p.add_argument("output", metavar="OUT", help="where to write the watermarked mesh (format from the suffix); "
+                                                 "a folder when IN is many files (their layout is kept)")
     _add_message(p, required=True)
     _add_key(p)
     _add_model(p)
@@ -278,9 +365,12 @@ def embed_main(argv: list[str]) -> int:
     p.add_argument("--force", action="store_true", help="allow OUT to be IN (overwrite the input)")
     p.add_argument("--json", action="store_true", help="print a JSON summary instead of a sentence")
     _add_common(p)
+    _add_batch(p, writes=True)
 
     def body(args: argparse.Namespace) -> int:
         progress = _quiet(args)
+        if _is_batch(args.input):
+            return _batch("embed", args, _message(args))
         inp = _check_input(args.input)
         out = _check_output(inp, args.output, args.force)
         message, key = _message(args), _key(args)
@@ -292,7 +382,7 @@ def embed_main(argv: list[str]) -> int:
         info = {"input": str(inp), "output": str(out), "model": wm.name, "num_bits": wm.num_bits,
                 "message": message if not hasattr(message, "tolist") else "".join(map(str, message.tolist())),
                 "key": key is not None, "mode": wm.last_timings.get("mode"),
-                "network_vertices": wm.last_timings.get("network_vertices"), "refine_steps": wm.refine.steps,
+                "network_vertices": wm.last_timings.get("network_vertices"), "refine_steps": wm.refine_steps,
                 "spectral": wm.last_timings.get("spectral_channel", False),
                 "lattice": wm.last_timings.get("lattice_channel", False),
                 "invariant": wm.last_timings.get("invariant_channel", False), "budget": wm.budget.name,
@@ -329,7 +419,7 @@ examples:
 def extract_main(argv: list[str]) -> int:
     """``meshwm extract IN [--key K] [--model M] [--int | --raw] [--json]``."""
     p = _Parser(prog="meshwm extract", description=EXTRACT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("input", metavar="IN", help=f"mesh file ({_FORMATS})")
+    p.add_argument("input", metavar="IN", help=f"mesh file ({_FORMATS}), or many: a folder, a glob or @list.txt")
     _add_key(p)
     _add_model(p)
     p.add_argument("--no-search", dest="rotation_search", action="store_false",
@@ -339,9 +429,14 @@ def extract_main(argv: list[str]) -> int:
     g.add_argument("--raw", action="store_true", help="print the raw payload bits (no error correction)")
     p.add_argument("--json", action="store_true", help="print JSON (message, ok, bits, per-bit confidence)")
     _add_common(p)
+    _add_batch(p, writes=False)
 
     def body(args: argparse.Namespace) -> int:
         progress = _quiet(args)
+        if _is_batch(args.input):
+            if args.raw or args.as_int:
+                raise MeshWMError("--int and --raw read one file at a time")
+            return _batch("extract", args)
         inp = _check_input(args.input)
         key = _key(args)
         wm = _load(args)
@@ -399,7 +494,7 @@ examples:
 def detect_main(argv: list[str]) -> int:
     """``meshwm detect IN [--key K] [--message M | --int N | --bits B] [--fpr F] [--json]``."""
     p = _Parser(prog="meshwm detect", description=DETECT_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("input", metavar="IN", help=f"mesh file ({_FORMATS})")
+    p.add_argument("input", metavar="IN", help=f"mesh file ({_FORMATS}), or many: a folder, a glob or @list.txt")
     _add_key(p)
     _add_message(p, required=False)
     p.add_argument("--fpr", type=float, default=None,
@@ -409,13 +504,16 @@ def detect_main(argv: list[str]) -> int:
                    help="read the mesh only as given (default: also in 52 slightly turned poses, see the README)")
     p.add_argument("--json", action="store_true", help="print JSON")
     _add_common(p)
+    _add_batch(p, writes=False)
 
     def body(args: argparse.Namespace) -> int:
         progress = _quiet(args)
-        inp = _check_input(args.input)
-        message, key = _message(args), _key(args)
         if args.fpr is not None and not 0 < args.fpr <= 1:
             raise MeshWMError(f"--fpr: expected 0 < fpr <= 1, got {args.fpr}")
+        if _is_batch(args.input):
+            return _batch("detect", args, _message(args))
+        inp = _check_input(args.input)
+        message, key = _message(args), _key(args)
         wm = _load(args)
         det = wm.detect(inp, key, message=message, fpr=args.fpr, progress=progress)
         if args.json:
