@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import resource
 import statistics
@@ -22,7 +23,6 @@ from pathlib import Path
 from typing import Callable, Optional
 
 import numpy as np
-import torch
 
 
 def _median_ms(fn: Callable[[], object], repeats: int, warmup: int = 10) -> float:
@@ -47,6 +47,8 @@ def _hand_batch(num: int):
 
 
 def _nets(sparse: bool, seed: int = 0):
+    import torch
+
     from lit_meshwm.models import MeshEmbedder, MeshExtractor
 
     torch.manual_seed(seed)
@@ -54,6 +56,8 @@ def _nets(sparse: bool, seed: int = 0):
 
 
 def bench_latency(repeats: int) -> dict:
+    import torch
+
     meshes, _ = _hand_batch(1)
     mesh = meshes[0]
     msg = torch.randint(0, 2, (1, 64)).float()
@@ -69,6 +73,8 @@ def bench_latency(repeats: int) -> dict:
 
 
 def bench_training(batch_size: int, steps: int) -> dict:
+    import torch
+
     from lit_meshwm.attacks import RandomAttack, paper_attacks
     from lit_meshwm.losses import WatermarkLoss
     from lit_meshwm.models import Watermarker
@@ -97,6 +103,8 @@ def bench_training(batch_size: int, steps: int) -> dict:
 
 
 def bench_graph_building(repeats: int) -> dict:
+    import torch
+
     from lit_meshwm.data import hand_standin
     from lit_meshwm.geometry import edges_from_faces, mean_adjacency
 
@@ -117,6 +125,55 @@ def torus_grid(num_vertices: int):
     return torus(n, m)
 
 
+def irregular_ellipsoid(num_vertices: int, seed: int = 0, axes=(1.0, 0.62, 0.38)):
+    """A procedural mesh with irregular connectivity like a scanned asset: the convex hull of
+    ``num_vertices`` points spread evenly over an ellipsoid with three different axes, with smooth bumps.
+
+    (A sphere or a regular grid would not do: their connectivity spectra are degenerate, and the
+    pose-invariant channel declines such meshes, see ``docs/invisible.md``.)"""
+    from scipy.spatial import ConvexHull
+
+    rng, a, pts = np.random.default_rng(seed), np.asarray(axes, dtype=np.float64), []
+    while sum(map(len, pts)) < num_vertices:  # area-uniform: accept by the area scale of sphere -> ellipsoid
+        d = rng.standard_normal((2 * num_vertices, 3))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        w = np.linalg.norm(d / a, axis=1)
+        pts.append(d[rng.random(len(d)) < w / w.max()])
+    d = np.concatenate(pts)[:num_vertices]
+    faces = ConvexHull(d * a).simplices.astype(np.int64)
+    p0, p1, p2 = d[faces[:, 0]], d[faces[:, 1]], d[faces[:, 2]]
+    inward = np.einsum("ij,ij->i", np.cross(p1 - p0, p2 - p0), p0) < 0
+    faces[inward] = faces[inward][:, [0, 2, 1]]  # outward normals
+    k = rng.standard_normal((6, 3))
+    bumps = sum(np.sin(d @ k[i] * (1.5 + i) + i) for i in range(len(k))) / len(k)
+    return d * a * (1.0 + 0.08 * bumps[:, None]), faces
+
+
+def _default_child(num_vertices: int) -> dict:
+    """Runs in its own process: the default settings (invisible budget, key) on an irregular ellipsoid."""
+    import lit_meshwm
+
+    verts, faces = irregular_ellipsoid(num_vertices)
+    row = {"num_vertices": int(len(verts))}
+    t0 = time.perf_counter()
+    wm = lit_meshwm.load()
+    row["load_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    marked = wm.embed((verts, faces), "ACME-0042", key="k")
+    row["embed_s"] = time.perf_counter() - t0
+    row["embed_stages"] = _stage_seconds(wm.last_timings)
+    row["invariant_channel"] = bool(wm.last_timings.get("invariant_channel"))
+    row["mrms_diag"] = wm.last_distortion["mrms_diag"]
+    t0 = time.perf_counter()
+    res = wm.extract(marked, key="k")
+    row["extract_s"] = time.perf_counter() - t0
+    row["read_back"] = res.message == "ACME-0042"
+    row["extract_channel"] = wm.last_timings.get("channel")
+    row["torch_imported"] = "torch" in sys.modules
+    row["peak_rss_mb"] = _peak_rss_mb()
+    return row
+
+
 def _peak_rss_mb() -> float:
     """Peak resident memory of this process (``VmHWM``; ``ru_maxrss`` survives ``exec`` on Linux and
     would report the parent's peak)."""
@@ -131,6 +188,8 @@ def _peak_rss_mb() -> float:
 
 def _large_child(num_vertices: int) -> dict:
     """Runs in its own process: embed and extract one large mesh; peak RSS of this process."""
+    import torch
+
     from lit_meshwm.data import mesh_to_data
 
     base_rss = _peak_rss_mb()
@@ -215,6 +274,66 @@ def bench_large(size: int, threads: Optional[int], flag: str = "--_large") -> di
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
+def _cli_wall(args: list[str], env: Optional[dict] = None) -> tuple[float, int]:
+    """Wall seconds and exit code of one ``python -m lit_meshwm ...`` process (one torch thread)."""
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "lit_meshwm", *args], capture_output=True, text=True,
+                          env={**os.environ, "OMP_NUM_THREADS": "1", **(env or {})})
+    return time.perf_counter() - t0, proc.returncode
+
+
+def procedural_folder(folder: Path, num: int, min_vertices: int = 500, max_vertices: int = 3000) -> list[Path]:
+    """``num`` meshes of the procedural general corpus (its 11 families in turn) as OBJ files."""
+    import trimesh
+
+    from lit_meshwm.data.general import FAMILIES, make_mesh, mesh_problems
+
+    folder.mkdir(parents=True, exist_ok=True)
+    rng, paths, i = np.random.default_rng(7), [], 0
+    while len(paths) < num:
+        family = FAMILIES[i % len(FAMILIES)]
+        i += 1
+        v, f = make_mesh(family, rng, min_vertices, max_vertices)
+        if len(f) and not mesh_problems(v, f):
+            path = folder / f"{len(paths):04d}_{family}.obj"
+            trimesh.Trimesh(v, f, process=False).export(path)
+            paths.append(path)
+    return paths
+
+
+def bench_cli(num_files: int) -> dict:
+    """The command line as a user meets it: ``--help``, one 1k-vertex ``embed`` from a cold start, and
+    a folder of ``num_files`` procedural meshes with ``--jobs 1`` and ``--jobs 2`` (whole-command wall)."""
+    import tempfile
+
+    out: dict = {}
+    with tempfile.TemporaryDirectory(prefix="meshwm_bench_cli_") as tmp:
+        tmp = Path(tmp)
+        out["help_s"], _ = _cli_wall(["embed", "--help"])
+        import trimesh
+
+        v, f = irregular_ellipsoid(1000)
+        trimesh.Trimesh(v, f, process=False).export(tmp / "ellipsoid_1k.obj")
+        out["embed_1k_wall_s"], code = _cli_wall(["embed", str(tmp / "ellipsoid_1k.obj"), str(tmp / "w.obj"),
+                                                  "-m", "ACME-0042", "--key", "k", "-q"])
+        out["embed_1k_exit"] = code
+        if num_files:
+            paths = procedural_folder(tmp / "in", num_files)
+            sizes = [len(trimesh.load(p, process=False).vertices) for p in paths]
+            batch = {"files": len(paths), "vertices_min": min(sizes), "vertices_max": max(sizes),
+                     "vertices_mean": float(np.mean(sizes))}
+            for jobs in (1, 2):
+                batch[f"jobs{jobs}_s"], batch[f"jobs{jobs}_exit"] = _cli_wall(
+                    ["embed", str(tmp / "in"), str(tmp / f"out{jobs}"), "-m", "ACME-0042", "--key", "k", "-q",
+                     "--jobs", str(jobs)])
+            batch["speedup"] = batch["jobs1_s"] / batch["jobs2_s"]
+            same = all((tmp / "out1" / p.name).read_bytes() == (tmp / "out2" / p.name).read_bytes()
+                       for p in paths if (tmp / "out1" / p.name).exists())
+            batch["same_bytes"] = bool(same)
+            out["batch"] = batch
+    return out
+
+
 def bench_baselines(repeats: int) -> dict:
     from lit_meshwm.baselines import BASELINES, build_baseline
 
@@ -281,9 +400,21 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--baselines", action="store_true", help="also time the classical baselines")
     p.add_argument("--api_sizes", default="100000,1000000",
                    help="vertex counts for the user-API timings, embed with and without refinement ('' to skip)")
+    p.add_argument("--default_sizes", default=None, metavar="N,N,...",
+                   help="only the default settings (invisible budget, a key) on irregular ellipsoids of these vertex counts, "
+                        "one process each: embed, extract, peak memory")
+    p.add_argument("--_default", type=int, default=None, help=argparse.SUPPRESS)
+    p.add_argument("--cli", type=int, default=None, metavar="N",
+                   help="only the command line: --help, a cold 1k-vertex embed, and a folder of N procedural "
+                        "meshes with --jobs 1 and --jobs 2 (0: no folder)")
     p.add_argument("--_large", type=int, default=None, help=argparse.SUPPRESS)
     p.add_argument("--_api", type=int, default=None, help=argparse.SUPPRESS)
     args = p.parse_args(argv)
+    if args._default is not None:  # before torch: the default settings run without it
+        print(json.dumps(_default_child(args._default)))
+        return 0
+    import torch
+
     if args.threads:
         torch.set_num_threads(args.threads)
     if args._large is not None:
@@ -291,6 +422,35 @@ def main(argv: Optional[list[str]] = None) -> int:
         return 0
     if args._api is not None:
         print(json.dumps(_api_child(args._api)))
+        return 0
+    if args.default_sizes:
+        rows = [bench_large(int(n), args.threads, "--_default") for n in args.default_sizes.split(",") if n]
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps({"default": rows}, indent=2) + "\n")
+        print(f"{'vertices':>9s} {'load s':>7s} {'embed s':>8s} {'extract s':>9s} {'read':>5s} {'MRMS/diag':>10s} "
+              f"{'peak MB':>8s}  torch")
+        for r in rows:
+            if "error" in r:
+                print(f"{r['num_vertices']:9d} error: {r['error']}")
+                continue
+            print(f"{r['num_vertices']:9d} {r['load_s']:7.2f} {r['embed_s']:8.2f} {r['extract_s']:9.3f} "
+                  f"{'yes' if r['read_back'] else 'no':>5s} {r['mrms_diag']:10.2e} {r['peak_rss_mb']:8.0f}  "
+                  f"{'imported' if r['torch_imported'] else 'not imported'}")
+        print(f"wrote {args.out}")
+        return 0
+    if args.cli is not None:
+        res = {"machine": {"cores": len(os.sched_getaffinity(0)), "python": platform.python_version()},
+               "cli": bench_cli(args.cli)}
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(res, indent=2) + "\n")
+        c = res["cli"]
+        print(f"meshwm embed --help: {c['help_s']:.2f} s; one 1k-vertex embed, whole command: {c['embed_1k_wall_s']:.2f} s")
+        if "batch" in c:
+            b = c["batch"]
+            print(f"folder of {b['files']} procedural meshes ({b['vertices_min']}-{b['vertices_max']} vertices): "
+                  f"--jobs 1 {b['jobs1_s']:.1f} s, --jobs 2 {b['jobs2_s']:.1f} s, speed-up {b['speedup']:.2f}x, "
+                  f"same bytes: {b['same_bytes']}")
+        print(f"wrote {args.out}")
         return 0
     if args.quick:
         args.repeats, args.train_steps, args.batch_size, args.sizes, args.api_sizes = 5, 2, 4, "2000", "6000"

@@ -1,5 +1,5 @@
-"""Lightning callbacks: checkpoints whose ``last.ckpt`` is the latest state, and the end-of-fit summary
-(per-attack validation accuracy, where outputs are)."""
+"""Lightning callbacks: checkpoints whose ``last.ckpt`` is the latest state, the end-of-fit summary
+(per-attack validation accuracy, where outputs are) and a fixed step budget with threads and an ETA."""
 from __future__ import annotations
 
 import logging
@@ -65,16 +65,30 @@ class FitSummary(pl.Callback):
         print("\n".join(lines), flush=True)
 
 
-def idle_cores() -> int:
-    """Cores not busy with other work now: this process's CPUs minus the 1-minute load average (>= 1)."""
+def idle_cores(sample_s: float = 0.5) -> int:
+    """Cores not busy with other work now (>= 1): this process's CPUs minus those busy over ``sample_s``
+    seconds (``/proc/stat``; elsewhere the 1-minute load average, which lags)."""
     import os
+    import time
 
     n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+    def ticks():
+        with open("/proc/stat") as fh:
+            fields = [int(x) for x in fh.readline().split()[1:]]
+        return sum(fields), fields[3] + (fields[4] if len(fields) > 4 else 0)  # total, idle + iowait
+
     try:
-        load = os.getloadavg()[0]
-    except (AttributeError, OSError):
-        return n
-    return max(1, min(n, n - int(load + 0.5)))
+        t0, i0 = ticks()
+        time.sleep(sample_s)
+        t1, i1 = ticks()
+        busy = (os.cpu_count() or n) * (1 - (i1 - i0) / max(t1 - t0, 1))
+    except (OSError, ValueError, IndexError):
+        try:
+            busy = os.getloadavg()[0]
+        except (AttributeError, OSError):
+            return n
+    return max(1, min(n, n - int(busy + 0.5)))
 
 
 class StepBudget(pl.Callback):

@@ -1,7 +1,10 @@
 """``lit_meshwm.callbacks.ModelCheckpoint``: ``last.ckpt`` is the latest state, not a copy of the best."""
 from __future__ import annotations
 
+import os
+
 import lightning.pytorch as pl
+import pytest
 import torch
 from torch.utils.data import DataLoader, TensorDataset
 
@@ -58,3 +61,35 @@ def test_last_checkpoint_keeps_the_final_step_of_a_run_stopped_mid_epoch(tmp_pat
 def test_no_last_checkpoint_unless_asked(tmp_path):
     _fit(tmp_path, save_last=False, max_epochs=2)
     assert not (tmp_path / "last.ckpt").exists()
+
+
+def test_step_budget_sets_threads_and_reports_an_eta(capsys):
+    import torch
+
+    from lit_meshwm.callbacks import StepBudget, idle_cores
+
+    assert 1 <= idle_cores(0.05) <= (os.cpu_count() or 1)
+    with pytest.raises(ValueError, match="threads"):
+        StepBudget(threads=0)
+
+    class Trainer:
+        max_steps, global_step = 10, 0
+
+    class Module:
+        device = torch.device("cpu")
+
+    before = torch.get_num_threads()
+    cb, trainer = StepBudget(threads=1, every_n_steps=5), Trainer()
+    try:
+        cb.on_fit_start(trainer, Module())
+        assert torch.get_num_threads() == 1
+        cb.on_train_start(trainer, Module())
+        trainer.global_step = 5
+        cb.on_train_batch_end(trainer, Module(), None, None, 0)
+    finally:
+        torch.set_num_threads(before)
+    out = capsys.readouterr().out
+    assert "10 optimizer steps on 1 torch thread" in out and "step 5/10 (50 %)" in out and "ETA" in out
+    trainer.max_steps = -1
+    with pytest.raises(ValueError, match="max_steps"):
+        cb.on_fit_start(trainer, Module())
