@@ -237,7 +237,7 @@ def _batch(kind: str, args: argparse.Namespace, message: Any = None) -> int:
     for i, (f, rel) in enumerate(pairs):
         out = None if outdir is None else outdir / rel
         if out is not None and out.exists() and not args.redo:
-            rows[i] = {"input": str(f), "output": str(out), "status": "skipped", "error": "output exists (--redo)"}
+            rows[i] = {"input": str(f), "output": str(out), "status": "skipped", "notes": "output exists (--redo)"}
             continue
         tasks.append(batch.Task(kind, str(f), None if out is None else str(out), message, key, args.model, settings,
                                 getattr(args, "fpr", None)))

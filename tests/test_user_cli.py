@@ -448,3 +448,13 @@ def test_a_uv_seam_split_obj_is_counted_as_the_file_stores_it(tmp_path):
     assert info["vertices_in"] == info["vertices_out"] == 8
     res = displacement_from_files(src, tmp_path / "box_n.obj", out=tmp_path / "d.png", renderer="matplotlib")
     assert len(res.displacement) == 8
+
+
+def test_a_mesh_of_zero_area_faces_is_refused(tmp_path, capsys):
+    path, out = tmp_path / "line.obj", tmp_path / "line_wm.obj"
+    path.write_text("".join(f"v {i} 0 0\n" for i in range(8)) + "".join(f"f {i + 1} {i + 2} {i + 3}\n" for i in range(6)))
+    before = path.read_bytes()
+    code = embed_main([str(path), str(out), "-m", "HI", "--key", "k", "-q"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and "nothing written" in err[-1] and "Traceback" not in "".join(err), err
+    assert not out.exists() and path.read_bytes() == before

@@ -9,9 +9,7 @@ import os
 import secrets
 import socket
 from pathlib import Path
-from typing import Any, Callable, Optional, Union
-
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Callable, Optional, Union
 
 import numpy as np
 
@@ -219,7 +217,8 @@ def atomic_write(path: PathLike, write: Union[bytes, str, Callable[[str], Any]],
     The content goes to a hidden temporary file beside ``path`` (``.NAME.HOST-PID-RANDOM.meshwm-tmp``)
     that is renamed onto ``path``. It is removed on any exception (``SIGTERM`` / ``SIGINT`` reach it as
     exceptions in the CLI); one left by a killed process is removed by the next write to that folder.
-    Content given as bytes is written in one call, so the temporary file is never left empty.
+    Content given as bytes is ready before the temporary file is made, so a kill never leaves it empty
+    while the content is being computed.
 
     ``expect`` (``"any"``: replace whatever is there; or a :func:`file_identity` taken when the work
     began, ``None`` for no file) makes the rename conditional:
