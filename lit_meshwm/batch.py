@@ -124,7 +124,7 @@ def run_task(task: Task) -> dict:
                        lattice=bool(wm.last_timings.get("lattice_channel")))
         elif task.kind == "extract":
             res = wm.extract(task.input, task.key)
-            status = "decoded" if res.ok else ("no watermark" if res.channel is None else "too damaged")
+            status = "decoded" if res.ok else ("no watermark" if res.channel is None else "not decoded")
             row.update(status=status, message=res.message if res.ok else None)
         elif task.kind == "detect":
             det = wm.detect(task.input, task.key, message=task.message, fpr=task.fpr)

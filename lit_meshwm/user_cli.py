@@ -271,7 +271,7 @@ def _batch(kind: str, args: argparse.Namespace, message: Any = None) -> int:
           + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())) + where_, file=sys.stderr)
     if counts.get("error"):
         return EXIT_BAD_INPUT
-    negative = {"embed": (), "extract": ("no watermark", "too damaged"), "detect": ("not detected",)}[kind]
+    negative = {"embed": (), "extract": ("no watermark", "not decoded"), "detect": ("not detected",)}[kind]
     return EXIT_NEGATIVE if any(counts.get(k) for k in negative) else EXIT_OK
 
 
