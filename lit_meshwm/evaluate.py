@@ -3,6 +3,7 @@
     python -m lit_meshwm evaluate --config conf/hand.yaml --ckpt_path CKPT --out results/hand
     python -m lit_meshwm evaluate --config conf/hand.yaml --methods model,bin,lm,laplacian --ckpt_path CKPT --out DIR
     python -m lit_meshwm evaluate --config conf/asiadragon.yaml --ckpt_path meshwm_asiadragon_64_lcur --refine 100 --out DIR
+    python -m lit_meshwm evaluate --meshes ../shared/meshes --ckpt_path meshwm_general_64 --attacks paper --out DIR
 
 Every method sees the same test meshes, messages and attack randomness (seeded per mesh, attack and
 strength). As in the paper, attacks act on the normalised watermarked mesh and the extractor reads the
@@ -226,6 +227,35 @@ def load_test_meshes(config: str, extra: Sequence[str] = ()) -> tuple[list[Data]
     return [dm.splits["test"][i] for i in range(len(dm.splits["test"]))], dm
 
 
+def load_mesh_files(spec: str) -> tuple[list[Data], list[dict]]:
+    """The meshes of a folder, glob or ``@list`` (see :func:`lit_meshwm.batch.collect_inputs`) as
+    single-mesh ``Data`` in the paper's unit-cube normalisation, UV-seam copies merged; and a
+    ``{"file", "vertices"}`` record of each. Unreadable files are skipped with a warning.
+
+    Raises:
+        MeshWMError: no readable mesh.
+    """
+    from lit_meshwm.api import merge_by_position
+    from lit_meshwm.batch import collect_inputs
+    from lit_meshwm.data.io import load_trimesh, mesh_to_data
+
+    meshes, records = [], []
+    for path, _ in collect_inputs(spec):
+        try:
+            mesh = load_trimesh(path)
+        except MeshWMError as exc:
+            log.warning("skipped: %s", exc)
+            continue
+        verts, inverse = merge_by_position(np.asarray(mesh.vertices, dtype=np.float64))
+        faces = inverse[np.asarray(mesh.faces, dtype=np.int64)]
+        faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
+        meshes.append(mesh_to_data(verts, faces))
+        records.append({"file": str(path), "vertices": int(len(verts)), "faces": int(len(faces))})
+    if not meshes:
+        raise MeshWMError(f"{spec}: no readable mesh")
+    return meshes, records
+
+
 def refine_config(steps: int, settings: Sequence[str] = ()):
     """The :class:`~lit_meshwm.refine.RefineConfig` of ``--refine STEPS --refine_set KEY=VALUE ...``
     (``None`` for 0 steps: one network pass)."""
@@ -256,7 +286,10 @@ def refine_config(steps: int, settings: Sequence[str] = ()):
 
 def main(argv: Optional[list[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="python -m lit_meshwm evaluate", description=__doc__.split("\n\n")[0])
-    p.add_argument("--config", required=True, help="dataset config (its test split is evaluated)")
+    p.add_argument("--config", default=None, help="dataset config (its test split is evaluated)")
+    p.add_argument("--meshes", default=None, metavar="DIR|GLOB|@LIST",
+                   help="evaluate these mesh files instead of a config's test split (any topologies, each "
+                        "normalised to the unit cube as in the paper; e.g. a folder of real meshes)")
     p.add_argument("--ckpt_path", help="checkpoint of a trained model (for the method 'model')")
     p.add_argument("--method", default=None, help="one method: model, bin, lm or laplacian (default: model)")
     p.add_argument("--methods", default=None, help="comma-separated methods evaluated side by side")
@@ -280,6 +313,10 @@ def main(argv: Optional[list[str]] = None) -> int:
                    help="a config override, repeatable, e.g. --data data.init_args.root=DIR")
     p.add_argument("--no_progress", action="store_true")
     args = p.parse_args(argv)
+    if (args.config is None) == (args.meshes is None):
+        raise MeshWMError("evaluate: give --config (its test split) or --meshes DIR, one of the two")
+    if args.random_init and args.config is None:
+        raise MeshWMError("--random_init needs --config (the model to initialise)")
     if args.threads:
         torch.set_num_threads(args.threads)
     names = (args.methods or args.method or "model").split(",")
@@ -301,17 +338,24 @@ def main(argv: Optional[list[str]] = None) -> int:
         embedder.displacement_rms = args.strength
     num_bits = model.num_bits if model is not None else 64  # baselines carry as many bits as the model
     methods = [model if n == "model" else build_method(n, num_bits=num_bits) for n in names]
-    meshes, dm = load_test_meshes(args.config, args.data)
+    records = None
+    if args.meshes is not None:
+        meshes, records = load_mesh_files(args.meshes)
+        dataset, data_source = "meshes", f"files ({args.meshes})"
+    else:
+        meshes, dm = load_test_meshes(args.config, args.data)
+        dataset, data_source = getattr(dm, "name", "meshes"), dm.data_source
     if args.limit:
-        meshes = meshes[: args.limit]
+        meshes, records = meshes[: args.limit], None if records is None else records[: args.limit]
     if not meshes:
         raise MeshWMError(f"{args.config}: the test split is empty")
     torch.manual_seed(args.seed)
     results = [evaluate_method(m, meshes, grid, args.seed, args.num_samples, not args.no_progress) for m in methods]
     common = {
-        "dataset": getattr(dm, "name", "meshes"),
-        "data_source": dm.data_source,
+        "dataset": dataset,
+        "data_source": data_source,
         "config": args.config,
+        "meshes": records,
         "ckpt_path": args.ckpt_path,
         "num_meshes": len(meshes),
         "num_bits": results[0]["num_bits"],

@@ -120,3 +120,33 @@ def test_refine_settings_need_steps(debug_ckpt, tmp_path, capsys, args):
     assert _run(tmp_path, "--ckpt_path", debug_ckpt, *args) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--refine" in err[0]
+
+
+def test_evaluate_on_a_folder_of_mesh_files(debug_ckpt, tmp_path, capsys):
+    import numpy as np
+    import trimesh
+
+    from helpers import irregular_sphere
+
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    for i, n in enumerate((300, 500)):  # two topologies
+        v, f = irregular_sphere(seed=i, n=n)
+        trimesh.Trimesh(v * (i + 1) + np.array([3.0, 0, 0]), f, process=False).export(folder / f"m{i}.obj")
+    (folder / "broken.ply").write_text("ply\nnot really\n")
+    code = main(["evaluate", "--meshes", str(folder), "--ckpt_path", debug_ckpt, "--out", str(tmp_path / "out"),
+                 "--attacks", "rotation", "--num_samples", "2000", "--no_progress"])
+    assert code == 0
+    res = json.loads((tmp_path / "out/metrics.json").read_text())
+    assert res["num_meshes"] == 2 and res["data_source"] == f"files ({folder})"
+    assert [m["file"].rsplit("/", 1)[-1] for m in res["meshes"]] == ["m0.obj", "m1.obj"]
+    err = capsys.readouterr().err
+    assert "skipped" in err and "broken.ply" in err
+    assert 0.0 <= res["bit_acc"]["attack_layers"] <= 1.0 and res["mrms"] > 0
+
+
+def test_evaluate_needs_a_config_or_meshes_not_both(tmp_path, capsys):
+    assert main(["evaluate", "--out", str(tmp_path)]) == 2
+    assert main(["evaluate", "--config", DEBUG, "--meshes", str(tmp_path), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and all("--config" in line and "--meshes" in line for line in err)
