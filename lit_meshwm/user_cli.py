@@ -338,6 +338,7 @@ examples:
   meshwm embed bunny.obj bunny_wm.obj --message "ACME-0042"
   meshwm embed scan.ply scan_wm.ply --int 1234567 --key-file secret.txt
   meshwm embed part.stl part_wm.stl --message "LOT 7" --key "my secret" --model meshwm_hand_64
+  meshwm embed assets/ marked/ --message "ACME-0042" --key-file secret.txt --jobs 2
 """
 
 
@@ -413,6 +414,7 @@ much damage; `meshwm detect` gives a p-value), 2 on bad input.
 examples:
   meshwm extract bunny_wm.obj
   meshwm extract scan_wm.ply --key-file secret.txt --int --json
+  meshwm extract 'marked/**/*.obj' --key-file secret.txt --report found.csv
 """
 
 
