@@ -118,6 +118,21 @@ metrics:
       crop_0.3: 0.790625
     embed_s: 1.85
     embed_s_note: median per mesh, one torch thread, the other core busy (one pass 0.01 s)
+  real_meshes:
+  # network alone, one pass, the paper's protocol, on real meshes (armadillo_remeshed.obj, skull.obj, smpl_hand_lowres.obj, smpl_human_man.obj, spot.obj); not stand-in data
+    command: python -m lit_meshwm evaluate --meshes ../shared/meshes --ckpt_path meshwm_general_64 --attacks
+      paper --out results/real_meshes_general_64
+    num_meshes: 5
+    hd: 0.0471
+    mrms: 0.0149
+    l_cur: 0.0428
+    bit_acc:
+      attack_layers: 0.8294
+      identity: 0.8969
+      rotation: 0.6906
+      gaussian_noise: 0.5500
+      smoothing: 0.8781
+      crop: 0.8500
 source:
   checkpoint: reframe_step20k.ckpt
   epoch: 165

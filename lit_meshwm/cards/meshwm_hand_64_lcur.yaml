@@ -96,6 +96,21 @@ metrics:
       crop_0.3: 0.6334375
     embed_s: 2.39
     embed_s_note: median per mesh, one torch thread, the other core busy (one pass 0.01 s)
+  real_meshes:
+  # network alone, one pass, the paper's protocol, on real meshes (smpl_hand_lowres.obj); not stand-in data
+    command: python -m lit_meshwm evaluate --meshes ../shared/meshes/smpl_hand_lowres.obj --ckpt_path meshwm_hand_64_lcur --attacks
+      paper --out results/real_smpl_hand_hand_64_lcur
+    num_meshes: 1
+    hd: 0.0648
+    mrms: 0.0168
+    l_cur: 0.0097
+    bit_acc:
+      attack_layers: 0.5875
+      identity: 0.5781
+      rotation: 0.5625
+      gaussian_noise: 0.5000
+      smoothing: 0.5625
+      crop: 0.5625
 source:
   checkpoint: last.ckpt
   epoch: 17
