@@ -439,7 +439,9 @@ def main(argv: Optional[list[str]] = None) -> int:
         print(f"wrote {args.out}")
         return 0
     if args.cli is not None:
-        res = {"machine": {"cores": len(os.sched_getaffinity(0)), "python": platform.python_version()},
+        from lit_meshwm.batch import default_jobs
+
+        res = {"machine": {"cores": default_jobs(), "python": platform.python_version()},
                "cli": bench_cli(args.cli)}
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(res, indent=2) + "\n")

@@ -71,7 +71,9 @@ def idle_cores(sample_s: float = 0.5) -> int:
     import os
     import time
 
-    n = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    from lit_meshwm.batch import default_jobs
+
+    n = default_jobs()
 
     def ticks():
         with open("/proc/stat") as fh:

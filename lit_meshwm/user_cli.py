@@ -623,7 +623,7 @@ def apply_attack_file(inp: Path, out: Path, name: str, strength: Optional[float]
     import torch
     import trimesh
 
-    from lit_meshwm.api import export_mesh, merge_by_position, read_mesh_file
+    from lit_meshwm.api import _drop_degenerate, export_mesh, merge_by_position, read_mesh_file
     from lit_meshwm.attacks import build_grid
     from lit_meshwm.data.io import mesh_to_data, normalization_of
 
@@ -636,10 +636,8 @@ def apply_attack_file(inp: Path, out: Path, name: str, strength: Optional[float]
     vertices = np.asarray(src.mesh.vertices, dtype=np.float64)
     faces = np.asarray(src.mesh.faces, dtype=np.int64)
     merged, inverse = merge_by_position(vertices)
-    mfaces = inverse[faces]
-    keep = (mfaces[:, 0] != mfaces[:, 1]) & (mfaces[:, 1] != mfaces[:, 2]) & (mfaces[:, 0] != mfaces[:, 2])
     try:
-        data = mesh_to_data(merged, mfaces[keep])
+        data = mesh_to_data(merged, _drop_degenerate(inverse[faces]))
     except ValueError as exc:
         raise MeshWMError(f"{inp}: {exc}") from None
     gen = torch.Generator().manual_seed(int(seed))
