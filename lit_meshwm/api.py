@@ -39,7 +39,7 @@ gets the same displacement, so seams never open.
 
 **Any size** (linear cost). Up to ``proxy_threshold`` (default 5000) distinct vertices the network
 runs on the mesh itself. Above it, it runs on a proxy of ``proxy_vertices`` (default 5000) vertices
-made by :func:`lit_meshwm.coarsen.coarsen_mesh`: clusters of vertices chosen from the connectivity
+made by :func:`lit_meshwm.geometry.coarsen.coarsen_mesh`: clusters of vertices chosen from the connectivity
 alone (never the positions), each proxy vertex its cluster's mean. Extraction builds the proxy of the
 (attacked) mesh the same way, so for every attack that moves vertices without re-meshing it reads the
 very clusters the message was embedded on (a quadric decimation, used before, re-decimated the
@@ -96,7 +96,20 @@ from typing import Any, Iterator, Literal, Optional, Sequence, Union
 
 import numpy as np
 
-from lit_meshwm.coarsen import cluster_faces, cluster_mean, coarsen_mesh
+from lit_meshwm.geometry.coarsen import cluster_mean, coarsen_mesh
+from lit_meshwm.geometry.mesh import (
+    MAX_SMOOTH_ITERATIONS,
+    TRANSFER_NEIGHBOURS,
+    cluster_vertices,
+    compact,
+    count_problems,
+    drop_degenerate,
+    merge_by_position,
+    merge_seams,
+    smooth_field,
+    transfer_displacement,
+    vertex_normals_np,
+)
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.messages import Key, MessageCodec, MessageError, key_seed
 from lit_meshwm.watermark import Budget, InvariantChannel, measure_distortion, resolve_budget
@@ -135,8 +148,6 @@ CLUSTER_THRESHOLD = 200_000
 PROGRESS_THRESHOLD = 200_000
 FEW_VERTICES = 100  # embed warns below this many merged vertices: 64 bits need more (an 8-vertex box reads none)
 SINGLE_THREAD_VERTICES = 20_000
-TRANSFER_NEIGHBOURS = 4
-MAX_SMOOTH_ITERATIONS = 20
 ROTATION_COARSE_DEG = (-10.0, 0.0, 10.0)
 ROTATION_FINE_DEG = (-4.0, 0.0, 4.0)
 POSE_MARGIN = 1.2
@@ -147,7 +158,6 @@ SPECTRAL_MIN_COHERENCE = 4.0
 # (family, strength, side) of lit_meshwm.attacks' Cropping / Simplification
 ATTACK_VIEWS = (("crop", 0.8, False), ("crop", 0.8, True), ("simplification", 0.1, False),
                 ("simplification", 0.3, False))
-_CHUNK = 1 << 16
 
 PathLike = Union[str, os.PathLike]
 Message = Union[str, int, np.ndarray, Sequence[int]]
@@ -259,204 +269,6 @@ class Detection:
 # --------------------------------------------------------------------------------------------
 # Geometry helpers (numpy; linear or n log n in the number of vertices)
 # --------------------------------------------------------------------------------------------
-
-
-def merge_by_position(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Merge vertices with bit-identical coordinates (UV seams, STL triangle soups).
-
-    Args:
-        vertices: ``(V, 3)`` float.
-
-    Returns:
-        ``(unique (U, 3) float64, inverse (V,) int64)`` with ``unique[inverse] == vertices``;
-        unique vertices are in order of first occurrence.
-    """
-    v = np.ascontiguousarray(vertices, dtype=np.float64) + 0.0  # -0.0 -> 0.0
-    key = v.view(np.dtype((np.void, 24))).ravel()
-    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    order = np.argsort(first, kind="stable")
-    rank = np.empty_like(order)
-    rank[order] = np.arange(order.size)
-    return v[first[order]], rank[inverse.ravel()]
-
-
-def merge_seams(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`merge_by_position` of the copies of a vertex along a UV seam (or in a triangle soup) only.
-
-    Such copies never share an edge, and their neighbours along the seam are copies too. Vertices that an
-    attack snapped together (quantisation: two vertices in one grid cell) are usually joined by an edge,
-    or alone with no coincident neighbour: they stay apart, so the network's graph, and the proxy's
-    clusters (:mod:`lit_meshwm.coarsen`), are those of the mesh before the attack.
-
-    Returns:
-        ``(unique (U, 3) float64, inverse (V,) int64)``, unique vertices in order of first occurrence.
-    """
-    merged, inverse = merge_by_position(vertices)
-    if len(merged) == len(vertices) or len(faces) == 0:
-        return merged, inverse
-    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    e = np.concatenate([e, e[:, ::-1]])  # (6F, 2) both directions
-    ga, gb = inverse[e[:, 0]], inverse[e[:, 1]]
-    multi = np.bincount(inverse, minlength=len(merged)) > 1  # (U,) groups of several copies
-    seam = np.zeros(len(merged), dtype=bool)
-    seam[ga[multi[gb] & (ga != gb)]] = True  # a neighbour is a copied vertex too
-    seam[ga[(ga == gb) & (e[:, 0] != e[:, 1])]] = False  # an edge inside the group: snapped neighbours
-    if seam[multi].all():
-        return merged, inverse
-    key = np.where(seam[inverse], inverse, len(merged) + np.arange(len(vertices)))
-    _, first, inv = np.unique(key, return_index=True, return_inverse=True)
-    order = np.argsort(first, kind="stable")
-    rank = np.empty_like(order)
-    rank[order] = np.arange(order.size)
-    v = np.ascontiguousarray(vertices, dtype=np.float64) + 0.0
-    return v[first[order]], rank[inv.ravel()]
-
-
-def _drop_degenerate(faces: np.ndarray) -> np.ndarray:
-    """Faces with three distinct indices."""
-    keep = (faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])
-    return faces[keep]
-
-
-def _compact(pos: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Drop vertices no face references: ``(pos', faces', new_id (N,) with -1 for dropped)``."""
-    used = np.zeros(len(pos), dtype=bool)
-    used[faces.ravel()] = True
-    new_id = np.full(len(pos), -1, dtype=np.int64)
-    new_id[used] = np.arange(int(used.sum()))
-    return pos[used], new_id[faces], new_id
-
-
-def _count_problems(pos: np.ndarray, faces: np.ndarray) -> tuple[int, int]:
-    """``(zero-area faces, non-manifold edges)`` of a merged mesh."""
-    cross = np.cross(pos[faces[:, 1]] - pos[faces[:, 0]], pos[faces[:, 2]] - pos[faces[:, 0]])
-    scale = max(float(np.ptp(pos, axis=0).max()), 1e-300)
-    zero_area = int((np.linalg.norm(cross, axis=1) <= 1e-12 * scale**2).sum())
-    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    key = edges[:, 0] * (int(faces.max()) + 1) + edges[:, 1]
-    _, counts = np.unique(key, return_counts=True)
-    return zero_area, int((counts > 2).sum())
-
-
-def cluster_vertices(
-    pos: np.ndarray, faces: np.ndarray, target: int, seed: int = 0
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Uniform vertex clustering: one vertex (the mean) per occupied grid cell.
-
-    The cell size is set from the surface area so that about ``target`` cells are occupied. Linear
-    in the mesh size; merges UV-seam duplicates on the way.
-
-    Args:
-        pos: ``(V, 3)`` float, faces ``(F, 3)`` int.
-        target: Wanted number of clusters.
-
-    Returns:
-        ``(cluster_pos (C, 3), cluster_faces (F', 3), inverse (V,))``; degenerate and duplicate faces removed.
-    """
-    rng = np.random.default_rng(seed)
-    sample = faces if len(faces) <= 20000 else faces[rng.integers(0, len(faces), 20000)]
-    a, b, c = pos[sample[:, 0]], pos[sample[:, 1]], pos[sample[:, 2]]
-    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).mean() * len(faces)  # estimate
-    h = math.sqrt(max(area, 1e-300) / max(target, 1))
-    cell = np.floor((pos - pos.min(0)) / h).astype(np.int64)  # (V, 3)
-    dims = cell.max(0) + 1
-    key = (cell[:, 0] * dims[1] + cell[:, 1]) * dims[2] + cell[:, 2]
-    _, inverse = np.unique(key, return_inverse=True)
-    inverse = inverse.ravel()
-    cpos = cluster_mean(np.asarray(pos, dtype=np.float64), inverse)
-    return cpos, cluster_faces(faces, inverse, len(cpos)), inverse
-
-
-def shepard_weights(dist: np.ndarray) -> np.ndarray:
-    """Modified Shepard weights over ``K + 1`` neighbour distances ``(Q, K + 1) -> (Q, K + 1)``, rows summing to 1.
-
-    ``w_i = ((R - d_i)_+ / (R d_i))^2`` with ``R`` the largest of the ``K + 1`` distances (whose own
-    weight is 0): a weight fades to 0 as its neighbour leaves the set, so the interpolant is
-    continuous, and a query on a proxy vertex takes that vertex's value.
-    """
-    d = np.maximum(dist, 1e-12)  # (Q, K + 1)
-    r = d.max(axis=1, keepdims=True)  # (Q, 1)
-    w = np.square((r - d) / (r * d))  # (Q, K + 1)
-    total = w.sum(axis=1, keepdims=True)
-    flat = total[:, 0] <= 0
-    if flat.any():  # every candidate at the same distance: plain average
-        w[flat] = 1.0
-        total[flat] = w.shape[1]
-    w /= total
-    return w
-
-
-def smooth_field(field: np.ndarray, faces: np.ndarray, iterations: int, lam: float = 0.5) -> np.ndarray:
-    """``iterations`` (at most ``MAX_SMOOTH_ITERATIONS``) steps of ``f <- (1 - lam) f + lam mean_nbrs(f)``
-    of a per-vertex field ``(P, C)`` over the mesh ``faces (F, 3)``.
-
-    A displacement carried from a proxy by Shepard interpolation has kinks at the proxy's spacing, and
-    a dense mesh shows them as dents: with the default model on armadillo_remeshed (14.6k vertices, 2k
-    proxy) l_cur reads 1.0 without smoothing and 0.015 after 20 steps. It costs bits: the proxy that
-    extraction rebuilds sees some of what is smoothed away (``docs/embedding.md`` has the table).
-    """
-    import torch
-
-    from lit_meshwm.geometry import edges_from_faces, mean_adjacency
-
-    iterations = int(min(max(iterations, 0), MAX_SMOOTH_ITERATIONS))
-    if iterations == 0 or len(faces) == 0:
-        return field
-    n = len(field)
-    edge_index = edges_from_faces(torch.as_tensor(np.asarray(faces, dtype=np.int64).T.copy()), n)
-    mean = mean_adjacency(edge_index, n, dtype=torch.float64)  # (n, n) CSR, rows average the neighbours
-    keep = torch.bincount(edge_index[0], minlength=n).gt(0).unsqueeze(1)  # (n, 1): vertices with neighbours
-    out = torch.as_tensor(np.asarray(field, dtype=np.float64))
-    for _ in range(iterations):
-        out = torch.where(keep, (1.0 - lam) * out + lam * (mean @ out), out)
-    return out.numpy()
-
-
-def transfer_displacement(
-    points: np.ndarray,
-    proxy_pos: np.ndarray,
-    proxy_disp: np.ndarray,
-    k: int = TRANSFER_NEIGHBOURS,
-    anchors: Optional[np.ndarray] = None,
-    anchor_of: Optional[np.ndarray] = None,
-) -> np.ndarray:
-    """Carry a per-proxy-vertex displacement field to arbitrary points (Shepard interpolation).
-
-    Args:
-        points: ``(Q, 3)`` where the field is wanted.
-        proxy_pos: ``(n, 3)`` proxy vertices; ``proxy_disp`` ``(n, 3)`` their displacements.
-        k: Neighbours interpolated (``k + 1`` are looked up).
-        anchors: Optional ``(C, 3)`` cluster centres: neighbour sets are looked up once per anchor
-            and shared by the points with ``anchor_of (Q,)`` (the weights still use each point's own
-            distances), so a million points cost one tree query per cluster.
-
-    Returns:
-        ``(Q, 3)`` float64 displacements (computed in float32).
-    """
-    from scipy.spatial import cKDTree
-
-    kk = min(k + 1, len(proxy_pos))
-    tree = cKDTree(proxy_pos)
-    proxy32 = np.asarray(proxy_pos, dtype=np.float32)
-    disp32 = np.asarray(proxy_disp, dtype=np.float32)
-    if anchors is None:
-        _, lookup = tree.query(points, k=kk, workers=-1)  # (Q, k + 1)
-        rows = None
-    else:
-        _, lookup = tree.query(anchors, k=kk, workers=-1)  # (C, k + 1), shared by each anchor's points
-        rows = np.asarray(anchor_of)
-    lookup = lookup.reshape(-1, kk).astype(np.int32)
-    out = np.empty((len(points), 3), dtype=np.float64)
-    for s in range(0, len(points), _CHUNK):  # chunks keep the temporaries in cache (2x faster at 1M)
-        e = min(s + _CHUNK, len(points))
-        idx = lookup[s:e] if rows is None else lookup[rows[s:e]]  # (q, k + 1)
-        if kk == 1:
-            out[s:e] = disp32[idx[:, 0]]
-            continue
-        diff = proxy32[idx] - np.asarray(points[s:e], dtype=np.float32)[:, None, :]  # (q, k + 1, 3)
-        dist = np.sqrt(np.einsum("qkc,qkc->qk", diff, diff))  # (q, k + 1)
-        out[s:e] = np.einsum("qk,qkc->qc", shepard_weights(dist), disp32[idx])  # (q, 3)
-    return out
 
 
 @dataclass
@@ -949,7 +761,7 @@ def _rewrite_ply(raw: bytes, vertices_w: np.ndarray, faces: np.ndarray) -> Optio
                                                 for p in props if p[1] in ("x", "y", "z")):
         return None
     has_normals = {"nx", "ny", "nz"} <= set(names)
-    normals = _vertex_normals(vertices_w, faces) if has_normals else None
+    normals = vertex_normals_np(vertices_w, faces) if has_normals else None
     fmt, start = header["format"], header["data_start"]
     if fmt in ("binary_little_endian", "binary_big_endian"):
         order = "<" if fmt == "binary_little_endian" else ">"
@@ -983,18 +795,6 @@ def _rewrite_ply(raw: bytes, vertices_w: np.ndarray, faces: np.ndarray) -> Optio
         else:
             out.append(line)
     return raw[:start] + b"".join(out) if j == count else None
-
-
-def _vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Area-weighted unit vertex normals ``(V, 3)`` (0 for vertices without faces)."""
-    v = np.asarray(vertices, dtype=np.float64)
-    f = np.asarray(faces, dtype=np.int64)
-    fn = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])  # (F, 3), twice the area
-    n = np.zeros_like(v)
-    for k in range(3):
-        np.add.at(n, f[:, k], fn)
-    norm = np.linalg.norm(n, axis=1, keepdims=True)
-    return np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
 
 
 # --------------------------------------------------------------------------------------------
@@ -1352,11 +1152,11 @@ class MeshWatermarker:
         x = (vertices - center) / scale  # (V, 3) unit cube
         merged, inverse = merge_seams(x, faces)
         mfaces = inverse[faces]
-        good = _drop_degenerate(mfaces)
+        good = drop_degenerate(mfaces)
         if len(good) == 0:
             raise MeshInputError("mesh: every face is degenerate (repeated vertices)")
         clustered = len(merged) > CLUSTER_THRESHOLD
-        zero_area, non_manifold = (0, 0) if clustered else _count_problems(merged, good)  # (cost above it)
+        zero_area, non_manifold = (0, 0) if clustered else count_problems(merged, good)  # (cost above it)
         num_bad = len(mfaces) - len(good) + zero_area
         if warn and (num_bad or non_manifold):
             note = (f"mesh has {num_bad} degenerate faces and {non_manifold} non-manifold edges: {doing} anyway "
@@ -1365,7 +1165,7 @@ class MeshWatermarker:
                 logger.warning(note)
             else:
                 notes.append(note)
-        pos, mfaces, new_id = _compact(merged, good)
+        pos, mfaces, new_id = compact(merged, good)
         if len(pos) < 4:
             raise MeshInputError(f"mesh: only {len(pos)} distinct vertices in faces (need at least 4)")
         first = np.full(len(merged), np.iinfo(np.int64).max)
@@ -1380,7 +1180,7 @@ class MeshWatermarker:
         return self._with_proxy(net, stages) if proxy else net
 
     def _with_proxy(self, net: _NetMesh, stages: _Stages) -> _NetMesh:
-        """``net`` with its proxy built (:func:`lit_meshwm.coarsen.coarsen_mesh`), when it has none yet."""
+        """``net`` with its proxy built (:func:`lit_meshwm.geometry.coarsen.coarsen_mesh`), when it has none yet."""
         if net.mode == "proxy" and net.pos is None:
             net.pos, net.faces, net.labels = coarsen_mesh(net.points, net.point_faces, self.proxy_vertices,
                                                           order=net.rep)
@@ -1802,7 +1602,7 @@ class MeshWatermarker:
             if len(x) < int(net.referenced.sum()) and (invariant is None or invariant.pvalue > INVARIANT_FPR):
                 # merging joined vertices: seam copies, or vertices an attack snapped together (quantisation);
                 # the embedding's connectivity may be the unmerged one: read that too (two tries: p x 2)
-                raw_x, raw_faces, _ = _compact(v, _drop_degenerate(f))
+                raw_x, raw_faces, _ = compact(v, drop_degenerate(f))
                 unmerged = self.invariant.read(raw_x, raw_faces, key)
                 found = [r for r in (invariant, unmerged) if r is not None]
                 invariant = None if not found else dataclasses.replace(

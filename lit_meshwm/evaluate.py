@@ -235,7 +235,7 @@ def load_mesh_files(spec: str) -> tuple[list[Data], list[dict]]:
     Raises:
         MeshWMError: no readable mesh.
     """
-    from lit_meshwm.api import _drop_degenerate, merge_by_position
+    from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
     from lit_meshwm.batch import collect_inputs
     from lit_meshwm.data.io import load_trimesh, mesh_to_data
 
@@ -247,7 +247,7 @@ def load_mesh_files(spec: str) -> tuple[list[Data], list[dict]]:
             log.warning("skipped: %s", exc)
             continue
         verts, inverse = merge_by_position(np.asarray(mesh.vertices, dtype=np.float64))
-        faces = _drop_degenerate(inverse[np.asarray(mesh.faces, dtype=np.int64)])
+        faces = drop_degenerate(inverse[np.asarray(mesh.faces, dtype=np.int64)])
         meshes.append(mesh_to_data(verts, faces))
         records.append({"file": str(path), "vertices": int(len(verts)), "faces": int(len(faces))})
     if not meshes:

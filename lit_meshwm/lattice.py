@@ -53,7 +53,7 @@ from typing import Optional
 
 import numpy as np
 
-from lit_meshwm.coarsen import splitmix64_finalize as _mix
+from lit_meshwm.geometry.coarsen import splitmix64_finalize as _mix
 
 __all__ = ["LatticeChannel", "LatticeRead"]
 

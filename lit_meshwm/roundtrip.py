@@ -205,7 +205,7 @@ def attack_arrays(vertices: np.ndarray, faces: np.ndarray, spec: AttackSpec, see
     """
     import torch
 
-    from lit_meshwm.api import _drop_degenerate, merge_by_position
+    from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
     from lit_meshwm.attacks import build_grid
     from lit_meshwm.data.io import mesh_to_data, normalization_of
 
@@ -215,7 +215,7 @@ def attack_arrays(vertices: np.ndarray, faces: np.ndarray, spec: AttackSpec, see
         return vertices, faces
     entry = build_grid([spec.family])[0]
     merged, inverse = merge_by_position(vertices)
-    data = mesh_to_data(merged, _drop_degenerate(inverse[faces]))
+    data = mesh_to_data(merged, drop_degenerate(inverse[faces]))
     attacked = entry.attack(data, strength=float(spec.strength), generator=torch.Generator().manual_seed(int(seed)))
     pos = normalization_of(data).denormalize(attacked.pos.detach().double()).numpy()  # (N', 3) own units
     face = attacked.face.t().cpu().numpy()

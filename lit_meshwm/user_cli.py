@@ -623,7 +623,8 @@ def apply_attack_file(inp: Path, out: Path, name: str, strength: Optional[float]
     import torch
     import trimesh
 
-    from lit_meshwm.api import _drop_degenerate, export_mesh, merge_by_position, read_mesh_file
+    from lit_meshwm.api import export_mesh, read_mesh_file
+    from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
     from lit_meshwm.attacks import build_grid
     from lit_meshwm.data.io import mesh_to_data, normalization_of
 
@@ -637,7 +638,7 @@ def apply_attack_file(inp: Path, out: Path, name: str, strength: Optional[float]
     faces = np.asarray(src.mesh.faces, dtype=np.int64)
     merged, inverse = merge_by_position(vertices)
     try:
-        data = mesh_to_data(merged, _drop_degenerate(inverse[faces]))
+        data = mesh_to_data(merged, drop_degenerate(inverse[faces]))
     except ValueError as exc:
         raise MeshWMError(f"{inp}: {exc}") from None
     gen = torch.Generator().manual_seed(int(seed))

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_meshwm.api import SPECTRAL_MIN_COHERENCE, _compact, _drop_degenerate, merge_seams
+from lit_meshwm.api import SPECTRAL_MIN_COHERENCE
+from lit_meshwm.geometry.mesh import compact, drop_degenerate, merge_seams
 from lit_meshwm.roundtrip import (AttackSpec, attack_arrays, default_shared_meshes, hand_meshes, load_mesh_files,
                                   procedural_meshes)
 from lit_meshwm.spectral import SpectralChannel
@@ -28,7 +29,7 @@ def merged(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndar
     lo, hi = vertices.min(0), vertices.max(0)
     x = (vertices - (lo + hi) / 2) / (hi - lo).max()
     m, inverse = merge_seams(x, faces)
-    pos, f, _ = _compact(m, _drop_degenerate(inverse[faces]))
+    pos, f, _ = compact(m, drop_degenerate(inverse[faces]))
     return pos, f
 
 

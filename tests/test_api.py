@@ -18,6 +18,7 @@ from torch_geometric.data import Data
 
 from helpers import OracleExtractor, irregular_sphere
 from lit_meshwm import api
+from lit_meshwm.geometry import mesh as mesh_np
 from lit_meshwm.api import Detection, Extraction, MeshInputError, MeshWatermarker
 from lit_meshwm.data.io import MeshFileError
 from lit_meshwm.hub import export_card
@@ -467,7 +468,7 @@ def test_output_may_not_overwrite_the_input_unless_asked(wm, tmp_path):
 
 def test_merge_by_position_keeps_first_occurrence_order():
     v = np.array([[1.0, 0, 0], [0, 0, 0], [1.0, 0, 0], [-0.0, 0, 0], [2, 2, 2]])
-    unique, inverse = api.merge_by_position(v)
+    unique, inverse = mesh_np.merge_by_position(v)
     assert np.array_equal(unique, [[1, 0, 0], [0, 0, 0], [2, 2, 2]]) and np.array_equal(inverse, [0, 1, 0, 1, 2])
 
 
@@ -485,19 +486,19 @@ def _split_seam(m):
 def test_merge_seams_closes_seams_and_soups_but_not_vertices_an_attack_snapped_together():
     m = ico(3)
     v, f, seam = _split_seam(m)
-    merged, inverse = api.merge_seams(v, f)
+    merged, inverse = mesh_np.merge_seams(v, f)
     assert len(merged) == len(m.vertices) and np.array_equal(inverse[len(m.vertices):], seam)
     soup = m.vertices[m.faces].reshape(-1, 3)  # a triangle soup (STL): every corner its own vertex
-    assert len(api.merge_seams(soup, np.arange(len(soup)).reshape(-1, 3))[0]) == len(m.vertices)
+    assert len(mesh_np.merge_seams(soup, np.arange(len(soup)).reshape(-1, 3))[0]) == len(m.vertices)
     snapped = m.vertices.copy()
     a, b = m.faces[0, :2]  # two neighbours in one quantisation cell
     snapped[b] = snapped[a]
-    assert len(api.merge_seams(snapped, m.faces)[0]) == len(m.vertices)  # joined by an edge: kept apart
+    assert len(mesh_np.merge_seams(snapped, m.faces)[0]) == len(m.vertices)  # joined by an edge: kept apart
     c = np.setdiff1d(np.arange(len(snapped)), m.faces[np.isin(m.faces, a).any(1)].ravel())[0]  # not a neighbour of a
     lone = m.vertices.copy()
     lone[c] = lone[a]  # coincident, not neighbours, no coincident neighbour: kept apart too
-    assert len(api.merge_seams(lone, m.faces)[0]) == len(m.vertices)
-    assert len(api.merge_by_position(lone)[0]) == len(m.vertices) - 1
+    assert len(mesh_np.merge_seams(lone, m.faces)[0]) == len(m.vertices)
+    assert len(mesh_np.merge_by_position(lone)[0]) == len(m.vertices) - 1
 
 
 def test_extraction_rebuilds_the_embedding_proxy_and_reads_the_text(card):
@@ -580,11 +581,11 @@ def test_smooth_field_keeps_constant_fields_and_damps_kinks():
     m = ico(3)
     faces = np.asarray(m.faces)
     const = np.tile([0.1, -0.2, 0.3], (len(m.vertices), 1))
-    assert np.allclose(api.smooth_field(const, faces, 10), const)
+    assert np.allclose(mesh_np.smooth_field(const, faces, 10), const)
     rough = np.random.default_rng(0).normal(size=(len(m.vertices), 3))
-    assert api.smooth_field(rough, faces, 0) is rough
-    assert api.smooth_field(rough, faces, 5).std() < 0.5 * rough.std()
-    assert np.array_equal(api.smooth_field(rough, faces, 10**6), api.smooth_field(rough, faces, api.MAX_SMOOTH_ITERATIONS))
+    assert mesh_np.smooth_field(rough, faces, 0) is rough
+    assert mesh_np.smooth_field(rough, faces, 5).std() < 0.5 * rough.std()
+    assert np.array_equal(mesh_np.smooth_field(rough, faces, 10**6), mesh_np.smooth_field(rough, faces, mesh_np.MAX_SMOOTH_ITERATIONS))
 
 
 def test_proxy_smoothing_lowers_the_curvature_change_of_the_full_mesh(card):
@@ -656,7 +657,7 @@ def test_repair_curvature_keeps_a_smooth_field_and_its_budget():
 def test_very_large_meshes_share_the_transfer_look_ups_per_grid_cluster(card, monkeypatch):
     monkeypatch.setattr(api, "CLUSTER_THRESHOLD", 1000)
     calls = []
-    cluster = api.cluster_vertices
+    cluster = mesh_np.cluster_vertices
     monkeypatch.setattr(api, "cluster_vertices", lambda *a, **k: calls.append(len(a[0])) or cluster(*a, **k))
     wm_small = api.load(card, budget="robust", proxy_threshold=300, proxy_vertices=100, lattice=False)  # the network reads
     m = ico(4)  # 2562 vertices
@@ -672,12 +673,12 @@ def test_transferred_displacement_is_exact_at_proxy_vertices_and_bounded_between
     rng = np.random.default_rng(0)
     proxy = rng.random((50, 3))
     disp = rng.normal(size=(50, 3))
-    assert np.allclose(api.transfer_displacement(proxy, proxy, disp), disp, atol=1e-5)
+    assert np.allclose(mesh_np.transfer_displacement(proxy, proxy, disp), disp, atol=1e-5)
     points = rng.random((500, 3))
-    out = api.transfer_displacement(points, proxy, disp)
+    out = mesh_np.transfer_displacement(points, proxy, disp)
     assert np.all(out.min(0) >= disp.min(0) - 1e-6) and np.all(out.max(0) <= disp.max(0) + 1e-6)
     # neighbour sets looked up per anchor: with every point its own anchor, the same field
-    out2 = api.transfer_displacement(points, proxy, disp, anchors=points, anchor_of=np.arange(500))
+    out2 = mesh_np.transfer_displacement(points, proxy, disp, anchors=points, anchor_of=np.arange(500))
     assert np.allclose(out, out2, atol=1e-5)
 
 
@@ -787,7 +788,7 @@ def test_stl_keeps_its_encoding_and_triangle_order(wm, tmp_path, file_type):
     a, b = trimesh.load(src, process=False), trimesh.load(out, process=False)
     assert a.vertices.shape == b.vertices.shape and 0 < np.abs(a.vertices - b.vertices).max() < 0.1
     # every triangle soup corner of the same vertex moved the same way (merged for the network)
-    merged, inverse = api.merge_by_position(a.vertices)
+    merged, inverse = mesh_np.merge_by_position(a.vertices)
     moved = b.vertices - a.vertices
     assert np.allclose(moved, (np.zeros_like(merged) + moved[np.unique(inverse, return_index=True)[1]])[inverse],
                        atol=1e-6)
@@ -831,7 +832,7 @@ def test_spot_round_trip_keeps_faces_uvs_and_vertex_order(wm, tmp_path):
     assert np.array_equal(a.faces, b.faces) and np.array_equal(a.visual.uv, b.visual.uv)
     disp = b.vertices - a.vertices
     assert 0 < np.abs(disp).max() < 0.05 * np.ptp(a.vertices, axis=0).max()
-    _, inverse = api.merge_by_position(a.vertices)
+    _, inverse = mesh_np.merge_by_position(a.vertices)
     first = np.unique(inverse, return_index=True)[1]
     assert np.allclose(disp, disp[first][inverse], atol=1e-8)  # seams stay closed
     assert wm.last_timings["network_vertices"] == 2930

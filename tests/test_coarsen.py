@@ -1,8 +1,8 @@
-"""The connectivity-only proxy (lit_meshwm.coarsen): what extraction rebuilds must be what embedding used."""
+"""The connectivity-only proxy (lit_meshwm.geometry.coarsen): what extraction rebuilds must be what embedding used."""
 import numpy as np
 import trimesh
 
-from lit_meshwm.coarsen import cluster_mean, coarsen_labels, coarsen_mesh, vertex_names
+from lit_meshwm.geometry.coarsen import cluster_mean, coarsen_labels, coarsen_mesh, vertex_names
 
 
 def irregular_sphere(faces=3000, seed=0):

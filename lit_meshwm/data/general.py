@@ -60,6 +60,7 @@ import torch
 from lit_meshwm.data.datamodules import SPLITS, MeshDataModule, PackedMeshDataset, default_data_dir, pack_meshes
 from lit_meshwm.data.datasets import cache_key
 from lit_meshwm.errors import DataError
+from lit_meshwm.geometry.mesh import compact_faces
 
 log = logging.getLogger(__name__)
 
@@ -167,15 +168,6 @@ def mesh_problems(vertices: np.ndarray, faces: np.ndarray, min_vertices: Optiona
     return out
 
 
-def _compact(v: np.ndarray, f: np.ndarray) -> Mesh:
-    """Drop degenerate triangles and unreferenced vertices."""
-    f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
-    used = np.unique(f)
-    remap = np.full(len(v), -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    return v[used], remap[f]
-
-
 def _largest_component(v: np.ndarray, f: np.ndarray) -> Mesh:
     """The connected component with the most triangles (compacted)."""
     import scipy.sparse as sp
@@ -187,7 +179,7 @@ def _largest_component(v: np.ndarray, f: np.ndarray) -> Mesh:
     if k > 1:
         fl = lab[f[:, 0]]
         f = f[fl == np.bincount(fl).argmax()]
-    return _compact(v, f)
+    return compact_faces(v, f)
 
 
 def _remove_bowties(v: np.ndarray, f: np.ndarray, rounds: int = 6) -> Mesh:

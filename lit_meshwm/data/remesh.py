@@ -35,6 +35,7 @@ from typing import Optional
 import numpy as np
 
 from lit_meshwm.errors import DataError
+from lit_meshwm.geometry.mesh import compact_faces
 
 log = logging.getLogger(__name__)
 
@@ -117,15 +118,6 @@ def _replay_face_count(num_vertices: int, faces: np.ndarray, collapses: np.ndarr
     return int(((f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])).sum())
 
 
-def _compact(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Drop degenerate faces and unreferenced vertices."""
-    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
-    used = np.unique(faces)
-    remap = np.full(len(vertices), -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    return vertices[used], remap[faces]
-
-
 def decimate_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int,
                          agg: float = 7.0) -> tuple[np.ndarray, np.ndarray]:
     """Quadric decimation of ``(V, 3)`` / ``(F, 3)`` to exactly ``target`` vertices where possible.
@@ -152,7 +144,7 @@ def decimate_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int,
     if (edge_counts == 2).all():  # closed manifold: F = 2 (V - chi), one pass gives the vertex count
         chi = len(vertices) - len(edge_counts) + len(faces)
         v, f = fast_simplification.simplify(vertices, faces, target_count=2 * (target - chi), agg=agg)
-        v, f = _compact(v, np.asarray(f, dtype=np.int64))
+        v, f = compact_faces(v, np.asarray(f, dtype=np.int64))
         if len(v) == target:
             return v, f
     for _ in range(_MAX_STAGES):
@@ -164,7 +156,7 @@ def decimate_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int,
         if len(collapses) >= need:
             break
         # one call can stall on flat regions; a fresh call on its output goes on
-        vertices, faces = _compact(np.asarray(out_v, dtype=np.float64), np.asarray(out_f, dtype=np.int64))
+        vertices, faces = compact_faces(np.asarray(out_v, dtype=np.float64), np.asarray(out_f, dtype=np.int64))
         if len(vertices) <= target:
             return vertices, faces
     else:
@@ -173,7 +165,7 @@ def decimate_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int,
     best = None
     for delta in (0, 1, -1, 2, -2):
         v, f = fast_simplification.simplify(vertices, faces, target_count=face_target + delta, agg=agg)
-        v, f = _compact(v, np.asarray(f, dtype=np.int64))
+        v, f = compact_faces(v, np.asarray(f, dtype=np.int64))
         if best is None or abs(len(v) - target) < abs(len(best[0]) - target):
             best = (v, f)
         if len(v) == target:

@@ -356,7 +356,7 @@ def _close_seams(verts: np.ndarray, verts_w: np.ndarray, faces: np.ndarray):
 
     A file vertex then counts once in the statistics and the title, as in the file.
     """
-    from lit_meshwm.api import merge_by_position
+    from lit_meshwm.geometry.mesh import merge_by_position
 
     merged, inverse = merge_by_position(verts)
     if len(merged) == len(verts):

@@ -44,6 +44,7 @@ from typing import Optional, Sequence, Union
 import numpy as np
 
 from lit_meshwm.errors import MeshWMError
+from lit_meshwm.geometry.mesh import vertex_normals_np
 
 log = logging.getLogger(__name__)
 
@@ -375,16 +376,6 @@ def render_meshes(
 
 # -- shading (computed here, identical for every renderer) --------------------------------------------
 LIGHT_AMBIENT = 0.4  # shade = ambient + (1 - ambient) * |n . l|, l = towards the camera (head light)
-
-
-def vertex_normals_np(verts: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Area-weighted unit vertex normals ``(V, 3)`` (zero for unreferenced vertices)."""
-    a, b, c = (verts[faces[:, i]] for i in range(3))  # (F, 3) each
-    fn = np.cross(b - a, c - a)  # (F, 3), |fn| = 2 * area
-    vn = np.zeros_like(verts)
-    for i in range(3):
-        np.add.at(vn, faces[:, i], fn)
-    return vn / np.maximum(np.linalg.norm(vn, axis=1, keepdims=True), 1e-30)
 
 
 def shaded_colors(view: MeshView, camera: Camera) -> np.ndarray:
