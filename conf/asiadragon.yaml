@@ -10,7 +10,7 @@
 # Note: batch 400 is the paper's (two GPUs); on a CPU lower it, e.g. --data.init_args.batch_size 32.
 seed_everything: 0
 model:
-  class_path: lit_meshwm.system.LitMeshWatermark
+  class_path: lit_meshwm.training.system.LitMeshWatermark
   init_args:
     embedder:
       class_path: lit_meshwm.models.MeshEmbedder
@@ -47,6 +47,6 @@ trainer:
     class_path: lightning.pytorch.loggers.WandbLogger
     init_args: {project: lit_meshwm, name: asiadragon, save_dir: runs/asiadragon, offline: true}
   callbacks:
-    - class_path: lit_meshwm.callbacks.ModelCheckpoint
+    - class_path: lit_meshwm.training.callbacks.ModelCheckpoint
       init_args: {monitor: val/bit_acc, mode: max, save_last: true, filename: "best-{epoch}-{step}"}
-    - class_path: lit_meshwm.callbacks.FitSummary
+    - class_path: lit_meshwm.training.callbacks.FitSummary

@@ -7,7 +7,7 @@
 # under data/asiadragon_remeshed. Note: on a CPU lower the batch, e.g. --data.init_args.batch_size 32.
 seed_everything: 0
 model:
-  class_path: lit_meshwm.system.LitMeshWatermark
+  class_path: lit_meshwm.training.system.LitMeshWatermark
   init_args:
     embedder:
       class_path: lit_meshwm.models.MeshEmbedder
@@ -44,6 +44,6 @@ trainer:
     class_path: lightning.pytorch.loggers.WandbLogger
     init_args: {project: lit_meshwm, name: asiadragon_remeshed, save_dir: runs/asiadragon_remeshed, offline: true}
   callbacks:
-    - class_path: lit_meshwm.callbacks.ModelCheckpoint
+    - class_path: lit_meshwm.training.callbacks.ModelCheckpoint
       init_args: {monitor: val/bit_acc, mode: max, save_last: true, filename: "best-{epoch}-{step}"}
-    - class_path: lit_meshwm.callbacks.FitSummary
+    - class_path: lit_meshwm.training.callbacks.FitSummary

@@ -1,7 +1,7 @@
 # Seconds on a CPU: a narrow network on deformed icospheres (162 vertices). For tests and bug reports.
 seed_everything: 0
 model:
-  class_path: lit_meshwm.system.LitMeshWatermark
+  class_path: lit_meshwm.training.system.LitMeshWatermark
   init_args:
     embedder:
       class_path: lit_meshwm.models.MeshEmbedder
@@ -28,6 +28,6 @@ trainer:
     class_path: lightning.pytorch.loggers.CSVLogger
     init_args: {save_dir: runs/debug}
   callbacks:
-    - class_path: lit_meshwm.callbacks.ModelCheckpoint
+    - class_path: lit_meshwm.training.callbacks.ModelCheckpoint
       init_args: {monitor: val/bit_acc, mode: max, save_last: true}
-    - class_path: lit_meshwm.callbacks.FitSummary
+    - class_path: lit_meshwm.training.callbacks.FitSummary

@@ -14,8 +14,8 @@ trainer:
     class_path: lightning.pytorch.loggers.WandbLogger
     init_args: {project: lit_meshwm, name: demo, save_dir: runs/demo, offline: true}
   callbacks:
-    - class_path: lit_meshwm.callbacks.ModelCheckpoint
+    - class_path: lit_meshwm.training.callbacks.ModelCheckpoint
       init_args: {monitor: val/bit_acc, mode: max, save_last: true, filename: "best-{epoch}-{step}"}
-    - class_path: lit_meshwm.callbacks.FitSummary
-    - class_path: lit_meshwm.callbacks.StepBudget
+    - class_path: lit_meshwm.training.callbacks.FitSummary
+    - class_path: lit_meshwm.training.callbacks.StepBudget
       init_args: {threads: 1, every_n_steps: 100}

@@ -9,7 +9,7 @@
 # Batch 16: meshes are up to 5000 vertices (the paper's Hand batch is 600 meshes of 778).
 seed_everything: 0
 model:
-  class_path: lit_meshwm.system.LitMeshWatermark
+  class_path: lit_meshwm.training.system.LitMeshWatermark
   init_args:
     embedder:
       class_path: lit_meshwm.models.MeshEmbedder
@@ -46,6 +46,6 @@ trainer:
     class_path: lightning.pytorch.loggers.WandbLogger
     init_args: {project: lit_meshwm, name: general, save_dir: runs/general, offline: true}
   callbacks:
-    - class_path: lit_meshwm.callbacks.ModelCheckpoint
+    - class_path: lit_meshwm.training.callbacks.ModelCheckpoint
       init_args: {monitor: val/bit_acc, mode: max, save_last: true, filename: "best-{epoch}-{step}"}
-    - class_path: lit_meshwm.callbacks.FitSummary
+    - class_path: lit_meshwm.training.callbacks.FitSummary

@@ -12,9 +12,9 @@ __version__ = "0.1.0"
 def load(name_or_path=None, **kwargs):
     """Load a watermarking model: a shipped card name, a card ``.yaml`` or a Lightning ``.ckpt``.
 
-    See :func:`lit_meshwm.api.load`.
+    See :func:`lit_meshwm.watermark.watermarker.load`.
     """
-    from lit_meshwm.api import load as _load
+    from lit_meshwm.watermark.watermarker import load as _load
 
     return _load(name_or_path, **kwargs)
 

@@ -19,8 +19,8 @@ import numpy as np
 import trimesh
 
 import lit_meshwm
-from lit_meshwm.roundtrip import default_shared_meshes
-from lit_meshwm.user_cli import apply_attack_file
+from lit_meshwm.evaluation.roundtrip import default_shared_meshes
+from lit_meshwm.cli.meshwm import apply_attack_file
 
 FORMATS = ("ply", "stl", "off", "glb", "obj")
 ATTACKS = [("identity", None), ("crop", 0.8), ("simplification", 0.3), ("simplification", 0.1),

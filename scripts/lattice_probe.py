@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_meshwm.lattice import LatticeChannel
-from lit_meshwm.roundtrip import (AttackSpec, attack_arrays, default_shared_meshes, hand_meshes, load_mesh_files,
+from lit_meshwm.watermark.lattice import LatticeChannel
+from lit_meshwm.evaluation.roundtrip import (AttackSpec, attack_arrays, default_shared_meshes, hand_meshes, load_mesh_files,
                                   mesh_distortion, procedural_meshes)
 
 ATTACKS = ["identity", "crop=0.8", "crop=0.5", "simplification=0.1", "simplification=0.3", "simplification=0.5",

@@ -31,10 +31,10 @@ from pathlib import Path
 import numpy as np
 
 import lit_meshwm
-from lit_meshwm.bench import torus_grid
+from lit_meshwm.evaluation.bench import torus_grid
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.messages import remove_key
-from lit_meshwm.roundtrip import (AttackSpec, MeshCase, attack_arrays, hand_meshes, load_mesh_files,
+from lit_meshwm.watermark.messages import remove_key
+from lit_meshwm.evaluation.roundtrip import (AttackSpec, MeshCase, attack_arrays, hand_meshes, load_mesh_files,
                                   procedural_meshes)
 
 
@@ -120,7 +120,7 @@ def main() -> int:
         print(f"[{i + 1}/{len(marked)}] {mesh.name}: {json.dumps(row)}", flush=True)
     for size in [int(n) for n in args.large.split(",") if n]:
         v, f = torus_grid(size)
-        large = MeshCase(f"torus grid {len(v)}", "procedural", "lit_meshwm.bench.torus_grid", v, f)
+        large = MeshCase(f"torus grid {len(v)}", "procedural", "lit_meshwm.evaluation.bench.torus_grid", v, f)
         step = 1e-4 * float(np.linalg.norm(v.max(0) - v.min(0)))
         for name, variant in (("as is", (v, f)), ("rounded 1e-4", (np.round(v / step) * step, f))):
             for k in [owner] + [f"large-{j}" for j in range(4)]:

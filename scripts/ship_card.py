@@ -18,7 +18,7 @@ from pathlib import Path
 
 import yaml
 
-from lit_meshwm.hub import export_card
+from lit_meshwm.cards.hub import export_card
 
 CARDS = Path(__file__).resolve().parents[1] / "lit_meshwm" / "cards"
 

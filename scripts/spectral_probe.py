@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_meshwm.api import SPECTRAL_MIN_COHERENCE
+from lit_meshwm.watermark.watermarker import SPECTRAL_MIN_COHERENCE
 from lit_meshwm.geometry.mesh import compact, drop_degenerate, merge_seams
-from lit_meshwm.roundtrip import (AttackSpec, attack_arrays, default_shared_meshes, hand_meshes, load_mesh_files,
+from lit_meshwm.evaluation.roundtrip import (AttackSpec, attack_arrays, default_shared_meshes, hand_meshes, load_mesh_files,
                                   procedural_meshes)
-from lit_meshwm.spectral import SpectralChannel
+from lit_meshwm.watermark.spectral import SpectralChannel
 
 ATTACKS = ["identity", "gaussian_noise=0.03", "smoothing=0.2", "iterated_smoothing=5", "quantization=10",
            "reordering=1", "similarity=0", "rotation=15", "crop=0.8", "simplification=0.1", "simplification=0.3"]

@@ -17,12 +17,12 @@ import trimesh
 from torch_geometric.data import Data
 
 from helpers import OracleExtractor, irregular_sphere
-from lit_meshwm import api
+from lit_meshwm.watermark import watermarker as api
 from lit_meshwm.geometry import mesh as mesh_np
-from lit_meshwm.api import Detection, Extraction, MeshInputError, MeshWatermarker
-from lit_meshwm.data.io import MeshFileError
-from lit_meshwm.hub import export_card
-from lit_meshwm.messages import MessageError, MessageTooLongError
+from lit_meshwm.watermark.watermarker import Detection, Extraction, MeshInputError, MeshWatermarker
+from lit_meshwm.io import MeshFileError
+from lit_meshwm.cards.hub import export_card
+from lit_meshwm.watermark.messages import MessageError, MessageTooLongError
 
 from test_hub import fit_tiny_checkpoint
 
@@ -131,7 +131,7 @@ def test_extract_returns_message_bits_confidence_and_logits(wm):
 
 
 def test_detect_returns_a_detection_with_a_pvalue(wm, card):
-    from lit_meshwm.messages import detection_pvalue
+    from lit_meshwm.watermark.messages import detection_pvalue
 
     det = wm.detect(ico(), message="ACME-0042")
     assert isinstance(det, Detection) and 0 <= det.pvalue <= 1 and det.fpr == 1e-6
@@ -284,7 +284,7 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(
     """The tiny model reads next to nothing; the spectral channel carries the text through noise of the
     training strength, the coordinate lattice through a crop (another connectivity, the same
     coordinates), and what neither reads goes to the network."""
-    from lit_meshwm.roundtrip import AttackSpec, attack_arrays
+    from lit_meshwm.evaluation.roundtrip import AttackSpec, attack_arrays
 
     v, f = irregular_sphere()
     v = 3.0 * v + 7.0  # its own units: the channel does not care
@@ -326,7 +326,7 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(
 
 
 def test_the_spectral_basis_is_solved_once_per_connectivity(card, monkeypatch):
-    from lit_meshwm.spectral import SpectralChannel
+    from lit_meshwm.watermark.spectral import SpectralChannel
 
     calls = []
     solve = SpectralChannel.basis
@@ -502,7 +502,7 @@ def test_merge_seams_closes_seams_and_soups_but_not_vertices_an_attack_snapped_t
 
 
 def test_extraction_rebuilds_the_embedding_proxy_and_reads_the_text(card):
-    from lit_meshwm.roundtrip import AttackSpec, attack_arrays
+    from lit_meshwm.evaluation.roundtrip import AttackSpec, attack_arrays
 
     wm_k = api.load(budget="robust", proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False)
     m = ico(4)  # 2562 vertices through a 600-vertex proxy, with the shipped default model
@@ -589,7 +589,7 @@ def test_smooth_field_keeps_constant_fields_and_damps_kinks():
 
 
 def test_proxy_smoothing_lowers_the_curvature_change_of_the_full_mesh(card):
-    from lit_meshwm.roundtrip import mesh_distortion
+    from lit_meshwm.evaluation.roundtrip import mesh_distortion
 
     m = ico(4)  # 2562 vertices through a 160-vertex proxy
     lcur = {}
@@ -604,7 +604,7 @@ def test_proxy_smoothing_lowers_the_curvature_change_of_the_full_mesh(card):
 
 
 def test_curvature_repair_removes_the_dents_of_the_carried_displacement():
-    from lit_meshwm.roundtrip import mesh_distortion
+    from lit_meshwm.evaluation.roundtrip import mesh_distortion
 
     m = ico(4)  # 2562 vertices through a 600-vertex proxy, with the shipped default model
     settings = {"raw": {"curvature_repair": 0, "proxy_smoothing": 0}, "smoothed": {"curvature_repair": 0},
@@ -634,7 +634,7 @@ def test_repair_curvature_keeps_a_smooth_field_and_its_budget():
 
     from lit_meshwm.geometry import edges_from_faces
     from lit_meshwm.losses.curvature import curvature_consistency
-    from lit_meshwm.refine import repair_curvature
+    from lit_meshwm.watermark.refine import repair_curvature
 
     m = ico(3)
     pos = torch.as_tensor(np.asarray(m.vertices))
@@ -849,6 +849,6 @@ def test_a_real_mesh_above_the_threshold_uses_the_proxy(wm, tmp_path):
 
 
 def test_importing_the_api_does_not_import_lightning():
-    code = "import sys, lit_meshwm.api, lit_meshwm.hub; print('lightning' in sys.modules)"
+    code = "import sys, lit_meshwm.watermark.watermarker, lit_meshwm.cards.hub; print('lightning' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert out.stdout.strip() == "False"

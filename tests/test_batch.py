@@ -7,8 +7,8 @@ import pytest
 import trimesh
 
 from helpers import irregular_sphere
-from lit_meshwm.batch import collect_inputs, is_batch_input
-from lit_meshwm.user_cli import detect_main, embed_main, extract_main
+from lit_meshwm.watermark.batch import collect_inputs, is_batch_input
+from lit_meshwm.cli.meshwm import detect_main, embed_main, extract_main
 
 
 @pytest.fixture(scope="module")

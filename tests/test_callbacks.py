@@ -1,4 +1,4 @@
-"""``lit_meshwm.callbacks.ModelCheckpoint``: ``last.ckpt`` is the latest state, not a copy of the best."""
+"""``lit_meshwm.training.callbacks.ModelCheckpoint``: ``last.ckpt`` is the latest state, not a copy of the best."""
 from __future__ import annotations
 
 import os
@@ -8,7 +8,7 @@ import pytest
 import torch
 from torch.utils.data import DataLoader, TensorDataset
 
-from lit_meshwm.callbacks import ModelCheckpoint
+from lit_meshwm.training.callbacks import ModelCheckpoint
 
 
 class _Worsening(pl.LightningModule):
@@ -66,7 +66,7 @@ def test_no_last_checkpoint_unless_asked(tmp_path):
 def test_step_budget_sets_threads_and_reports_an_eta(capsys):
     import torch
 
-    from lit_meshwm.callbacks import StepBudget, idle_cores
+    from lit_meshwm.training.callbacks import StepBudget, idle_cores
 
     assert 1 <= idle_cores(0.05) <= (os.cpu_count() or 1)
     with pytest.raises(ValueError, match="threads"):

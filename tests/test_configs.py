@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-from lit_meshwm.callbacks import ModelCheckpoint
+from lit_meshwm.training.callbacks import ModelCheckpoint
 from lit_meshwm.cli import lightning_main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -17,7 +17,7 @@ def test_config_instantiates(config, tmp_path):
                           f"--trainer.default_root_dir={tmp_path}"], run=False)
     assert cli.model.num_bits > 0
     assert cli.datamodule is not None
-    # last.ckpt must be the latest state (lit_meshwm.callbacks.ModelCheckpoint), not a copy of the best
+    # last.ckpt must be the latest state (lit_meshwm.training.callbacks.ModelCheckpoint), not a copy of the best
     ckpts = [c for c in cli.trainer.callbacks if type(c).__name__ == "ModelCheckpoint"]
     assert ckpts and all(isinstance(c, ModelCheckpoint) and c.save_last for c in ckpts)
 

@@ -71,7 +71,7 @@ def test_missing_checkpoint_is_one_line_and_exit_2(tmp_path, capsys):
 
 
 def test_evaluate_accepts_a_shipped_card(debug_ckpt, tmp_path):
-    from lit_meshwm.hub import export_card
+    from lit_meshwm.cards.hub import export_card
 
     card = export_card(debug_ckpt, "debug_card", tmp_path / "cards")
     assert _run(tmp_path / "a", "--ckpt_path", str(card)) == 0

@@ -8,7 +8,7 @@ import time
 import pytest
 
 from fuzz_meshes import crafted_files, mutated_files, seed_files
-from lit_meshwm.user_cli import embed_main, extract_main
+from lit_meshwm.cli.meshwm import embed_main, extract_main
 
 N_MUTATED = 520
 

@@ -5,9 +5,9 @@ import pytest
 import torch
 import yaml
 
-from lit_meshwm import hub
+from lit_meshwm.cards import hub
 from lit_meshwm.cli import lightning_main
-from lit_meshwm.hub import DEFAULT_MODEL, ModelLoadError, export_card, load_card
+from lit_meshwm.cards.hub import DEFAULT_MODEL, ModelLoadError, export_card, load_card
 
 ROOT = Path(__file__).resolve().parents[1]
 DEBUG = str(ROOT / "conf/debug.yaml")
@@ -51,7 +51,7 @@ def no_cards(tmp_path, monkeypatch):
 def test_default_model_name_is_a_shipped_64_bit_card():
     assert DEFAULT_MODEL in hub.available_cards()
     assert load_card().num_bits == 64
-    assert hub.CARDS_DIR == Path(hub.__file__).parent / "cards"
+    assert hub.CARDS_DIR == Path(hub.__file__).parent
 
 
 def test_export_card_writes_small_float32_weights_and_a_card_with_their_sha256(card, ckpt):
@@ -187,7 +187,7 @@ def test_init_from_starts_a_system_from_a_card_or_checkpoint_and_refuses_other_a
 
     from lit_meshwm.errors import MeshWMError
     from lit_meshwm.models import MeshEmbedder, MeshExtractor
-    from lit_meshwm.system import LitMeshWatermark
+    from lit_meshwm.training.system import LitMeshWatermark
 
     emb, ext = load_card(card).build()
     cfg = load_card(card).model

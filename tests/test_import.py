@@ -18,7 +18,7 @@ def test_the_default_embedding_runs_without_torch(tmp_path):
     v, f = irregular_sphere(seed=1, n=600)
     src = tmp_path / "m.obj"
     trimesh.Trimesh(v, f, process=False).export(src)
-    code = ("import sys\nfrom lit_meshwm.user_cli import embed_main, extract_main\n"
+    code = ("import sys\nfrom lit_meshwm.cli.meshwm import embed_main, extract_main\n"
             f"assert embed_main([{str(src)!r}, {str(tmp_path / 'w.obj')!r}, '-m', 'HI', '--key', 'k', '-q']) == 0\n"
             f"assert extract_main([{str(tmp_path / 'w.obj')!r}, '--key', 'k', '-q']) == 0\n"
             "print(sorted(m for m in ('torch', 'torch_geometric', 'lightning') if m in sys.modules))")

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from lit_meshwm.attacks.topology import simplify_with_map
-from lit_meshwm.lattice import LatticeChannel
+from lit_meshwm.watermark.lattice import LatticeChannel
 
 from helpers import irregular_sphere
 

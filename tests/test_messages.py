@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy.stats import binom, norm
 
-from lit_meshwm import messages
-from lit_meshwm.messages import (
+from lit_meshwm.watermark import messages
+from lit_meshwm.watermark.messages import (
     DEFAULT_ALPHABET,
     MessageCodec,
     MessageError,

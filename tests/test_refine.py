@@ -1,4 +1,4 @@
-"""Informed embedding (lit_meshwm.refine): the refined displacement is read better by the same
+"""Informed embedding (lit_meshwm.watermark.refine): the refined displacement is read better by the same
 extractor, stays within its budget, keeps l_cur in check and leaves the extractor untouched."""
 import numpy as np
 import pytest
@@ -9,7 +9,7 @@ from lit_meshwm.attacks import GaussianNoise, Identity, paper_attacks
 from lit_meshwm.geometry import edges_from_faces
 from lit_meshwm.losses.curvature import curvature_consistency
 from lit_meshwm.models import MeshExtractor
-from lit_meshwm.refine import RefineConfig, bbox_frame, moments_frame, refine_displacement
+from lit_meshwm.watermark.refine import RefineConfig, bbox_frame, moments_frame, refine_displacement
 
 
 @pytest.fixture(scope="module")

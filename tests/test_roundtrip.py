@@ -13,11 +13,11 @@ import trimesh
 
 import lit_meshwm
 from helpers import OracleExtractor
-from lit_meshwm import roundtrip as rt
-from lit_meshwm.api import MeshWatermarker
+from lit_meshwm.evaluation import roundtrip as rt
+from lit_meshwm.watermark.watermarker import MeshWatermarker
 from lit_meshwm.cli import main as cli_main
 from lit_meshwm.data import synthetic
-from lit_meshwm.user_cli import apply_attack_file
+from lit_meshwm.cli.meshwm import apply_attack_file
 
 KEY = "test-key"
 
@@ -48,7 +48,7 @@ def test_structure_and_false_positives(wm, mesh):
     (m,) = res["meshes"]
     assert set(m["attacks"]) == {"identity", "gaussian_noise=0.03"}
     assert len(m["cases"]) == 2 and all("error" not in c for c in m["cases"])
-    from lit_meshwm.messages import remove_key
+    from lit_meshwm.watermark.messages import remove_key
 
     payload = remove_key(wm.encode_message(m["messages"][0], KEY), KEY)
     for c in m["cases"]:  # the payload logits: their signs are the bits that bit_acc scored

@@ -4,7 +4,7 @@ import pytest
 import torch
 import trimesh
 
-from lit_meshwm.spectral import SpectralChannel, laplacian_basis
+from lit_meshwm.watermark.spectral import SpectralChannel, laplacian_basis
 
 from helpers import irregular_sphere as irregular
 
@@ -36,7 +36,7 @@ def test_basis_is_orthonormal_ascending_and_starts_with_the_constant_vector():
 
 def test_dense_and_sparse_solvers_agree():
     v, f = irregular(n=800)
-    from lit_meshwm import spectral
+    from lit_meshwm.watermark import spectral
 
     sparse = laplacian_basis(f, len(v), 30)
     old = spectral.DENSE_BELOW

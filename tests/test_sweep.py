@@ -10,7 +10,7 @@ import matplotlib.image
 import pytest
 import yaml
 
-from lit_meshwm import sweep as sweep_mod
+from lit_meshwm.evaluation import sweep as sweep_mod
 from lit_meshwm.cli import lightning_main, main
 
 ROOT = Path(__file__).resolve().parents[1]

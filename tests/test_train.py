@@ -23,7 +23,7 @@ def test_fit_then_checkpoint_reloads(tmp_path):
                           f"--trainer.default_root_dir={tmp_path}"])
     ckpt = cli.trainer.checkpoint_callback.best_model_path
     assert ckpt and Path(ckpt).is_file()
-    from lit_meshwm.system import LitMeshWatermark
+    from lit_meshwm.training.system import LitMeshWatermark
 
     model = LitMeshWatermark.load_from_checkpoint(ckpt)
     assert model.num_bits == 16

@@ -10,8 +10,8 @@ import trimesh
 
 from helpers import irregular_sphere
 from lit_meshwm import cli
-from lit_meshwm.hub import export_card
-from lit_meshwm.user_cli import attack_main, detect_main, embed_main, extract_main
+from lit_meshwm.cards.hub import export_card
+from lit_meshwm.cli.meshwm import attack_main, detect_main, embed_main, extract_main
 
 from test_hub import fit_tiny_checkpoint
 
@@ -295,7 +295,7 @@ def test_spot_through_the_cli_keeps_its_file_structure(model, tmp_path, capsys):
 def test_extract_says_how_likely_a_clean_decode_is_by_chance(tmp_path, capsys, monkeypatch):
     import trimesh
 
-    from lit_meshwm import user_cli
+    from lit_meshwm.cli import meshwm as user_cli
 
     src, out = tmp_path / "ico.obj", tmp_path / "ico_wm.obj"
     trimesh.creation.icosphere(subdivisions=3).export(src)
@@ -303,7 +303,7 @@ def test_extract_says_how_likely_a_clean_decode_is_by_chance(tmp_path, capsys, m
     capsys.readouterr()
     assert extract_main([str(out), "--key", "k", "--json", "-q"]) == 0
     res = json.loads(capsys.readouterr().out)
-    from lit_meshwm.messages import MessageCodec
+    from lit_meshwm.watermark.messages import MessageCodec
 
     assert res["message"] == "HI" and res["chance"] == MessageCodec(key="k").blind_pvalue(res["num_bit_errors"])
     monkeypatch.setattr(user_cli, "CHANCE_WARNING", -1.0)  # every decode "could be chance" now
@@ -367,7 +367,7 @@ def test_console_script_help_names_itself():
 def test_extract_says_reading_not_watermarking(tmp_path, caplog):
     import logging
 
-    from lit_meshwm import api
+    from lit_meshwm.watermark import watermarker as api
 
     m = trimesh.creation.icosphere(subdivisions=2)
     faces = np.vstack([m.faces, [[0, 0, 1]]])  # one degenerate face
@@ -394,7 +394,7 @@ def test_a_tiny_non_manifold_mesh_gets_one_line(tmp_path, capsys):
 
 
 def test_two_writers_of_one_output_cannot_both_claim_it(ball, tmp_path, capsys, monkeypatch):
-    from lit_meshwm import api
+    from lit_meshwm.watermark import watermarker as api
 
     out = tmp_path / "b_wm.obj"
     real = api.MeshWatermarker.embed_bits
@@ -414,7 +414,7 @@ def test_two_writers_of_one_output_cannot_both_claim_it(ball, tmp_path, capsys, 
 def test_sigterm_during_a_write_leaves_no_temporary_file(ball, tmp_path, capsys, monkeypatch):
     import signal
 
-    from lit_meshwm.data import io
+    from lit_meshwm.io import atomic as io
 
     out = tmp_path / "b_wm.obj"
     real = io.os.replace
@@ -432,7 +432,7 @@ def test_sigterm_during_a_write_leaves_no_temporary_file(ball, tmp_path, capsys,
 
 
 def test_a_uv_seam_split_obj_is_counted_as_the_file_stores_it(tmp_path):
-    from lit_meshwm.user_cli import apply_attack_file
+    from lit_meshwm.cli.meshwm import apply_attack_file
     from lit_meshwm.viz.displacement import displacement_from_files
 
     box = trimesh.creation.box()

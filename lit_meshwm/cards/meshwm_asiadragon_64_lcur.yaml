@@ -77,7 +77,7 @@ metrics:
     evaluate, seed 0
   informed_embedding:
     # the same networks with the API's default embedding: the embedder's displacement refined for
-    # 100 Adam steps against the fixed extractor (lit_meshwm.refine); extraction unchanged, blind
+    # 100 Adam steps against the fixed extractor (lit_meshwm.watermark.refine); extraction unchanged, blind
     command: python -m lit_meshwm evaluate --config conf/asiadragon.yaml --ckpt_path meshwm_asiadragon_64_lcur --refine 100 --limit 50
       --out DIR
     hd: 0.05149217137602827

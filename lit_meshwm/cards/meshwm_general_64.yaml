@@ -98,7 +98,7 @@ metrics:
     evaluate, seed 0
   informed_embedding:
   # the same networks with the API's default embedding: the embedder's displacement refined for
-  # 100 Adam steps against the fixed extractor (lit_meshwm.refine); extraction unchanged, blind, one pose
+  # 100 Adam steps against the fixed extractor (lit_meshwm.watermark.refine); extraction unchanged, blind, one pose
     command: python -m lit_meshwm evaluate --config conf/general.yaml --ckpt_path meshwm_general_64 --attacks
       paper --refine 100 --out DIR
     hd: 0.056720616350345636

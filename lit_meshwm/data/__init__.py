@@ -1,5 +1,5 @@
 """Data: mesh I/O, datasets, DataModules (imported lazily: they need Lightning) and procedural meshes."""
-from lit_meshwm.data.io import MeshFileError, data_to_arrays, load_trimesh, mesh_to_data, read_mesh
+from lit_meshwm.io import MeshFileError, data_to_arrays, load_trimesh, mesh_to_data, read_mesh
 
 _LAZY = {
     "MeshDataModule": "lit_meshwm.data.datamodules",

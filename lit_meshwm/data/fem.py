@@ -46,7 +46,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from lit_meshwm.data.io import MeshFileError, PathLike
+from lit_meshwm.io import MeshFileError, PathLike
 from lit_meshwm.data.tet import TetMesh, read_veg, signed_volumes
 
 log = logging.getLogger(__name__)

@@ -13,7 +13,7 @@ Template sets (every mesh shares one topology: Hand, Asiadragon) come as
 key depends on; :func:`load_template_layout` reads them into a :class:`TemplateSet`. An optional
 split file (:func:`read_split_file`) lists which frames are train / val / test.
 Every problem is a one-line :class:`~lit_meshwm.errors.DataError` or
-:class:`~lit_meshwm.data.io.MeshFileError` naming the file.
+:class:`~lit_meshwm.io.MeshFileError` naming the file.
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ from typing import Optional
 
 import numpy as np
 
-from lit_meshwm.data.io import MESH_SUFFIXES, MeshFileError, PathLike, load_trimesh
+from lit_meshwm.io import MESH_SUFFIXES, MeshFileError, PathLike, load_trimesh
 from lit_meshwm.errors import DataError
 
 log = logging.getLogger(__name__)

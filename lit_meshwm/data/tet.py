@@ -34,7 +34,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from lit_meshwm.data.io import MeshFileError, PathLike, atomic_write
+from lit_meshwm.io import MeshFileError, PathLike, atomic_write
 from lit_meshwm.geometry import edges_from_tets
 
 log = logging.getLogger(__name__)

@@ -34,7 +34,7 @@ _NAME_ROUNDS = 8  # Weisfeiler-Lehman rounds (measured: 93-100 % of the vertices
 
 def splitmix64_finalize(x: np.ndarray) -> np.ndarray:
     """The splitmix64 finaliser of ``uint64`` words (wrapping arithmetic); also the coordinate lattice's
-    cell hash (:mod:`lit_meshwm.lattice`)."""
+    cell hash (:mod:`lit_meshwm.watermark.lattice`)."""
     x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
     x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
     return x ^ (x >> np.uint64(31))

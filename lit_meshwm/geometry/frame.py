@@ -57,7 +57,7 @@ def vectors_from_frame(vec: Tensor, frame: tuple[Tensor, Tensor, Tensor], batch:
 def unit_cube_frame(pos: Tensor, batch: Optional[Tensor] = None, num_graphs: Optional[int] = None) -> Tensor:
     """``pos (N, 3)`` of every mesh of a batch moved to its own bounding-box centre and scaled to
     longest side 1, the frame held constant (no gradient through it): what the user API does to a
-    mesh before reading it, and :func:`lit_meshwm.refine.bbox_frame` for batches."""
+    mesh before reading it, and :func:`lit_meshwm.watermark.refine.bbox_frame` for batches."""
     if batch is None:
         batch = pos.new_zeros(pos.size(0), dtype=torch.long)
         num_graphs = 1

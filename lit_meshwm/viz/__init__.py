@@ -7,7 +7,7 @@ Submodules are imported lazily (Open3D, matplotlib and Lightning stay out of ``i
   (Open3D offscreen -> Open3D legacy EGL -> matplotlib).
 - :mod:`.spectrum`: cotangent Laplace-Beltrami eigenbasis, mean and residual power spectra.
 - :mod:`.callback`: :class:`DisplacementSnapshot`, a Lightning callback.
-- :mod:`.cli`: ``python -m lit_meshwm viz {displacement,spectrum}``.
+(``python -m lit_meshwm viz {displacement,spectrum}`` is :mod:`lit_meshwm.cli.viz`.)
 """
 from __future__ import annotations
 

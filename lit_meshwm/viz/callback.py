@@ -90,7 +90,7 @@ class DisplacementSnapshot(pl.Callback):
     @torch.no_grad()
     def render(self, pl_module: pl.LightningModule, meshes: list, epoch: int) -> tuple[list, list]:
         """Embed, then draw each mesh: ``(images (H, W, 3) uint8, captions)``."""
-        from lit_meshwm.data.io import data_to_arrays, normalization_of
+        from lit_meshwm.io import data_to_arrays, normalization_of
         from lit_meshwm.viz.displacement import displacement_figure
 
         gen = torch.Generator().manual_seed(self.seed)
@@ -144,7 +144,7 @@ class DisplacementSnapshot(pl.Callback):
     def _write_pngs(self, root: Path, trainer: pl.Trainer, images: list) -> None:
         import matplotlib.image
 
-        from lit_meshwm.data.io import atomic_write
+        from lit_meshwm.io import atomic_write
 
         folder = root / "displacement"
         for i, img in enumerate(images):

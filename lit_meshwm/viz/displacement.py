@@ -123,7 +123,7 @@ def write_displacement_ply(path: PathLike, verts: np.ndarray, faces: np.ndarray,
     """
     import trimesh
 
-    from lit_meshwm.data.io import atomic_write
+    from lit_meshwm.io import atomic_write
 
     rgb = displacement_colors(displacement, vmax, cmap)
     rgba = np.concatenate([np.round(rgb * 255), np.full((len(rgb), 1), 255)], 1).astype(np.uint8)
@@ -279,7 +279,7 @@ def displacement_figure(
     result = DisplacementResult(disp, image, rendered.renderer, rendered.frame_seconds, rendered.total_seconds,
                                 rendered.fallbacks, vmax=float(_norm(disp, vmax).vmax))
     if out is not None:
-        from lit_meshwm.data.io import atomic_write
+        from lit_meshwm.io import atomic_write
 
         result.png = atomic_write(out, lambda tmp: fig.savefig(tmp, format="png", dpi=fig.dpi), suffix=".png")
         log.info("wrote %s (%s)", result.png, footer)
@@ -345,7 +345,7 @@ def show_meshes(views: Sequence[MeshView], width: int = 1280, height: int = 720)
 
 def load_vertices_faces(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
     """``(V, 3)`` vertices (file units, file order) and ``(F, 3)`` faces of a mesh file (validated)."""
-    from lit_meshwm.data.io import load_trimesh
+    from lit_meshwm.io import load_trimesh
 
     mesh = load_trimesh(path)
     return np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)

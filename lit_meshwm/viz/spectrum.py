@@ -276,7 +276,7 @@ def plot_spectra(result: SpectrumResult, out: Optional[PathLike] = None, title: 
     fig.suptitle(title or default, fontsize=10.5)
     fig.tight_layout()
     if out is not None:
-        from lit_meshwm.data.io import atomic_write
+        from lit_meshwm.io import atomic_write
 
         path = atomic_write(out, lambda tmp: fig.savefig(tmp, format="png"), suffix=".png")
         log.info("wrote %s", path)

@@ -8,7 +8,7 @@
   expressed in a canonical frame of the mesh's own spectrum, so that any rotation, translation, scale
   or vertex reordering reads the same bits, with carriers and dithers drawn from the key.
 
-The user API (:mod:`lit_meshwm.api`) runs these with the coordinate lattice (:mod:`lit_meshwm.lattice`);
+The user API (:mod:`lit_meshwm.watermark.watermarker`) runs these with the coordinate lattice (:mod:`lit_meshwm.watermark.lattice`);
 the trained networks are the ``robust`` budget's channel.
 """
 from lit_meshwm.watermark.budget import BUDGETS, Budget, measure_distortion, resolve_budget

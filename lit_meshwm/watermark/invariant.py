@@ -1,6 +1,6 @@
 r"""A pose-invariant, keyed spectral channel: QIM of Laplacian coefficients in the spectrum's own frame.
 
-The connectivity's spectral channel (:mod:`lit_meshwm.spectral`) reads through noise, quantisation and
+The connectivity's spectral channel (:mod:`lit_meshwm.watermark.spectral`) reads through noise, quantisation and
 smoothing, but its coefficients turn with the mesh: any rotation beyond a few degrees loses it. Here the
 same kind of coefficients are expressed in a frame the mesh's own spectrum defines, which turns with it:
 
@@ -48,8 +48,8 @@ from typing import Optional
 
 import numpy as np
 
-from lit_meshwm.messages import Key, key_seed
-from lit_meshwm.spectral import ConnectivityCache, laplacian_basis
+from lit_meshwm.watermark.messages import Key, key_seed
+from lit_meshwm.watermark.spectral import ConnectivityCache, laplacian_basis
 from lit_meshwm.watermark.budget import Budget, measure_distortion
 
 __all__ = ["InvariantChannel", "InvariantRead"]

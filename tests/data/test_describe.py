@@ -6,7 +6,7 @@ import numpy as np
 from lit_meshwm.cli import main
 from lit_meshwm.data import synthetic
 from lit_meshwm.data.datamodules import HandDataModule
-from lit_meshwm.data.describe import describe, format_report
+from lit_meshwm.cli.describe import describe, format_report
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -10,7 +10,7 @@ import trimesh
 from torch_geometric.loader import DataLoader
 
 from lit_meshwm.data import MeshFileError, data_to_arrays, mesh_to_data, read_mesh, synthetic
-from lit_meshwm.data.io import atomic_write, file_identity
+from lit_meshwm.io import atomic_write, file_identity
 
 
 @pytest.mark.parametrize("suffix", [".obj", ".ply", ".off", ".stl"])
@@ -98,7 +98,7 @@ def test_a_file_written_meanwhile_by_another_writer_is_not_replaced(tmp_path):
 
 
 def test_a_killed_writers_temporary_file_is_removed_by_the_next_write(tmp_path):
-    code = ("import sys, time; from lit_meshwm.data.io import atomic_write\n"
+    code = ("import sys, time; from lit_meshwm.io import atomic_write\n"
             "def slow(tmp):\n    open(tmp, 'w').close(); print('writing', flush=True); time.sleep(60)\n"
             "atomic_write(sys.argv[1], slow)\n")
     proc = subprocess.Popen([sys.executable, "-c", code, str(tmp_path / "out.obj")], stdout=subprocess.PIPE, text=True)
@@ -112,7 +112,7 @@ def test_a_killed_writers_temporary_file_is_removed_by_the_next_write(tmp_path):
 
 
 def test_a_live_writers_temporary_file_is_left_alone(tmp_path):
-    from lit_meshwm.data.io import _TMP_TAG, _host
+    from lit_meshwm.io.atomic import _TMP_TAG, _host
 
     live = tmp_path / f".x.obj.{_host()}-{os.getpid()}-abc123{_TMP_TAG}.obj"
     foreign = tmp_path / f".x.obj.otherhost-1-abc123{_TMP_TAG}.obj"

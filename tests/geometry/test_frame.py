@@ -42,7 +42,7 @@ def test_frame_carries_no_gradient():
 
 
 def test_unit_cube_frame_puts_each_mesh_of_a_batch_in_its_own_box_without_gradient_through_it():
-    from lit_meshwm.refine import bbox_frame
+    from lit_meshwm.watermark.refine import bbox_frame
 
     a, b = _cloud(0), 5.0 * _cloud(1) + 3.0
     pos = torch.cat([a, b]).requires_grad_(True)

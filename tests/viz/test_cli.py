@@ -7,7 +7,7 @@ import pytest
 import trimesh
 
 from lit_meshwm.cli import main as meshwm_main
-from lit_meshwm.viz.cli import main
+from lit_meshwm.cli.viz import main
 
 
 @pytest.fixture

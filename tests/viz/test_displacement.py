@@ -206,7 +206,7 @@ def test_snapshot_callback_logs_colormaps_during_a_tiny_fit(tmp_path, mpl):
 
     from lit_meshwm.data import SyntheticMeshDataModule
     from lit_meshwm.models import MeshEmbedder, MeshExtractor
-    from lit_meshwm.system import LitMeshWatermark
+    from lit_meshwm.training.system import LitMeshWatermark
     from lit_meshwm.viz.callback import DisplacementSnapshot
 
     model = LitMeshWatermark(MeshEmbedder(num_bits=8, hidden_channels=8, num_blocks=1, num_agg_blocks=1),

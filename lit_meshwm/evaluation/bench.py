@@ -439,7 +439,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         print(f"wrote {args.out}")
         return 0
     if args.cli is not None:
-        from lit_meshwm.batch import default_jobs
+        from lit_meshwm.watermark.batch import default_jobs
 
         res = {"machine": {"cores": default_jobs(), "python": platform.python_version()},
                "cli": bench_cli(args.cli)}

@@ -71,7 +71,7 @@ def idle_cores(sample_s: float = 0.5) -> int:
     import os
     import time
 
-    from lit_meshwm.batch import default_jobs
+    from lit_meshwm.watermark.batch import default_jobs
 
     n = default_jobs()
 

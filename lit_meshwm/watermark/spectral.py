@@ -24,8 +24,8 @@ Reading is blind: the same basis of the (attacked) mesh, ``u = frac(v / D)``, lo
 and a key-free presence statistic, the lattice coherence ``z = sum cos(4 pi u) / sqrt(L / 2)`` (about
 ``N(0, 1)`` for a mesh without the mark or with another connectivity, ``sqrt(2 L)`` = 11.3 for an intact
 one). It needs the embedding's connectivity and orientation: cropping, simplification, remeshing and
-rotation give ``z`` near 0, and the API then reads the coordinate lattice (:mod:`lit_meshwm.lattice`)
-or the trained extractor instead (:meth:`lit_meshwm.api.MeshWatermarker.extract_logits`).
+rotation give ``z`` near 0, and the API then reads the coordinate lattice (:mod:`lit_meshwm.watermark.lattice`)
+or the trained extractor instead (:meth:`lit_meshwm.watermark.watermarker.MeshWatermarker.extract_logits`).
 
 Cost: one sparse shift-invert eigensolve (``scipy.sparse.linalg.eigsh``) of the 48 eigenpairs, measured
 on one thread: 0.04 s at 810 vertices, 0.16 s at 2930, 0.27 s at 6890, 0.88 s at 14587, 5.1 s at 49999.

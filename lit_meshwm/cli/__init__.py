@@ -1,8 +1,13 @@
-"""Command line: ``python -m lit_meshwm`` / ``meshwm``.
+"""The command line, in one place: ``python -m lit_meshwm`` / ``meshwm``.
 
-``fit | validate | test | predict`` go to :class:`MeshWMCLI` (LightningCLI, configs in ``conf/``);
-the other subcommands (listed in :data:`COMMANDS`) are dispatched to their own modules, imported
-only when used.
+This module dispatches: ``fit | validate | test | predict`` go to :class:`MeshWMCLI` (LightningCLI,
+configs in ``conf/``); the other subcommands (listed in :data:`COMMANDS`) to their own modules,
+imported only when used, so that ``--help`` and argument errors answer at once:
+
+- :mod:`~lit_meshwm.cli.meshwm`: ``embed``, ``extract``, ``detect``, ``attack`` (files, folders, globs);
+- :mod:`~lit_meshwm.cli.viz`: ``viz displacement | spectrum``;
+- :mod:`~lit_meshwm.cli.describe`: ``data describe``;
+- ``evaluate``, ``roundtrip``, ``bench``, ``sweep``: the harness (:mod:`lit_meshwm.evaluation`).
 """
 from __future__ import annotations
 
@@ -15,16 +20,16 @@ from typing import Optional
 LIGHTNING_COMMANDS = ("fit", "validate", "test", "predict")
 # subcommand -> (module, function(argv) -> exit code, one-line help)
 COMMANDS: dict[str, tuple[str, str, str]] = {
-    "evaluate": ("lit_meshwm.evaluate", "main", "robustness curves and the paper's Table 1 for a model or baseline"),
-    "bench": ("lit_meshwm.bench", "main", "latency, throughput and large-mesh timings (writes bench.json)"),
-    "roundtrip": ("lit_meshwm.roundtrip", "main", "does a text survive embed, attack, extract? (roundtrip.json)"),
-    "embed": ("lit_meshwm.user_cli", "embed_main", "watermark a mesh file with a text, integer or bits"),
-    "extract": ("lit_meshwm.user_cli", "extract_main", "read the message back from a mesh file"),
-    "detect": ("lit_meshwm.user_cli", "detect_main", "is a mesh watermarked? (p-value, exit 1 if not)"),
-    "attack": ("lit_meshwm.user_cli", "attack_main", "apply an evaluation attack to a mesh file"),
-    "viz": ("lit_meshwm.viz.cli", "main", "displacement colormaps and Laplace-Beltrami spectra"),
-    "data": ("lit_meshwm.data.describe", "main", "describe a dataset config (counts, sizes, sample PNG)"),
-    "sweep": ("lit_meshwm.sweep", "main", "run an ablation sweep and write its comparison table"),
+    "evaluate": ("lit_meshwm.evaluation.evaluate", "main", "robustness curves and the paper's Table 1 for a model or baseline"),
+    "bench": ("lit_meshwm.evaluation.bench", "main", "latency, throughput and large-mesh timings (writes bench.json)"),
+    "roundtrip": ("lit_meshwm.evaluation.roundtrip", "main", "does a text survive embed, attack, extract? (roundtrip.json)"),
+    "embed": ("lit_meshwm.cli.meshwm", "embed_main", "watermark a mesh file with a text, integer or bits"),
+    "extract": ("lit_meshwm.cli.meshwm", "extract_main", "read the message back from a mesh file"),
+    "detect": ("lit_meshwm.cli.meshwm", "detect_main", "is a mesh watermarked? (p-value, exit 1 if not)"),
+    "attack": ("lit_meshwm.cli.meshwm", "attack_main", "apply an evaluation attack to a mesh file"),
+    "viz": ("lit_meshwm.cli.viz", "main", "displacement colormaps and Laplace-Beltrami spectra"),
+    "data": ("lit_meshwm.cli.describe", "main", "describe a dataset config (counts, sizes, sample PNG)"),
+    "sweep": ("lit_meshwm.evaluation.sweep", "main", "run an ablation sweep and write its comparison table"),
 }
 
 
@@ -59,7 +64,7 @@ def lightning_main(args: Optional[list[str]] = None, run: bool = True):
     os.environ.setdefault("WANDB_SILENT", "true")
     from lightning.pytorch.cli import LightningCLI
 
-    from lit_meshwm.system import LitMeshWatermark
+    from lit_meshwm.training.system import LitMeshWatermark
 
     argv0 = sys.argv
     if args is not None:

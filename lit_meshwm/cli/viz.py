@@ -151,7 +151,7 @@ def _spectrum(args) -> int:
     _check_png(args.out, "--out")
     res = spectrum_from_files(args.originals, args.watermarked, args.out, args.k, args.title)
     if args.json is not None:
-        from lit_meshwm.data.io import atomic_write
+        from lit_meshwm.io import atomic_write
 
         atomic_write(args.json, lambda tmp: Path(tmp).write_text(json.dumps(res.to_dict(), indent=1)), suffix=".json")
         print(f"wrote {args.json}")

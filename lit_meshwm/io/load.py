@@ -1,4 +1,4 @@
-"""Mesh files <-> PyG ``Data``: the only place where trimesh's ``(F, 3)`` faces become PyG's ``(3, F)``.
+"""Reading mesh files, and mesh files <-> PyG ``Data``: the only place where trimesh's ``(F, 3)`` faces become PyG's ``(3, F)``.
 
 A mesh inside lit_meshwm is ``Data(pos (N, 3) float32, face (3, F) long, edge_index (2, E) long)``,
 normalised to the unit cube, with ``center (1, 3)`` and ``scale (1,)`` to undo the normalisation.
@@ -6,10 +6,8 @@ normalised to the unit cube, with ``center (1, 3)`` and ``scale (1,)`` to undo t
 from __future__ import annotations
 
 import os
-import secrets
-import socket
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Optional, Union
+from typing import TYPE_CHECKING, Union
 
 import numpy as np
 
@@ -165,110 +163,3 @@ def data_to_arrays(data: Data, denormalize: bool = True) -> tuple[np.ndarray, np
     if denormalize and getattr(data, "scale", None) is not None:
         pos = normalization_of(data).denormalize(pos)
     return pos.double().numpy(), data.face.t().cpu().numpy()
-
-
-_TMP_TAG = ".meshwm-tmp"
-_swept: set = set()
-
-
-def _host() -> str:
-    return "".join(c for c in socket.gethostname() if c.isalnum())[:32] or "host"
-
-
-def file_identity(path: PathLike) -> Optional[tuple]:
-    """What ``path`` is now (device, inode, size, mtime), or ``None`` when it does not exist."""
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        return None
-    return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns
-
-
-def _sweep_stale_temps(parent: Path) -> None:
-    """Remove temporary files of this host's writers that died (SIGKILL) in ``parent``; once per process."""
-    if parent in _swept:
-        return
-    _swept.add(parent)
-    host = _host()
-    try:
-        entries = [e.name for e in os.scandir(parent) if e.name.startswith(".") and _TMP_TAG in e.name]
-    except OSError:
-        return
-    for name in entries:
-        owner = name[:name.index(_TMP_TAG)].rsplit(".", 1)[-1]  # HOST-PID-RANDOM
-        h, _, rest = owner.rpartition("-")[0].rpartition("-")
-        if h != host or not rest.isdigit():
-            continue
-        try:
-            os.kill(int(rest), 0)
-        except ProcessLookupError:  # the writer is gone: its file can never be completed
-            try:
-                os.unlink(parent / name)
-            except OSError:
-                pass
-        except OSError:  # alive (another user's process): leave it
-            pass
-
-
-def atomic_write(path: PathLike, write: Union[bytes, str, Callable[[str], Any]], suffix: Optional[str] = None,
-                 expect: Any = "any") -> Path:
-    """Write ``path`` whole or not at all; ``write`` is the content, or ``write(tmp_path)`` writes it.
-
-    The content goes to a hidden temporary file beside ``path`` (``.NAME.HOST-PID-RANDOM.meshwm-tmp``)
-    that is renamed onto ``path``. It is removed on any exception (``SIGTERM`` / ``SIGINT`` reach it as
-    exceptions in the CLI); one left by a killed process is removed by the next write to that folder.
-    Content given as bytes is ready before the temporary file is made, so a kill never leaves it empty
-    while the content is being computed.
-
-    ``expect`` (``"any"``: replace whatever is there; or a :func:`file_identity` taken when the work
-    began, ``None`` for no file) makes the rename conditional:
-    under an exclusive lock on the folder, ``path`` must still be what it was then, or nothing is
-    written and :class:`MeshFileError` says another writer got there first.
-    """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    _sweep_stale_temps(path.parent)
-    tag = f"{_host()}-{os.getpid()}-{secrets.token_hex(3)}"
-    tmp = str(path.parent / f".{path.name}.{tag}{_TMP_TAG}{suffix or path.suffix}")
-    try:
-        if callable(write):
-            open(tmp, "xb").close()
-            write(tmp)
-        else:
-            data = write.encode("utf-8") if isinstance(write, str) else bytes(write)
-            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)  # the umask applies
-            try:
-                view = memoryview(data)
-                while view:
-                    view = view[os.write(fd, view):]
-            finally:
-                os.close(fd)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        _commit(tmp, path, expect)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
-
-
-def _commit(tmp: str, path: Path, expect: Any) -> None:
-    if isinstance(expect, str):  # "any"
-        os.replace(tmp, path)
-        return
-    try:
-        import fcntl
-    except ImportError:  # no advisory locks (Windows): the identity check alone
-        fcntl = None
-    dfd = os.open(path.parent, os.O_RDONLY)
-    try:
-        if fcntl is not None:
-            fcntl.flock(dfd, fcntl.LOCK_EX)
-        if file_identity(path) != expect:
-            raise MeshFileError(path, "was written by another process while this one worked; "
-                                      "not overwritten (run again to replace it)")
-        os.replace(tmp, path)
-    finally:
-        os.close(dfd)  # releases the lock

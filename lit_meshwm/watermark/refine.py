@@ -14,7 +14,7 @@ self-supervised latent spaces", ICASSP 2022) applied to a trained mesh extractor
 embedder's output rather than from zero.
 
 Everything here is tensor-level (``pos (N, 3)``, ``face (3, F)``, ``edge_index (2, E)``);
-:class:`lit_meshwm.api.MeshWatermarker` calls :func:`refine_displacement` on the mesh (or proxy) the
+:class:`lit_meshwm.watermark.watermarker.MeshWatermarker` calls :func:`refine_displacement` on the mesh (or proxy) the
 network sees.
 """
 from __future__ import annotations

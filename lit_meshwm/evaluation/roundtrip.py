@@ -33,7 +33,7 @@ the default code) and which channel extraction read (``spectral``, with its latt
 API call counts as a failed case (``error`` in the JSON).
 
 **Attacks** (``--attacks``; ``identity`` = no attack) are applied the way ``meshwm attack`` applies
-them to a file (:func:`attack_arrays` mirrors :func:`lit_meshwm.user_cli.apply_attack_file`; with
+them to a file (:func:`attack_arrays` mirrors :func:`lit_meshwm.cli.meshwm.apply_attack_file`; with
 ``--files`` the real function is used on real files): the watermarked mesh is merged by position,
 normalised to the unit cube (bounding-box centre, longest side 1: the frame of the training data,
 where the training attacks acted, so Gaussian sigma 0.03 and the other strengths mean what they
@@ -50,7 +50,7 @@ own attack seed (from ``--seed``, mesh, text and attack).
 expected message), and every watermarked mesh (no attack) read with ``--wrong_keys`` other keys:
 detected / detected blind / decodes a text / decodes the embedded text; all should be 0.
 
-**Embedding settings**: the model's defaults (informed embedding, :mod:`lit_meshwm.refine`), or
+**Embedding settings**: the model's defaults (informed embedding, :mod:`lit_meshwm.watermark.refine`), or
 ``--refine STEPS`` and ``--set KEY=JSON`` for any :func:`lit_meshwm.load` setting (``proxy_smoothing=0``,
 ``refine='{"w_curvature": 3}'``). **Distortion** per mesh: the vertex RMS displacement and the paper's
 ``l_cur``, both in the unit cube of the original (:func:`mesh_distortion`, mean over its texts).
@@ -79,7 +79,7 @@ from typing import Any, Iterator, Optional, Sequence
 import numpy as np
 
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.api import most_confident
+from lit_meshwm.watermark.watermarker import most_confident
 
 __all__ = [
     "AttackSpec",
@@ -154,7 +154,7 @@ def parse_attacks(text: Optional[str]) -> list[AttackSpec]:
     strength, else the middle of its grid, as ``meshwm attack``); ``None``, ``""`` or ``"default"``:
     :func:`default_attacks`."""
     from lit_meshwm.attacks import build_grid
-    from lit_meshwm.user_cli import _default_strength
+    from lit_meshwm.cli.meshwm import _default_strength
 
     if not text or text.strip() == "default":
         return default_attacks()
@@ -207,7 +207,7 @@ def attack_arrays(vertices: np.ndarray, faces: np.ndarray, spec: AttackSpec, see
 
     from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
     from lit_meshwm.attacks import build_grid
-    from lit_meshwm.data.io import mesh_to_data, normalization_of
+    from lit_meshwm.io import mesh_to_data, normalization_of
 
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64)
@@ -246,8 +246,8 @@ class MeshCase:
 def load_mesh_files(paths: Sequence[str], limit: Optional[int] = None) -> list[MeshCase]:
     """Files and folders (every mesh file directly inside) -> real :class:`MeshCase`, smallest file
     first (at most ``limit``)."""
-    from lit_meshwm.api import read_mesh_file
-    from lit_meshwm.data.io import MESH_SUFFIXES
+    from lit_meshwm.watermark.watermarker import read_mesh_file
+    from lit_meshwm.io import MESH_SUFFIXES
 
     files: list[Path] = []
     for p in map(Path, paths):
@@ -349,7 +349,7 @@ def memoised_logits(wm) -> Iterator[dict]:
 
 def _read(wm, mesh, key, text: str) -> dict:
     """One read of a (possibly attacked) mesh: extract, detect with the text, detect blind."""
-    from lit_meshwm.messages import remove_key
+    from lit_meshwm.watermark.messages import remove_key
 
     t0 = time.perf_counter()
     ext = wm.extract(mesh, key=key)
@@ -396,7 +396,7 @@ def _rates(rows: list[dict], metrics: Sequence[str]) -> dict:
 def _write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> Path:
     import trimesh
 
-    from lit_meshwm.api import export_mesh
+    from lit_meshwm.watermark.watermarker import export_mesh
 
     return export_mesh(trimesh.Trimesh(vertices, faces, process=False), path)
 
@@ -404,7 +404,7 @@ def _write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> Path:
 def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: int, key, wrong_keys: Sequence,
              seed: int = 0, files_dir: Optional[Path] = None) -> dict:
     """All cases of one mesh (see the module docstring); the caller holds :func:`memoised_logits`."""
-    from lit_meshwm.user_cli import apply_attack_file
+    from lit_meshwm.cli.meshwm import apply_attack_file
 
     texts = make_messages(wm.codec(key), num_messages, seed, mesh.name)
     cases, unmarked, wrong, embed_s, distortion, modes = [], [], [], [], [], set()
@@ -676,7 +676,7 @@ def table_md(res: dict) -> str:
 
 def main(argv: Optional[list[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="python -m lit_meshwm roundtrip", description=__doc__.split("\n\n")[0],
-                                epilog="See the module docstring (lit_meshwm/roundtrip.py) for what is measured.")
+                                epilog="See the module docstring (lit_meshwm/evaluation/roundtrip.py) for what is measured.")
     p.add_argument("--model", default=None, help="card name, card .yaml or .ckpt (default: the package default)")
     p.add_argument("--meshes", nargs="*", default=None,
                    help=f"real mesh files and folders (default: {default_shared_meshes()} if it exists)")

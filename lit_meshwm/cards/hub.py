@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Optional, Union
 
+from lit_meshwm.io.atomic import default_permissions
 from lit_meshwm.errors import MeshWMError
 
 logger = logging.getLogger(__name__)
@@ -56,7 +57,7 @@ __all__ = [
 DEFAULT_MODEL = "meshwm_general_64"
 """The card :func:`lit_meshwm.load` uses when no name is given."""
 
-CARDS_DIR = Path(__file__).parent / "cards"
+CARDS_DIR = Path(__file__).parent  # the shipped cards sit next to this module
 WEIGHTS_FORMAT = "lit_meshwm.weights/v1"
 CARD_SUFFIXES = (".yaml", ".yml")
 CKPT_SUFFIXES = (".ckpt",)
@@ -80,8 +81,8 @@ class ModelCard:
         model: ``{"embedder": {class_path, init_args}, "extractor": {...}, "share_features": bool}``.
         checkpoint: Weights file (``.pt``), or the ``.ckpt`` itself.
         sha256: Expected hex digest of ``checkpoint`` (``None`` for a plain ``.ckpt``: nothing to verify).
-        message: :class:`~lit_meshwm.messages.MessageCodec` settings (e.g. ``{"ecc_symbols": 4}``).
-        inference: :class:`~lit_meshwm.api.MeshWatermarker` settings (``proxy_threshold``, ...).
+        message: :class:`~lit_meshwm.watermark.messages.MessageCodec` settings (e.g. ``{"ecc_symbols": 4}``).
+        inference: :class:`~lit_meshwm.watermark.watermarker.MeshWatermarker` settings (``proxy_threshold``, ...).
         training: How the model was trained (config, data, time, hardware), free-form.
         metrics: Measured metrics, free-form.
         source: Where the weights came from (original checkpoint, epoch, step).
@@ -128,7 +129,7 @@ class ModelCard:
                 unexpected = ", ".join(result.unexpected_keys[:3]) or "-"
                 raise ModelLoadError(
                     f"{self.checkpoint}: weights do not fit the card's {part} (missing: {missing}; "
-                    f"unexpected: {unexpected}); re-export the card with lit_meshwm.hub.export_card"
+                    f"unexpected: {unexpected}); re-export the card with lit_meshwm.cards.hub.export_card"
                 )
         embedder, extractor = nets["embedder"], nets["extractor"]
         if getattr(embedder, "num_bits", None) != getattr(extractor, "num_bits", None):
@@ -159,13 +160,6 @@ def sha256_file(path: PathLike, chunk: int = 1 << 20) -> str:
     return h.hexdigest()
 
 
-def default_permissions(path: PathLike) -> None:
-    """Give a file written through a temporary file the permissions ``open()`` would (``0666 & ~umask``)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(path, 0o666 & ~umask)
-
-
 def _torch_load(path: Path) -> Any:
     """``torch.load(weights_only=True)`` with every failure turned into a one-line ModelLoadError."""
     import pickle
@@ -188,7 +182,7 @@ def _torch_load(path: Path) -> Any:
     except pickle.UnpicklingError:
         raise ModelLoadError(
             f"{path}: refuses to load with weights_only=True (it holds pickled objects, not just "
-            f"weights): not a lit_meshwm model; export one with lit_meshwm.hub.export_card"
+            f"weights): not a lit_meshwm model; export one with lit_meshwm.cards.hub.export_card"
         ) from None
     except Exception as exc:  # zip / EOF / runtime errors of a truncated or foreign file
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
@@ -449,7 +443,7 @@ def export_card(
     import torch
     import yaml
 
-    from lit_meshwm.data.io import atomic_write
+    from lit_meshwm.io import atomic_write
 
     if not isinstance(name, str) or not _NAME_RE.match(name):
         raise ModelLoadError(f"export_card: bad card name {name!r} (letters, digits, '_', '.', '-')")

@@ -45,7 +45,7 @@ def _fail(prog: str, exc: BaseException) -> int:
 
 def _run(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str], body: Callable[[argparse.Namespace], int]) -> int:
     """Parse, run, and turn every expected failure into one stderr line and exit code 2."""
-    from lit_meshwm.messages import MessageError
+    from lit_meshwm.watermark.messages import MessageError
 
     try:
         args = parser.parse_args(list(argv))
@@ -115,7 +115,7 @@ def _signals_raise() -> Callable[[], None]:
 
 
 def _add_model(p: argparse.ArgumentParser) -> None:
-    from lit_meshwm.hub import DEFAULT_MODEL
+    from lit_meshwm.cards.hub import DEFAULT_MODEL
 
     p.add_argument("--model", default=None, metavar="NAME|PATH",
                    help=f"model card name, card .yaml or Lightning .ckpt (default: {DEFAULT_MODEL})")
@@ -167,7 +167,7 @@ def _key(args: argparse.Namespace) -> Optional[str]:
 def _message(args: argparse.Namespace) -> Any:
     import numpy as np
 
-    from lit_meshwm.messages import MessageError
+    from lit_meshwm.watermark.messages import MessageError
 
     if args.message is not None:
         if not args.message.strip():
@@ -194,7 +194,7 @@ def _load_kwargs(args: argparse.Namespace) -> dict:
 
 
 def _load(args: argparse.Namespace):
-    from lit_meshwm.batch import _watermarker
+    from lit_meshwm.watermark.batch import _watermarker
 
     return _watermarker(args.model, tuple(sorted(_load_kwargs(args).items())))
 
@@ -214,8 +214,8 @@ def _add_batch(p: argparse.ArgumentParser, writes: bool) -> None:
 
 def _batch(kind: str, args: argparse.Namespace, message: Any = None) -> int:
     """Folder / glob / list mode of embed, extract and detect: one row per file, bad files skipped."""
-    from lit_meshwm import batch
-    from lit_meshwm.data.io import MESH_SUFFIXES, MeshFileError
+    from lit_meshwm.watermark import batch
+    from lit_meshwm.io import MESH_SUFFIXES, MeshFileError
 
     if args.jobs is not None and args.jobs < 1:
         raise MeshWMError(f"--jobs: expected at least 1, got {args.jobs}")
@@ -283,13 +283,13 @@ def _quiet(args: argparse.Namespace) -> Optional[bool]:
 
 
 def _is_batch(spec: str) -> bool:
-    from lit_meshwm.batch import is_batch_input
+    from lit_meshwm.watermark.batch import is_batch_input
 
     return is_batch_input(spec)
 
 
 def _check_input(path: str) -> Path:
-    from lit_meshwm.data.io import MeshFileError
+    from lit_meshwm.io import MeshFileError
 
     p = Path(path)
     if not p.exists():
@@ -300,7 +300,7 @@ def _check_input(path: str) -> Path:
 
 
 def _check_output(inp: Path, out: str, force: bool) -> Path:
-    from lit_meshwm.data.io import MESH_SUFFIXES, MeshFileError
+    from lit_meshwm.io import MESH_SUFFIXES, MeshFileError
 
     o = Path(out)
     if o.suffix.lower() not in MESH_SUFFIXES:
@@ -623,10 +623,10 @@ def apply_attack_file(inp: Path, out: Path, name: str, strength: Optional[float]
     import torch
     import trimesh
 
-    from lit_meshwm.api import export_mesh, read_mesh_file
+    from lit_meshwm.watermark.watermarker import export_mesh, read_mesh_file
     from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
     from lit_meshwm.attacks import build_grid
-    from lit_meshwm.data.io import mesh_to_data, normalization_of
+    from lit_meshwm.io import mesh_to_data, normalization_of
 
     try:
         entry = build_grid([name])[0]

@@ -1,7 +1,7 @@
 """A third channel for the same code word: QIM of the vertex coordinates themselves, in the file's units.
 
 Cropping and simplification are the attacks that neither of the other two channels reads well: they
-change the connectivity, so the spectral channel (:mod:`lit_meshwm.spectral`) loses its basis, and the
+change the connectivity, so the spectral channel (:mod:`lit_meshwm.watermark.spectral`) loses its basis, and the
 trained extractor reads 80-95 % of the bits from what is left. But both leave most vertices where they
 were: a crop keeps the kept vertices' coordinates, a quadric simplification that removes 30 % of the
 faces moves only the vertices it collapses into (about one in six). So do midpoint subdivision, vertex
@@ -124,7 +124,7 @@ class LatticeChannel:
     def _cells_and_bits(self, t: np.ndarray, salt: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """``(interval start, bit index, sign, pilot)``, each ``(N, 3)``, of coordinates ``t`` in steps.
 
-        From one hash of the cell, the axis and ``salt`` (the key's, :func:`lit_meshwm.messages.key_seed`;
+        From one hash of the cell, the axis and ``salt`` (the key's, :func:`lit_meshwm.watermark.messages.key_seed`;
         without the key the assignment of coordinates to bits and signs is unknown): the channel bit the coordinate carries, a sign
         (``-1``: it carries the bit flipped, so that a bias of the votes cancels) and whether it is a
         pilot (one in ``PILOT_EVERY``: it carries bit 0, which tells a lattice shifted by half a step)."""

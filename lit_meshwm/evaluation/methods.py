@@ -34,7 +34,7 @@ class ModelMethod(WatermarkMethod):
     Args:
         watermarker: The model.
         name: Its name in tables.
-        refine: Informed embedding (:mod:`lit_meshwm.refine`, what the user API does by default): the
+        refine: Informed embedding (:mod:`lit_meshwm.watermark.refine`, what the user API does by default): the
             embedder's displacement is refined against the unchanged extractor through the training
             attack layers. ``None`` or 0 steps: the paper's one network pass. Extraction reads the mesh
             as it is (no re-normalisation), as evaluation does, so the refinement uses the same frame.
@@ -52,7 +52,7 @@ class ModelMethod(WatermarkMethod):
         if self.refine is None:
             return pos_w
         from lit_meshwm.attacks import paper_attacks
-        from lit_meshwm.refine import refine_displacement
+        from lit_meshwm.watermark.refine import refine_displacement
 
         if self._refine_attacks is None:
             self._refine_attacks = paper_attacks()
@@ -97,7 +97,7 @@ class BaselineMethod(WatermarkMethod):
 
 def load_system(ckpt_path: str):
     """A ``LitMeshWatermark`` from a Lightning checkpoint written by ``fit`` (CPU)."""
-    from lit_meshwm.system import LitMeshWatermark
+    from lit_meshwm.training.system import LitMeshWatermark
 
     try:
         return LitMeshWatermark.load_from_checkpoint(ckpt_path, map_location="cpu", weights_only=False)
@@ -110,14 +110,14 @@ def load_system(ckpt_path: str):
 def build_method(name: str, ckpt_path: Optional[str] = None, system=None, num_bits: int = 64,
                  refine=None) -> WatermarkMethod:
     """``"model"`` (from ``ckpt_path`` or a given ``system``; ``refine``: a
-    :class:`~lit_meshwm.refine.RefineConfig` for informed embedding), or a baseline name (``bin``, ``lm``,
+    :class:`~lit_meshwm.watermark.refine.RefineConfig` for informed embedding), or a baseline name (``bin``, ``lm``,
     ``laplacian``)."""
     if name == "model":
         if system is None:
             if not ckpt_path:
                 raise MeshWMError("method 'model' needs --ckpt_path (or --random_init for an untrained model)")
             if not str(ckpt_path).endswith(".ckpt"):  # a shipped model card: name, .yaml or .pt
-                from lit_meshwm.hub import load_card
+                from lit_meshwm.cards.hub import load_card
                 from lit_meshwm.models import Watermarker
 
                 embedder, extractor = load_card(ckpt_path).build()

@@ -13,7 +13,7 @@ distortion numbers are comparable with the paper's Table 1. Outputs: ``metrics.j
 ``metrics.json`` with ``methods`` (several) plus ``<method>/metrics.json``, ``curves.csv``, one PNG per
 attack family and ``table.md``. Two runs give identical JSON except for the timing fields.
 
-``--refine STEPS`` evaluates the model with informed embedding (:mod:`lit_meshwm.refine`, the user API's
+``--refine STEPS`` evaluates the model with informed embedding (:mod:`lit_meshwm.watermark.refine`, the user API's
 default): per mesh, the embedder's displacement is refined against the fixed extractor through the
 training attack layers (seeded draws, independent of the evaluation's attack draws), with the ``l_cur``
 penalty and the vertex-RMS budget; extraction is unchanged and blind. Embed times then include it.
@@ -39,7 +39,7 @@ from torch_geometric.data import Data
 from lit_meshwm.attacks import EvalAttack, build_grid, paper_attacks, replace
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.losses import curvature_consistency
-from lit_meshwm.methods import WatermarkMethod, build_method
+from lit_meshwm.evaluation.methods import WatermarkMethod, build_method
 from lit_meshwm.metrics import bit_accuracy
 
 log = logging.getLogger(__name__)
@@ -228,7 +228,7 @@ def load_test_meshes(config: str, extra: Sequence[str] = ()) -> tuple[list[Data]
 
 
 def load_mesh_files(spec: str) -> tuple[list[Data], list[dict]]:
-    """The meshes of a folder, glob or ``@list`` (see :func:`lit_meshwm.batch.collect_inputs`) as
+    """The meshes of a folder, glob or ``@list`` (see :func:`lit_meshwm.watermark.batch.collect_inputs`) as
     single-mesh ``Data`` in the paper's unit-cube normalisation, UV-seam copies merged; and a
     ``{"file", "vertices"}`` record of each. Unreadable files are skipped with a warning.
 
@@ -236,8 +236,8 @@ def load_mesh_files(spec: str) -> tuple[list[Data], list[dict]]:
         MeshWMError: no readable mesh.
     """
     from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
-    from lit_meshwm.batch import collect_inputs
-    from lit_meshwm.data.io import load_trimesh, mesh_to_data
+    from lit_meshwm.watermark.batch import collect_inputs
+    from lit_meshwm.io import load_trimesh, mesh_to_data
 
     meshes, records = [], []
     for path, _ in collect_inputs(spec):
@@ -256,9 +256,9 @@ def load_mesh_files(spec: str) -> tuple[list[Data], list[dict]]:
 
 
 def refine_config(steps: int, settings: Sequence[str] = ()):
-    """The :class:`~lit_meshwm.refine.RefineConfig` of ``--refine STEPS --refine_set KEY=VALUE ...``
+    """The :class:`~lit_meshwm.watermark.refine.RefineConfig` of ``--refine STEPS --refine_set KEY=VALUE ...``
     (``None`` for 0 steps: one network pass)."""
-    from lit_meshwm.refine import RefineConfig
+    from lit_meshwm.watermark.refine import RefineConfig
 
     if steps < 0:
         raise MeshWMError(f"--refine: expected a number of steps >= 0, got {steps}")

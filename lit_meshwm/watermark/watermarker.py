@@ -47,27 +47,27 @@ watermarked mesh differently and read 0-2 % of the texts back without any attack
 7k-50k vertices; ``docs/embedding.md``). The proxy's displacement field is carried to every vertex by
 Shepard interpolation over its ``k`` nearest proxy vertices (``scipy.spatial.cKDTree``) and, below
 ``CLUSTER_THRESHOLD`` (200k) vertices, its kinks are taken out by the curvature repair
-(:func:`lit_meshwm.refine.repair_curvature`); above it a uniform vertex clustering (grid cells for ~12 x
+(:func:`lit_meshwm.watermark.refine.repair_curvature`); above it a uniform vertex clustering (grid cells for ~12 x
 ``proxy_vertices`` clusters) only shares the neighbour look-ups of the interpolation (cost).
 
 **Informed embedding and the rotation search.** ``embed`` refines the embedder's displacement against
-the extractor for ``refine`` steps (:mod:`lit_meshwm.refine`; ``refine=0``: one network pass, the
+the extractor for ``refine`` steps (:mod:`lit_meshwm.watermark.refine`; ``refine=0``: one network pass, the
 paper's), reads the watermarked mesh back as extraction will, and refines again while a bit reads wrong
 (``refine_retries`` more rounds at most). ``extract`` and ``detect`` with a message also read the mesh in 52 slightly turned poses
 (``rotation_search``; :func:`most_confident` picks the pose). ``docs/embedding.md`` has the measurements.
 
 **Three channels.** Up to ``SPECTRAL_MAX_VERTICES`` merged vertices, the same channel bits are also
-quantised into the mesh's smooth Laplacian spectral coefficients (:mod:`lit_meshwm.spectral`,
+quantised into the mesh's smooth Laplacian spectral coefficients (:mod:`lit_meshwm.watermark.spectral`,
 ``spectral_step``), which read through the attacks that keep the connectivity (Gaussian noise of the
 training strength above all); the network's displacement is refined on top, kept off that band. Last,
 the vertex coordinates themselves are put on a fine lattice that carries the same bits
-(:mod:`lit_meshwm.lattice`, ``lattice``; a step below a 1/4096 of the diagonal and a 1/64 of a short
+(:mod:`lit_meshwm.watermark.lattice`, ``lattice``; a step below a 1/4096 of the diagonal and a 1/64 of a short
 edge): it reads through the attacks that leave most vertices where they were (a crop, a
 simplification). Extraction reads the coordinate lattice first, when it is present (its own coherence
 test); else the spectral channel, when its key-free lattice coherence is at least
 ``SPECTRAL_MIN_COHERENCE``; else the network (a turned, re-meshed or smoothed-and-cropped mesh).
 
-**Messages** go through :class:`lit_meshwm.messages.MessageCodec` (extended Reed-Solomon over
+**Messages** go through :class:`lit_meshwm.watermark.messages.MessageCodec` (extended Reed-Solomon over
 GF(16); for 64 bits: 9 characters of ``A-Z 0-9 space - _ .`` or an integer below 2^48, 2 symbol
 errors corrected; raw bits for research use), whitened and permuted by ``key``.
 
@@ -111,7 +111,8 @@ from lit_meshwm.geometry.mesh import (
     vertex_normals_np,
 )
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.messages import Key, MessageCodec, MessageError, key_seed
+from lit_meshwm.io.meshfile import MeshFile, export_mesh, read_mesh_file, scene_parts
+from lit_meshwm.watermark.messages import Key, MessageCodec, MessageError, key_seed
 from lit_meshwm.watermark import Budget, InvariantChannel, measure_distortion, resolve_budget
 
 logger = logging.getLogger(__name__)
@@ -180,7 +181,7 @@ class Extraction:
         message: The decoded text (``kind="text"``), integer (``"int"``) or payload bits (``"bits"``);
             ``None`` when no code word decoded cleanly.
         ok: A code word was found within the code's correction radius (see
-            :class:`lit_meshwm.messages.DecodeResult`: beyond the radius a wrong word can still be
+            :class:`lit_meshwm.watermark.messages.DecodeResult`: beyond the radius a wrong word can still be
             found; use :meth:`MeshWatermarker.detect` to decide whether a mark is present).
         bits: Hard payload bits after key removal, shape ``(L,)`` uint8 (raw, uncorrected).
         confidence: Per-bit confidence ``|2 sigmoid(logit) - 1| = |tanh(logit / 2)|`` in ``[0, 1)``,
@@ -189,7 +190,7 @@ class Extraction:
         num_bit_errors: Bits the decoder corrected (0 when not ``ok``).
         value: The packed integer of the code word (texts are packed integers too), or ``None``.
         chance: When ``ok``, how often random bits decode to *some* code word within that many bit
-            corrections (:meth:`~lit_meshwm.messages.MessageCodec.blind_pvalue`): 1.5e-5 with none,
+            corrections (:meth:`~lit_meshwm.watermark.messages.MessageCodec.blind_pvalue`): 1.5e-5 with none,
             1e-3 with one, 0.03 with two, for the default code. A large value means the text may be
             chance; :meth:`MeshWatermarker.detect` with the expected message is the ownership test
             (measured: 15-20 % of unmarked meshes decode to some text, none is detected).
@@ -329,473 +330,11 @@ class _Stages:
 # Mesh files
 # --------------------------------------------------------------------------------------------
 
-_FLOAT_TYPES = {"float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
-_PLY_TYPES = {"char": "i1", "uchar": "u1", "short": "i2", "ushort": "u2", "int": "i4", "uint": "u4",
-              "int8": "i1", "uint8": "u1", "int16": "i2", "uint16": "u2", "int32": "i4", "uint32": "u4",
-              **_FLOAT_TYPES}
-
-
-@dataclass
-class MeshFile:
-    """A mesh file read for watermarking, with what is needed to write it back faithfully.
-
-    Attributes:
-        path: The file.
-        mesh: The triangle mesh (``trimesh.load(path, process=False)``; a GLB scene concatenated
-            in world coordinates, first instance of each geometry).
-        scene: For GLB/GLTF: the scene; ``parts`` holds ``(geometry name, 4x4 transform, start, stop)``
-            vertex slices of ``mesh``.
-    """
-
-    path: Path
-    mesh: Any
-    scene: Any = None
-    parts: list = field(default_factory=list)
-    raw: Optional[bytes] = None
-    is_file: bool = True
-
-    @property
-    def suffix(self) -> str:
-        return self.path.suffix.lower()
-
-    @property
-    def file_vertex_count(self) -> int:
-        """Vertices as the file stores them (an OBJ's ``v`` lines; trimesh splits UV seams apart)."""
-        if self.suffix == ".obj" and self.raw is not None:
-            return sum(1 for line in self.raw.splitlines() if line.startswith((b"v ", b"v\t")))
-        return len(self.mesh.vertices)
-
-    def with_vertices(self, vertices_w: np.ndarray):
-        """A copy of :attr:`mesh` with new vertices (visual kept)."""
-        out = self.mesh.copy()
-        out.vertices = vertices_w
-        return out
-
-    def write(self, vertices_w: np.ndarray, out: PathLike, expect: Any = "any") -> Path:
-        """Write the mesh with ``vertices_w (V, 3)`` (in :attr:`mesh` order) to ``out``, atomically.
-
-        ``expect``: ``out``'s :func:`~lit_meshwm.data.io.file_identity` when the work began (``"any"``:
-        no check); a file another writer put there since then is not overwritten.
-        """
-        from lit_meshwm.data.io import MeshFileError, atomic_write
-        from lit_meshwm.hub import default_permissions
-
-        out = Path(out)
-        same = out.suffix.lower() == self.suffix
-        try:
-            if same and self.suffix == ".obj" and self.raw is not None:
-                data = _rewrite_obj(self.raw, self.mesh.vertices, vertices_w)
-                atomic_write(out, data, expect=expect)
-                _warn_missing_materials(self.raw, self.path, out)
-            elif same and self.suffix == ".off" and self.raw is not None and (
-                    data := _rewrite_off(self.raw, vertices_w)) is not None:
-                atomic_write(out, data, expect=expect)
-            elif same and self.suffix == ".ply" and self.raw is not None and (
-                    data := _rewrite_ply(self.raw, vertices_w, self.mesh.faces)) is not None:
-                atomic_write(out, data, expect=expect)
-            elif self.scene is not None and out.suffix.lower() in (".glb", ".gltf"):
-                data = _scene_bytes(self.scene_with(vertices_w), out.suffix.lower())
-                atomic_write(out, data, expect=expect)
-            elif same and self.suffix == ".stl":
-                mesh = self.with_vertices(vertices_w)
-                ascii_ = self.raw is not None and _stl_is_ascii(self.raw)
-                atomic_write(out, mesh.export(file_type="stl_ascii" if ascii_ else "stl"), expect=expect)
-            else:
-                export_mesh(self.with_vertices(vertices_w), out, expect=expect)
-                return out
-        except MeshWMError:
-            raise
-        except Exception as exc:
-            raise MeshFileError(out, f"cannot write ({type(exc).__name__}: {str(exc)[:120]})") from None
-        default_permissions(out)
-        return out
-
-    def scene_with(self, vertices_w: np.ndarray):
-        """A copy of :attr:`scene` whose geometries carry ``vertices_w`` (world -> local per part)."""
-        scene = self.scene.copy()
-        for name, transform, start, stop in self.parts:
-            local = vertices_w[start:stop]
-            inv = np.linalg.inv(transform)
-            local = local @ inv[:3, :3].T + inv[:3, 3]
-            geom = scene.geometry[name]
-            geom.vertices = local
-        return scene
-
-
-def export_mesh(mesh, out: PathLike, expect: Any = "any") -> Path:
-    """Write a ``trimesh.Trimesh`` to ``out`` through trimesh (atomic; format from the suffix)."""
-    from lit_meshwm.data.io import MeshFileError, atomic_write
-    from lit_meshwm.hub import default_permissions
-
-    out = Path(out)
-    suffix = out.suffix.lower()
-    if suffix not in (".obj", ".ply", ".off", ".stl", ".glb", ".gltf"):
-        raise MeshFileError(out, f"unsupported output format {out.suffix!r} (use .obj, .ply, .off, .stl or .glb)")
-    if suffix == ".obj":
-        from trimesh.exchange.obj import export_obj
-
-        text, extras = export_obj(mesh, include_texture=True, return_texture=True, mtl_name=f"{out.stem}.mtl")
-        for name, data in (extras or {}).items():  # material and texture files next to the OBJ
-            atomic_write(out.parent / name, data)
-        atomic_write(out, text, expect=expect)
-    elif suffix in (".glb", ".gltf"):
-        import trimesh
-
-        data = _scene_bytes(trimesh.Scene(mesh), suffix)
-        atomic_write(out, data, expect=expect)
-    else:
-        atomic_write(out, mesh.export(file_type=suffix[1:]), expect=expect)
-    default_permissions(out)
-    return out
-
-
-def _scene_bytes(scene, suffix: str) -> bytes:
-    """A scene as one GLB, or as one self-contained glTF (buffers embedded as data URIs)."""
-    if suffix == ".glb":
-        return scene.export(file_type="glb")
-    from trimesh.exchange.gltf import export_gltf
-
-    files = export_gltf(scene, embed_buffers=True)
-    name = next(k for k in files if k.endswith(".gltf"))
-    return files[name]
-
-
-def _stl_is_ascii(raw: bytes) -> bool:
-    if len(raw) >= 84:
-        count = int.from_bytes(raw[80:84], "little")
-        if 84 + 50 * count == len(raw):
-            return False
-    return raw[:5].lower() == b"solid"
-
-
-def _check_declared_counts(path: Path, raw: bytes, mesh) -> None:
-    """Catch truncated files that trimesh reads silently (counts declared in the header)."""
-    from lit_meshwm.data.io import MeshFileError
-
-    suffix = path.suffix.lower()
-    nv, nf = len(mesh.vertices), len(mesh.faces)
-    if suffix == ".ply":
-        header = _ply_header(raw)
-        if header is not None:
-            declared = {name: count for name, count, _ in header["elements"]}
-            if "face" in declared and declared["face"] > nf:
-                raise MeshFileError(path, f"truncated file (header declares {declared['face']} faces, found {nf})")
-            if "vertex" in declared and declared["vertex"] != nv:
-                raise MeshFileError(path, f"truncated file (header declares {declared['vertex']} vertices, found {nv})")
-    elif suffix == ".off":
-        counts = _off_counts(raw)
-        if counts is not None and (counts[0] != nv or counts[1] > nf):
-            raise MeshFileError(path, f"truncated file (header declares {counts[0]} vertices and {counts[1]} faces, "
-                                      f"found {nv} and {nf})")
-    elif suffix == ".obj":
-        tail = raw.rstrip(b"\r\n").rsplit(b"\n", 1)[-1].split()
-        if tail and ((tail[0] == b"f" and len(tail) < 4) or (tail[0] == b"v" and len(tail) < 4)):
-            raise MeshFileError(path, "truncated file (the last line is an incomplete 'v' or 'f' statement)")
-
-
-def read_mesh_file(path: PathLike) -> MeshFile:
-    """Read and validate a mesh file (see :func:`lit_meshwm.data.io.load_trimesh`).
-
-    Raises:
-        MeshFileError: missing, empty, truncated or unreadable file, not a mesh, a point cloud, NaN or
-            infinite coordinates, fewer than 4 vertices, face indices out of range.
-    """
-    import trimesh
-
-    from lit_meshwm.data.io import MeshFileError, load_trimesh
-
-    path = Path(path)
-    if path.is_file() and path.stat().st_size > 50e6:
-        logger.info("reading %s (%.0f MB)", path, path.stat().st_size / 1e6)
-    if path.suffix.lower() == ".stl" and path.is_file() and path.stat().st_size >= 84:
-        with open(path, "rb") as f:
-            head = f.read(84)
-        count = int.from_bytes(head[80:84], "little")
-        if head[:5].lower() != b"solid" and 84 + 50 * count != path.stat().st_size:
-            raise MeshFileError(path, f"truncated or corrupt binary STL (header declares {count} triangles: "
-                                      f"{84 + 50 * count} bytes, file has {path.stat().st_size})")
-    mesh = load_trimesh(path)
-    raw = path.read_bytes() if path.suffix.lower() in (".obj", ".off", ".ply", ".stl") else None
-    if raw is not None:
-        _check_declared_counts(path, raw, mesh)
-    if path.suffix.lower() not in (".glb", ".gltf"):
-        return MeshFile(path, mesh, raw=raw)
-    try:
-        scene = trimesh.load(path, process=False, force="scene")
-    except Exception as exc:
-        raise MeshFileError(path, f"not a readable scene ({type(exc).__name__})") from None
-    parts = _scene_parts(scene)
-    if parts is None:
-        raise MeshFileError(path, "no triangle mesh in the scene")
-    return MeshFile(path, parts[0], scene=scene, parts=parts[1])
-
-
-def _scene_parts(scene) -> Optional[tuple[Any, list]]:
-    """``(world-space concatenated Trimesh, parts)`` of a scene; ``None`` without triangle meshes.
-
-    Only the first instance of each geometry takes part (a geometry's vertices can hold one
-    displacement); point clouds and paths are left as they are.
-    """
-    import trimesh
-
-    parts, pieces, start, seen = [], [], 0, set()
-    for node in scene.graph.nodes_geometry:
-        transform, name = scene.graph[node]
-        geom = scene.geometry.get(name)
-        if name in seen or not isinstance(geom, trimesh.Trimesh) or len(geom.faces) == 0:
-            continue
-        seen.add(name)
-        transform = np.asarray(transform, dtype=np.float64)
-        world = geom.copy()
-        world.apply_transform(transform)
-        pieces.append(world)
-        parts.append((name, transform, start, start + len(geom.vertices)))
-        start += len(geom.vertices)
-    if not pieces:
-        return None
-    return (pieces[0] if len(pieces) == 1 else trimesh.util.concatenate(pieces)), parts
-
-
 # ---- OBJ: rewrite v / vn lines only -------------------------------------------------------
-
-def _fmt(x: float) -> bytes:
-    return b"%.10g" % x
-
-
-@contextmanager
-def _no_gc() -> Iterator[None]:
-    """Pause the cyclic garbage collector while millions of small objects are made (line rewrites)."""
-    enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
-
-
-def _rewrite_obj(raw: bytes, mesh_vertices: np.ndarray, vertices_w: np.ndarray) -> bytes:
-    """The OBJ text with every ``v`` line moved by the displacement of the vertex at its position.
-
-    ``mesh_vertices``/``vertices_w`` are trimesh's (seam-split) vertices before/after; file ``v``
-    lines are matched to them by exact position, so UV seams and unreferenced vertices are handled.
-    ``vn`` lines are recomputed as the area-weighted mean normal of the faces that use them.
-    """
-    with _no_gc():
-        return _rewrite_obj_lines(raw, mesh_vertices, vertices_w)
-
-
-def _rewrite_obj_lines(raw: bytes, mesh_vertices: np.ndarray, vertices_w: np.ndarray) -> bytes:
-    lines = raw.splitlines(keepends=True)
-    v_rows = [i for i, line in enumerate(lines) if line.startswith((b"v ", b"v\t"))]
-    flat = b" ".join([lines[i][2:] for i in v_rows]).split()
-    simple = len(flat) == 3 * len(v_rows)  # every v line is "v x y z": parse and write in bulk
-    if simple:
-        file_pos = np.array(flat, dtype=np.float64).reshape(-1, 3)
-        tails = None
-    else:  # w or colour columns: keep them
-        tokens = [lines[i].split() for i in v_rows]
-        file_pos = np.array([[float(t) for t in tok[1:4]] for tok in tokens], dtype=np.float64).reshape(-1, 3)
-        tails = [tok[4:] for tok in tokens]
-    mesh_vertices = np.asarray(mesh_vertices, dtype=np.float64)
-    disp = np.asarray(vertices_w, dtype=np.float64) - mesh_vertices
-    if file_pos.shape == mesh_vertices.shape and np.array_equal(file_pos, mesh_vertices):
-        new_pos = file_pos + disp  # no seams, nothing dropped: same order
-    else:
-        both, inverse = merge_by_position(np.concatenate([mesh_vertices, file_pos]))
-        by_position = np.zeros((len(both), 3))
-        by_position[inverse[: len(mesh_vertices)]] = disp
-        new_pos = file_pos + by_position[inverse[len(mesh_vertices):]]
-    for j, (row, p) in enumerate(zip(v_rows, new_pos.tolist())):
-        line = lines[row]
-        ending = b"\n" if line.endswith(b"\n") and not line.endswith(b"\r\n") else line[len(line.rstrip(b"\r\n")):]
-        if tails is None or not tails[j]:
-            lines[row] = b"v %.10g %.10g %.10g%s" % (p[0], p[1], p[2], ending)
-        else:
-            lines[row] = b"v %.10g %.10g %.10g %s%s" % (p[0], p[1], p[2], b" ".join(tails[j]), ending)
-    vn_rows = [i for i, line in enumerate(lines) if line[:3] == b"vn " or line[:3] == b"vn\t"]
-    if vn_rows:
-        normals = _obj_vn_normals(lines, new_pos, len(vn_rows))
-        for j, row in enumerate(vn_rows):
-            n = normals[j]
-            norm = float(np.linalg.norm(n))
-            if norm > 0:
-                line = lines[row]
-                ending = line[len(line.rstrip(b"\r\n")):]
-                lines[row] = b"vn " + b" ".join(b"%.6f" % c for c in n / norm) + ending
-    return b"".join(lines)
-
-
-def _obj_vn_normals(lines: list, pos: np.ndarray, num_vn: int) -> np.ndarray:
-    """Sum of (area-weighted, Newell) normals of the faces referencing each ``vn`` index."""
-    acc = np.zeros((num_vn, 3))
-    nv = nvn = 0
-    for line in lines:
-        head = line[:3]
-        if head[:2] in (b"v ", b"v\t"):
-            nv += 1
-        elif head in (b"vn ", b"vn\t"):
-            nvn += 1
-        elif head[:2] in (b"f ", b"f\t"):
-            vi, ni = [], []
-            for corner in line.split()[1:]:
-                parts = corner.split(b"/")
-                a = int(parts[0])
-                vi.append(a - 1 if a > 0 else nv + a)
-                if len(parts) > 2 and parts[2]:
-                    b = int(parts[2])
-                    ni.append(b - 1 if b > 0 else nvn + b)
-            if len(vi) < 3 or not ni:
-                continue
-            p = pos[vi]
-            normal = 0.5 * np.cross(p, np.roll(p, -1, axis=0)).sum(0)  # Newell: area-weighted
-            for b in ni:
-                if 0 <= b < num_vn:
-                    acc[b] += normal
-    return acc
-
-
-def _warn_missing_materials(raw: bytes, src: Path, out: Path) -> None:
-    if src.resolve().parent == out.resolve().parent:
-        return
-    for line in raw.splitlines():
-        if line.startswith(b"mtllib"):
-            for name in line.split()[1:]:
-                target = out.parent / name.decode("utf-8", "replace")
-                if not target.exists():
-                    logger.warning("%s references material file %s, which is not next to the output: copy it "
-                                   "from %s", out, target.name, src.parent)
-
 
 # ---- OFF: rewrite vertex lines -------------------------------------------------------------
 
-def _off_content_lines(raw: bytes) -> Iterator[tuple[int, list]]:
-    """``(line index, tokens)`` of the non-empty, non-comment lines."""
-    for i, line in enumerate(raw.splitlines(keepends=True)):
-        toks = line.split(b"#", 1)[0].split()
-        if toks:
-            yield i, toks
-
-
-def _off_layout(raw: bytes):
-    """``(header tokens, counts, first vertex line index)`` of an ASCII OFF, or ``None``."""
-    it = _off_content_lines(raw)
-    try:
-        i, toks = next(it)
-    except StopIteration:
-        return None
-    head = toks[0].upper()
-    if not head.endswith(b"OFF") or b"BINARY" in b" ".join(toks).upper() or head[:-3].strip(b"CNST") != b"":
-        return None
-    rest = toks[1:]
-    if len(rest) < 2:
-        try:
-            i, rest = next(it)
-        except StopIteration:
-            return None
-    try:
-        counts = (int(rest[0]), int(rest[1]))
-    except (ValueError, IndexError):
-        return None
-    return head, counts, it
-
-
-def _off_counts(raw: bytes) -> Optional[tuple[int, int]]:
-    layout = _off_layout(raw)
-    return None if layout is None else layout[1]
-
-
-def _rewrite_off(raw: bytes, vertices_w: np.ndarray) -> Optional[bytes]:
-    """ASCII OFF with the vertex lines' coordinates replaced (normals for NOFF recomputed from nothing: kept)."""
-    layout = _off_layout(raw)
-    if layout is None or layout[1][0] != len(vertices_w):
-        return None
-    _, (nv, _), it = layout
-    lines = raw.splitlines(keepends=True)
-    for j in range(nv):
-        try:
-            i, toks = next(it)
-        except StopIteration:
-            return None
-        line = lines[i]
-        ending = line[len(line.rstrip(b"\r\n")):]
-        comment = b"#" + line.split(b"#", 1)[1].rstrip(b"\r\n") if b"#" in line else b""
-        p = vertices_w[j]
-        lines[i] = b" ".join([_fmt(p[0]), _fmt(p[1]), _fmt(p[2])] + toks[3:]) + (b" " + comment if comment else b"") + ending
-    return b"".join(lines)
-
-
 # ---- PLY: rewrite the vertex element in place ----------------------------------------------
-
-def _ply_header(raw: bytes) -> Optional[dict]:
-    end = raw.find(b"end_header")
-    if not raw.startswith(b"ply") or end < 0:
-        return None
-    nl = raw.find(b"\n", end)
-    if nl < 0:
-        return None
-    fmt, elements = None, []
-    for line in raw[:end].splitlines():
-        toks = line.split()
-        if not toks:
-            continue
-        if toks[0] == b"format" and len(toks) > 1:
-            fmt = toks[1].decode()
-        elif toks[0] == b"element" and len(toks) >= 3:
-            elements.append((toks[1].decode(), int(toks[2]), []))
-        elif toks[0] == b"property" and elements:
-            elements[-1][2].append([t.decode() for t in toks[1:]])
-    return {"format": fmt, "elements": elements, "data_start": nl + 1}
-
-
-def _rewrite_ply(raw: bytes, vertices_w: np.ndarray, faces: np.ndarray) -> Optional[bytes]:
-    """PLY with x/y/z (and nx/ny/nz) of the first element ``vertex`` replaced; ``None`` if unsupported."""
-    header = _ply_header(raw)
-    if header is None or not header["elements"] or header["elements"][0][0] != "vertex":
-        return None
-    _, count, props = header["elements"][0]
-    if count != len(vertices_w) or any(p[0] == "list" for p in props):
-        return None
-    names = [p[1] for p in props]
-    if not {"x", "y", "z"} <= set(names) or any(_PLY_TYPES.get(p[0]) not in ("f4", "f8")
-                                                for p in props if p[1] in ("x", "y", "z")):
-        return None
-    has_normals = {"nx", "ny", "nz"} <= set(names)
-    normals = vertex_normals_np(vertices_w, faces) if has_normals else None
-    fmt, start = header["format"], header["data_start"]
-    if fmt in ("binary_little_endian", "binary_big_endian"):
-        order = "<" if fmt == "binary_little_endian" else ">"
-        try:
-            dtype = np.dtype([(n, order + _PLY_TYPES[p[0]]) for n, p in zip(names, props)])
-        except KeyError:
-            return None
-        block = np.frombuffer(raw, dtype=dtype, count=count, offset=start).copy()
-        for c, axis in enumerate("xyz"):
-            block[axis] = vertices_w[:, c]
-            if normals is not None:
-                block["n" + axis] = normals[:, c]
-        return raw[:start] + block.tobytes() + raw[start + count * dtype.itemsize:]
-    if fmt != "ascii":
-        return None
-    body = raw[start:].splitlines(keepends=True)
-    col = {n: i for i, n in enumerate(names)}
-    out, j = [], 0
-    for line in body:
-        if j < count and line.strip():
-            toks = line.split()
-            if len(toks) < len(names):
-                return None
-            for c, axis in enumerate("xyz"):
-                toks[col[axis]] = _fmt(vertices_w[j, c])
-                if normals is not None:
-                    toks[col["n" + axis]] = b"%.6f" % normals[j, c]
-            ending = line[len(line.rstrip(b"\r\n")):]
-            out.append(b" ".join(toks) + ending)
-            j += 1
-        else:
-            out.append(line)
-    return raw[:start] + b"".join(out) if j == count else None
-
 
 # --------------------------------------------------------------------------------------------
 # The watermarker
@@ -804,7 +343,7 @@ def _rewrite_ply(raw: bytes, vertices_w: np.ndarray, faces: np.ndarray) -> Optio
 
 def default_ecc_symbols(num_bits: int) -> int:
     """The codec's parity symbols for ``num_bits``: 4 (the 64-bit default) or fewer for short payloads."""
-    from lit_meshwm.messages import _symbol_layout
+    from lit_meshwm.watermark.messages import _symbol_layout
 
     _, n, _ = _symbol_layout(int(num_bits))
     return max(0, min(4, n - 2))
@@ -824,7 +363,7 @@ def most_confident(poses: np.ndarray, margin: float = POSE_MARGIN) -> np.ndarray
 
 
 def _lattice_salt(key: Key) -> int:
-    """The coordinate lattice's salt for ``key`` (:func:`lit_meshwm.messages.key_seed`)."""
+    """The coordinate lattice's salt for ``key`` (:func:`lit_meshwm.watermark.messages.key_seed`)."""
     return key_seed(key, "lattice")
 
 
@@ -859,13 +398,13 @@ class MeshWatermarker:
             :func:`smooth_field`, when ``curvature_repair`` is 0. Less smoothing reads more bits after
             re-proxying and dents the surface more (measured in ``docs/embedding.md``).
         curvature_repair: On the proxy path (meshes of ``proxy_threshold`` to ``CLUSTER_THRESHOLD``
-            vertices), this many Adam steps of :func:`lit_meshwm.refine.repair_curvature` on the full
+            vertices), this many Adam steps of :func:`lit_meshwm.watermark.refine.repair_curvature` on the full
             mesh take the kinks out of the carried displacement, in place of ``proxy_smoothing`` (0: off,
             smoothing instead). Above ``CLUSTER_THRESHOLD`` vertices neither runs (cost).
-        refine: Informed embedding (:mod:`lit_meshwm.refine`): the embedder's displacement is refined
+        refine: Informed embedding (:mod:`lit_meshwm.watermark.refine`): the embedder's displacement is refined
             against the extractor for this many Adam steps under the training attack layers, with the
             curvature penalty and the same vertex RMS budget; an ``int`` (steps; 0 = the embedder's
-            output as is, the paper's pipeline), a ``dict`` of :class:`~lit_meshwm.refine.RefineConfig`
+            output as is, the paper's pipeline), a ``dict`` of :class:`~lit_meshwm.watermark.refine.RefineConfig`
             fields or a ``RefineConfig``. Costs ``steps`` forward/backward passes of the extractor.
         refine_retries: After refinement, the watermarked mesh is read back as extraction reads it (one
             pose, same merge and proxy clusters); while a bit reads wrong, up to this many more rounds of
@@ -879,10 +418,10 @@ class MeshWatermarker:
         attack_views: Informed embedding also reads the mesh, in turn with the attack layers, as
             extraction would read it after each attack of ``ATTACK_VIEWS`` (cropping to 80 % from
             either side, 10 and 30 % simplification): the unwatermarked mesh attacked, merged and (on
-            the proxy path) re-coarsened from scratch, as :class:`lit_meshwm.refine.LinearView`\ s
+            the proxy path) re-coarsened from scratch, as :class:`lit_meshwm.watermark.refine.LinearView`\ s
             whose positions follow the displacement through the vertices each one was made of. Not
             above ``CLUSTER_THRESHOLD`` vertices (cost). ``False``: the attack layers alone.
-        spectral_step: The second channel (:mod:`lit_meshwm.spectral`): the same channel bits are also
+        spectral_step: The second channel (:mod:`lit_meshwm.watermark.spectral`): the same channel bits are also
             written, by quantisation, into the mesh's smoothest Laplacian spectral coefficients, with this
             quantisation step (0: off). It reads through the attacks that keep the connectivity (Gaussian
             noise of the training strength above all, which the network does not read), costs one sparse
@@ -891,7 +430,7 @@ class MeshWatermarker:
             0.007-0.045 at step 1 on 16 meshes of 550-15k vertices; more on small and round ones). Merged
             meshes of up to ``SPECTRAL_MAX_VERTICES`` vertices. Extraction reads it, when the coordinate
             lattice is not there, if its key-free lattice coherence is at least ``SPECTRAL_MIN_COHERENCE``.
-        lattice: The third channel (:mod:`lit_meshwm.lattice`): the watermarked vertices' coordinates,
+        lattice: The third channel (:mod:`lit_meshwm.watermark.lattice`): the watermarked vertices' coordinates,
             in the mesh's units, are put on a lattice of step ``2^k`` (below a 1/4096 of the diagonal and
             a 1/64 of the 10th-percentile edge) whose half-step offsets carry the channel bits.
             It reads through cropping and simplification (the vertices they keep are where they were),
@@ -985,10 +524,10 @@ class MeshWatermarker:
         self.attack_views = bool(attack_views)
         if not float(spectral_step) >= 0:
             raise MeshWMError(f"spectral_step must be >= 0 (0: off), got {spectral_step!r}")
-        from lit_meshwm.spectral import SpectralChannel
+        from lit_meshwm.watermark.spectral import SpectralChannel
 
         self.spectral = SpectralChannel(self.num_bits, float(spectral_step)) if float(spectral_step) > 0 else None
-        from lit_meshwm.lattice import LatticeChannel
+        from lit_meshwm.watermark.lattice import LatticeChannel
 
         self.lattice = LatticeChannel(self.num_bits) if bool(lattice) else None
         try:
@@ -1034,8 +573,8 @@ class MeshWatermarker:
 
     @property
     def refine(self):
-        """The informed-embedding settings (:class:`lit_meshwm.refine.RefineConfig`)."""
-        from lit_meshwm.refine import RefineConfig
+        """The informed-embedding settings (:class:`lit_meshwm.watermark.refine.RefineConfig`)."""
+        from lit_meshwm.watermark.refine import RefineConfig
 
         if not isinstance(self._refine, RefineConfig):
             try:
@@ -1064,7 +603,7 @@ class MeshWatermarker:
         return self._attacks_on_device
 
     def _net_frame(self, pos):
-        from lit_meshwm.refine import bbox_frame, moments_frame
+        from lit_meshwm.watermark.refine import bbox_frame, moments_frame
 
         return bbox_frame(pos) if self.normalization == "bbox" else moments_frame(self.moments_radius)(pos)
 
@@ -1303,7 +842,7 @@ class MeshWatermarker:
         """The ``robust`` budget: network with informed embedding, spectral channel, lattice."""
         import torch
 
-        from lit_meshwm.refine import refine_displacement
+        from lit_meshwm.watermark.refine import refine_displacement
 
         stages = self._stages(len(v), progress, 8, f"embed {len(v)} vertices")
         try:
@@ -1379,7 +918,7 @@ class MeshWatermarker:
         return True
 
     def _attack_views(self, net: _NetMesh) -> list:
-        """:class:`lit_meshwm.refine.LinearView` of each ``ATTACK_VIEWS`` attack (see ``attack_views``).
+        """:class:`lit_meshwm.watermark.refine.LinearView` of each ``ATTACK_VIEWS`` attack (see ``attack_views``).
 
         The attack acts on the merged full mesh (unit cube, unwatermarked); :meth:`_net_mesh` then builds
         what extraction reads of the result (its own frame, merge and proxy). A view position moves
@@ -1392,7 +931,7 @@ class MeshWatermarker:
         from lit_meshwm.attacks.crop import crop_mask
         from lit_meshwm.attacks.topology import simplify_with_map
         from lit_meshwm.geometry import edges_from_faces
-        from lit_meshwm.refine import LinearView
+        from lit_meshwm.watermark.refine import LinearView
 
         if not self.attack_views or net.clustered:
             return []
@@ -1511,11 +1050,11 @@ class MeshWatermarker:
 
     def _repair(self, points: np.ndarray, faces: np.ndarray, field: np.ndarray,
                 offset: Optional[np.ndarray] = None) -> np.ndarray:
-        """:func:`lit_meshwm.refine.repair_curvature` of a field ``(P, 3)`` on the mesh ``(points, faces)``."""
+        """:func:`lit_meshwm.watermark.refine.repair_curvature` of a field ``(P, 3)`` on the mesh ``(points, faces)``."""
         import torch
 
         from lit_meshwm.geometry import edges_from_faces
-        from lit_meshwm.refine import repair_curvature
+        from lit_meshwm.watermark.refine import repair_curvature
 
         pos = torch.as_tensor(np.asarray(points, dtype=np.float64), device=self.device)
         face = torch.as_tensor(np.asarray(faces, dtype=np.int64).T.copy(), device=self.device)
@@ -1632,7 +1171,7 @@ class MeshWatermarker:
 
     def _pose_frame(self, turned):
         """Each pose ``(k, n, 3)`` brought back to the network frame on its own, as embedding frames the
-        mesh it refines (:func:`lit_meshwm.refine.bbox_frame` / ``moments_frame``): a turned mesh has
+        mesh it refines (:func:`lit_meshwm.watermark.refine.bbox_frame` / ``moments_frame``): a turned mesh has
         another bounding box, so without this the pose that undoes an attack rotation is read at
         another scale and centre. Measured on 8 procedural and 2 real meshes (2 texts, 2 draws):
         rotation 15 deg 89.8 -> 93.9 % of the bits, exact texts 48 -> 55 %; identity unchanged."""
@@ -1682,7 +1221,7 @@ class MeshWatermarker:
         if isinstance(mesh, trimesh.Trimesh):
             return np.asarray(mesh.vertices), np.asarray(mesh.faces), mesh
         if isinstance(mesh, trimesh.Scene):
-            parts = _scene_parts(mesh)
+            parts = scene_parts(mesh)
             if parts is None:
                 raise MeshInputError("scene: no triangle mesh in the scene")
             src = MeshFile(Path("<scene>"), parts[0], scene=mesh, parts=parts[1], is_file=False)
@@ -1727,13 +1266,13 @@ class MeshWatermarker:
         if out is not None and not _is_path(mesh):
             raise MeshInputError("out= is only for file inputs (write the returned mesh yourself)")
         if out is not None and Path(out).suffix.lower() not in (".obj", ".ply", ".off", ".stl", ".glb", ".gltf"):
-            from lit_meshwm.data.io import MeshFileError
+            from lit_meshwm.io import MeshFileError
 
             raise MeshFileError(out, f"unsupported output format {Path(out).suffix!r} (use .obj, .ply, .off, .stl or .glb)")
         if out is not None and not overwrite and Path(out).exists() and Path(out).resolve() == Path(mesh).resolve():
             raise MeshInputError(f"{out}: refusing to overwrite the input file (pass overwrite=True; CLI: --force)")
         if out is not None:  # what OUT is now: another writer's file appearing meanwhile is not replaced
-            from lit_meshwm.data.io import file_identity
+            from lit_meshwm.io import file_identity
 
             before = file_identity(out)
         t0 = time.perf_counter()
@@ -1799,7 +1338,7 @@ class MeshWatermarker:
         """
         if kind not in ("text", "int", "bits"):
             raise MessageError(f"kind: expected 'text', 'int' or 'bits', got {kind!r}")
-        from lit_meshwm.messages import remove_key
+        from lit_meshwm.watermark.messages import remove_key
 
         logits = self._logits_of(mesh, progress, key=key)  # (L,) channel domain
         channel = self.last_timings.get("channel")
@@ -1850,7 +1389,7 @@ class MeshWatermarker:
         if message is not None:
             expected = self.encode_message(message, key)
             fpr = DEFAULT_FPR if fpr is None else float(fpr)
-            from lit_meshwm.messages import detect as binomial_detect
+            from lit_meshwm.watermark.messages import detect as binomial_detect
 
             poses = self._logits_of(mesh, progress, poses=True, key=key, gated=False)  # (K, L): union bound over K
             res = binomial_detect(poses, expected, fpr)
@@ -1880,7 +1419,7 @@ def load(
     """Load a watermarking model.
 
     Args:
-        name_or_path: A card name (default :data:`lit_meshwm.hub.DEFAULT_MODEL`), a card ``.yaml``,
+        name_or_path: A card name (default :data:`lit_meshwm.cards.hub.DEFAULT_MODEL`), a card ``.yaml``,
             or a Lightning ``.ckpt`` written by ``python -m lit_meshwm fit``.
         device: Torch device.
         **kwargs: Overrides of :class:`MeshWatermarker` settings (``proxy_threshold``, ``proxy_vertices``,
@@ -1891,7 +1430,7 @@ def load(
         ModelLoadError: unknown name (the message lists the available cards), missing, corrupt or
             foreign file, sha256 mismatch.
     """
-    from lit_meshwm.hub import load_card
+    from lit_meshwm.cards.hub import load_card
 
     card = load_card(name_or_path)
     settings = {}

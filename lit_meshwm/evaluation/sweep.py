@@ -480,7 +480,7 @@ def _is_main_node() -> bool:
 
 
 def evaluate_argv(variant: Variant, ckpt: str, out: Path) -> list[str]:
-    """Arguments of ``lit_meshwm.evaluate.main`` for one run."""
+    """Arguments of ``lit_meshwm.evaluation.evaluate.main`` for one run."""
     e = variant.evaluate
     argv = ["--config", e["config"], "--ckpt_path", ckpt, "--out", str(out), "--attacks", ",".join(e["attacks"]),
             "--seed", str(e.get("seed", 0)), "--num_samples", str(e.get("num_samples", 20000)), "--no_progress"]
@@ -576,7 +576,7 @@ def _evaluate_run(sweep: Sweep, variant: Variant, seed: int, tag: str, reused: O
         extra = {"fit_wall_s": fit_wall, "segments": len(segments),
                  "fit_command": shlex.join(fit_command(sweep, variant, seed))}
     log.info("%s %s seed %d: %d steps; evaluating %s", tag, variant.name, seed, info["steps"], info["best"])
-    from lit_meshwm import evaluate
+    from lit_meshwm.evaluation import evaluate
 
     argv = evaluate_argv(variant, info["best"], run / "eval")
     try:

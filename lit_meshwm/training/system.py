@@ -88,7 +88,7 @@ class LitMeshWatermark(pl.LightningModule):
 
     def _init_from(self, source: str) -> None:
         from lit_meshwm.errors import MeshWMError
-        from lit_meshwm.hub import load_card
+        from lit_meshwm.cards.hub import load_card
 
         embedder, extractor = load_card(source).build()
         try:
