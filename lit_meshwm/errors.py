@@ -8,3 +8,7 @@ class MeshWMError(ValueError):
 
 class DataError(MeshWMError):
     """A dataset that cannot be used (wrong layout, shapes or topology)."""
+
+
+class MeshInputError(MeshWMError):
+    """A mesh object (arrays, Trimesh, Data) that cannot be watermarked; one line naming the problem."""

@@ -15,7 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_meshwm.watermark.watermarker import SPECTRAL_MIN_COHERENCE
+from lit_meshwm.watermark.settings import SpectralSettings
+
+SPECTRAL_MIN_COHERENCE = SpectralSettings().min_coherence
 from lit_meshwm.geometry.mesh import compact, drop_degenerate, merge_seams
 from lit_meshwm.evaluation.roundtrip import (AttackSpec, attack_arrays, default_shared_meshes, hand_meshes, load_mesh_files,
                                   procedural_meshes)

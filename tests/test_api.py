@@ -17,9 +17,13 @@ import trimesh
 from torch_geometric.data import Data
 
 from helpers import OracleExtractor, irregular_sphere
-from lit_meshwm.watermark import watermarker as api
+from lit_meshwm import watermark as api
 from lit_meshwm.geometry import mesh as mesh_np
-from lit_meshwm.watermark.watermarker import Detection, Extraction, MeshInputError, MeshWatermarker
+from lit_meshwm.errors import MeshInputError, MeshWMError
+from lit_meshwm.watermark import Detection, Extraction, MeshWatermarker
+from lit_meshwm.watermark.prepare import Stages, unit_frame
+from lit_meshwm.watermark.robust import ATTACK_VIEWS
+from lit_meshwm.watermark.settings import ProxySettings
 from lit_meshwm.io import MeshFileError
 from lit_meshwm.cards.hub import export_card
 from lit_meshwm.watermark.messages import MessageError, MessageTooLongError
@@ -157,7 +161,7 @@ def test_the_rotation_search_reads_a_turned_mesh():
     rot = rotation_matrices(torch.tensor([[13.0, -11.0, 8.0]]) * np.pi / 180)[0].double().numpy()
     turned = (v_w - v_w.mean(0)) @ rot.T + v_w.mean(0)
     acc = {s: float(((wm_default.extract_logits(turned, m.faces, search=s) > 0) == bits).mean()) for s in (False, True)}
-    assert wm_default.last_timings["poses"] == 53
+    assert wm_default.read((turned, m.faces)).report["poses"] == 53
     itself = {s: float(((wm_default.extract_logits(v_w, m.faces, search=s) > 0) == bits).mean()) for s in (False, True)}
     assert acc[True] >= acc[False] + 0.1 and acc[True] >= itself[False] - 0.15  # 467-min card: 0.86 -> 1.0
     assert itself[True] == itself[False]  # the mesh as given: no other pose is clearly more confident
@@ -169,7 +173,7 @@ def test_every_searched_pose_is_framed_on_its_own(card, normalization):
     wm_n = api.load(card, budget="robust", normalization=normalization, moments_radius=0.3)
     pts = torch.randn(4, 50, 3, generator=torch.Generator().manual_seed(0), dtype=torch.float64)
     pts = pts * torch.tensor([1.0, 2.0, 3.0, 0.5]).view(4, 1, 1).double() + 5.0  # other scales and centres
-    framed = wm_n._pose_frame(pts)
+    framed = wm_n.networks.net_frame(pts)
     if normalization == "bbox":
         lo, hi = framed.min(1).values, framed.max(1).values
         assert torch.allclose((lo + hi) / 2, torch.zeros(4, 3, dtype=torch.float64), atol=1e-12)
@@ -177,7 +181,7 @@ def test_every_searched_pose_is_framed_on_its_own(card, normalization):
     else:
         assert torch.allclose(framed.mean(1), torch.zeros(4, 3, dtype=torch.float64), atol=1e-12)
         assert torch.allclose(framed.pow(2).sum(-1).mean(1).sqrt(), torch.full((4,), 0.3, dtype=torch.float64))
-    assert torch.allclose(wm_n._pose_frame(framed), framed)  # a framed pose stays as it is
+    assert torch.allclose(wm_n.networks.net_frame(framed), framed)  # a framed pose stays as it is
 
 
 def test_embedding_is_deterministic(wm):
@@ -200,22 +204,23 @@ def test_embedding_follows_the_input_scale_and_position(card, wm):
 
 def test_moments_normalization_is_a_similarity_frame_that_the_watermark_barely_moves(card):
     moments = api.load(card, budget="robust", normalization="moments", moments_radius=0.25)
-    assert "normalization='moments'" in repr(moments)
+    assert moments.settings.frame.normalization == "moments" and "normalization='moments'" in repr(moments)
     m = trimesh.creation.capsule(height=1.0, radius=0.3)
     v = np.asarray(m.vertices) * np.array([1.0, 0.6, 0.8])  # no symmetric bounding box to hide behind
     used = np.ones(len(v), dtype=bool)
-    center, scale = moments._frame(v, used)
+    center, scale = unit_frame(v, used, moments.settings.frame)
     x = (v - center) / scale
     assert np.allclose(x.mean(0), 0, atol=1e-12) and np.sqrt((x**2).sum(1).mean()) == pytest.approx(0.25)
-    c2, s2 = moments._frame(3.0 * v + 7.0, used)  # follows scale and position
+    c2, s2 = unit_frame(3.0 * v + 7.0, used, moments.settings.frame)  # follows scale and position
     assert np.allclose(c2, 3.0 * center + 7.0) and s2 == pytest.approx(3.0 * scale)
     d = np.zeros_like(v)
     d[np.argmax(v[:, 2])] = [0, 0, 0.05]  # the extreme vertex of the longest side moves: the bounding box follows it, moments hardly
-    _, s_bbox = api.load(card, budget="robust")._frame(v + d, used)
-    _, s_bbox0 = api.load(card, budget="robust")._frame(v, used)
-    _, s_mom = moments._frame(v + d, used)
+    bbox = api.load(card, budget="robust").settings.frame
+    _, s_bbox = unit_frame(v + d, used, bbox)
+    _, s_bbox0 = unit_frame(v, used, bbox)
+    _, s_mom = unit_frame(v + d, used, moments.settings.frame)
     assert abs(s_mom / scale - 1) < 0.1 * abs(s_bbox / s_bbox0 - 1)
-    with pytest.raises(api.MeshWMError, match="normalization"):
+    with pytest.raises(MeshWMError, match="normalization"):
         api.load(card, budget="robust", normalization="pca")
 
 
@@ -232,10 +237,11 @@ def test_strength_sets_the_displacement_budget_of_models_that_have_one(wm):
         rms = np.sqrt(((out - m.vertices) ** 2).sum(1).mean()) / scale  # unit-cube units
         assert rms == pytest.approx(strength, rel=1e-3)
         retried = RobustWatermarker(emb, wm.extractor, strength=strength)  # this untrained pair never reads right
-        out = retried.embed(m, "HI").vertices
-        assert retried.last_timings["refine_rounds"] == 3  # so every retry ran, within the same budget
+        result = retried.watermark(m, "HI")
+        out = result.mesh.vertices
+        assert result.report["refine_rounds"] == 3  # so every retry ran, within the same budget
         assert np.sqrt(((out - m.vertices) ** 2).sum(1).mean()) / scale <= strength * (1 + 1e-3)
-    with pytest.raises(api.MeshWMError, match="strength"):
+    with pytest.raises(MeshWMError, match="strength"):
         RobustWatermarker(wm.embedder, wm.extractor, strength=0.01)  # trained without a budget
 
 
@@ -244,11 +250,12 @@ def test_refine_zero_is_the_embedder_alone_and_refinement_is_read_better(card):
     at least as many of the bits (how much better: tests/test_refine.py, with the shipped model)."""
     m = ico(3)
     plain, refined = (api.load(card, budget="robust", lattice=False, **kw) for kw in (dict(refine=0), dict(refine=dict(steps=40))))
-    assert plain.refine.steps == 0 and "refine_steps=40" in repr(refined)
+    assert plain.settings.network.refine.steps == 0 and refined.settings.network.refine.steps == 40
     bits = plain.encode_message("ACME-0042")
     out_plain = plain.embed_bits(m.vertices, m.faces, bits)
     out = refined.embed_bits(m.vertices, m.faces, bits)
-    pos, _, edge_index = plain._tensors(plain._net_mesh(m.vertices, m.faces, api._Stages(1, False, "")))
+    prepared = plain.pipeline.stages.prepare(np.asarray(m.vertices), np.asarray(m.faces), Stages(1, False, ""))
+    pos, _, edge_index = plain.networks.tensors(prepared)
     with torch.no_grad():
         direct = plain.embedder(pos, edge_index, torch.as_tensor(bits, dtype=torch.float32).view(1, -1)) - pos
     scale = float(np.ptp(m.vertices, axis=0).max())
@@ -258,7 +265,7 @@ def test_refine_zero_is_the_embedder_alone_and_refinement_is_read_better(card):
     rms = [np.sqrt(((o - m.vertices) ** 2).sum(1).mean()) for o in (out_plain, out)]
     assert rms[1] <= rms[0] * (1 + 1e-4)  # the same budget
     for bad in (-1, "many", dict(steps=3, speed=2)):
-        with pytest.raises(api.MeshWMError, match="refine"):
+        with pytest.raises(MeshWMError, match="refine"):
             api.load(card, budget="robust", refine=bad)
 
 
@@ -270,13 +277,14 @@ def test_refinement_retries_until_the_mesh_reads_back_right():
     rounds = []
     for text in ("HI", "ACME-0042", "ZZ-TOP 9"):
         bits = wm_k.encode_message(text, key="k")
-        v_w = wm_k.embed_bits(ico(3).vertices, ico(3).faces, bits)
-        rounds.append(wm_k.last_timings["refine_rounds"])
+        result = wm_k.pipeline.embed(ico(3).vertices, ico(3).faces, bits)
+        v_w = result.vertices
+        rounds.append(result.report["refine_rounds"])
         right = bool(((wm_k.extract_logits(v_w, ico(3).faces) > 0) == bits).all())
-        assert right or rounds[-1] == 1 + wm_k.refine_retries  # it stops only when the read is right
-    assert api.load(budget="robust", refine=20, refine_retries=0).refine_retries == 0
+        assert right or rounds[-1] == 1 + wm_k.settings.network.refine_retries  # it stops only when the read is right
+    assert api.load(budget="robust", refine=20, refine_retries=0).settings.network.refine_retries == 0
     for bad in (-1, 1.5, True):
-        with pytest.raises(api.MeshWMError, match="refine_retries"):
+        with pytest.raises(MeshWMError, match="refine_retries"):
             api.load(budget="robust", refine_retries=bad)
 
 
@@ -290,39 +298,42 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(
     v = 3.0 * v + 7.0  # its own units: the channel does not care
     marked = wm.embed((v, f), "ACME-0042", key="k")[0]
     res = wm.extract((marked, f), key="k")
-    assert res.message == "ACME-0042" and wm.last_timings["channel"] == "lattice"  # read first: no eigensolve
-    assert res.channel == "lattice" and res.to_dict()["channel"] == "lattice"
-    assert wm.last_timings["coherence"] is None
+    assert res.message == "ACME-0042" and res.channel == "lattice"  # read first: no eigensolve
+    assert res.to_dict()["channel"] == "lattice"
+    assert res.report["coherence"] is None
     off = api.load(card, budget="robust", lattice=False)
-    assert off.extract((marked, f), key="k").message == "ACME-0042" and off.last_timings["channel"] == "spectral"
-    assert off.last_timings["coherence"] == pytest.approx(np.sqrt(128), rel=1e-4)  # every carrier on its lattice
+    res = off.extract((marked, f), key="k")
+    assert res.message == "ACME-0042" and res.channel == "spectral"
+    assert res.report["coherence"] == pytest.approx(np.sqrt(128), rel=1e-4)  # every carrier on its lattice
     noisy = attack_arrays(marked, f, AttackSpec("gaussian_noise", 0.03, ""), seed=1)
-    assert wm.extract(noisy, key="k").message == "ACME-0042" and wm.last_timings["channel"] == "spectral"
+    res = wm.extract(noisy, key="k")
+    assert res.message == "ACME-0042" and res.channel == "spectral"
     assert wm.extract(noisy, key="k", kind="bits").channel == "spectral"
     det = wm.detect(noisy, key="k", message="ACME-0042")
     assert det.detected and det.poses == 1  # one read: no union bound over poses
     assert not wm.detect(noisy, key="other", message="ACME-0042").detected
     assert not wm.detect(noisy, key="other").detected
     cropped = attack_arrays(marked, f, AttackSpec("crop", 0.8, ""), seed=1)
-    assert wm.extract(cropped, key="k").message == "ACME-0042"
-    assert wm.last_timings["channel"] == "lattice" and wm.last_timings["lattice_coherence"] > 50
+    res = wm.extract(cropped, key="k")
+    assert res.message == "ACME-0042"
+    assert res.channel == "lattice" and res.report["lattice_coherence"] > 50
     simplified = attack_arrays(marked, f, AttackSpec("simplification", 0.3, ""), seed=1)
-    assert wm.extract(simplified, key="k").message == "ACME-0042" and wm.last_timings["channel"] == "lattice"
+    res = wm.extract(simplified, key="k")
+    assert res.message == "ACME-0042" and res.channel == "lattice"
     assert wm.detect(simplified, key="k", message="ACME-0042").detected
     assert not wm.detect(simplified, key="other", message="ACME-0042").detected
     turned = attack_arrays(cropped[0], cropped[1], AttackSpec("rotation", 15.0, ""), seed=1)
-    wm.extract(turned, key="k")
-    assert wm.last_timings["channel"] == "network" and wm.last_timings["lattice_coherence"] is None
-    assert wm.last_timings["coherence"] < 4
-    wm.extract((v, f), key="k")  # unmarked
-    assert wm.last_timings["channel"] == "network"
-    assert off.lattice is None
-    plain = off.embed((v, f), "ACME-0042", key="k")[0]
-    assert off.last_timings["lattice_channel"] is False
+    res = wm.extract(turned, key="k")
+    assert res.channel == "network" and res.report["lattice_coherence"] is None
+    assert res.report["coherence"] < 4
+    assert wm.extract((v, f), key="k").channel == "network"  # unmarked
+    assert off.pipeline.lattice is None
+    result = off.watermark((v, f), "ACME-0042", key="k")
+    plain = result.mesh[0]
+    assert result.report["lattice_channel"] is False
     step = np.abs(marked - plain).max() / np.ptp(v, axis=0).max()
     assert 0 < step < 1 / 4096  # the lattice's change: at most a step, below a 1/4096 of the size
-    off.extract(attack_arrays(plain, f, AttackSpec("crop", 0.8, ""), seed=1), key="k")
-    assert off.last_timings["channel"] == "network"
+    assert off.extract(attack_arrays(plain, f, AttackSpec("crop", 0.8, ""), seed=1), key="k").channel == "network"
 
 
 def test_the_spectral_basis_is_solved_once_per_connectivity(card, monkeypatch):
@@ -344,18 +355,17 @@ def test_the_spectral_basis_is_solved_once_per_connectivity(card, monkeypatch):
 def test_spectral_step_zero_is_the_network_alone(card, wm):
     v, f = irregular_sphere()
     off = api.load(card, budget="robust", spectral_step=0)
-    assert off.spectral is None
+    assert off.pipeline.stages.spectral is None
     plain = off.embed((v, f), "ACME-0042", key="k")[0]
     both = wm.embed((v, f), "ACME-0042", key="k")[0]
     extra = np.sqrt(((both - plain) ** 2).sum(1).mean()) / np.ptp(v, axis=0).max()  # unit cube
     assert 0.003 < extra < 0.06  # the channel's smooth displacement (0.045 here), on top of the network's
-    off.extract((both, f), key="k")
-    assert off.last_timings["channel"] == "lattice" and off.last_timings["coherence"] is None
+    res = off.extract((both, f), key="k")
+    assert res.channel == "lattice" and res.report["coherence"] is None
     neither = api.load(card, budget="robust", spectral_step=0, lattice=False)
-    neither.extract((both, f), key="k")
-    assert neither.last_timings["channel"] == "network"
+    assert neither.extract((both, f), key="k").channel == "network"
     for bad in (-1.0, float("nan")):
-        with pytest.raises(api.MeshWMError, match="spectral_step"):
+        with pytest.raises(MeshWMError, match="spectral_step"):
             api.load(card, budget="robust", spectral_step=bad)
 
 
@@ -509,7 +519,7 @@ def test_extraction_rebuilds_the_embedding_proxy_and_reads_the_text(card):
     v_w, _ = wm_k.embed((m.vertices, m.faces), "ACME-0042", key="k")
 
     def net(vertices):
-        return wm_k._net_mesh(vertices, np.asarray(m.faces), wm_k._stages(len(vertices), False, 4, "test"))
+        return wm_k.pipeline.stages.prepare(vertices, np.asarray(m.faces), Stages(4, False, "test"))
 
     before = net(np.asarray(m.vertices))
     snapped = v_w.copy()
@@ -529,12 +539,12 @@ def test_attack_views_read_the_attacked_mesh_as_extraction_builds_it(card, proxy
     wm_v = api.load(card, budget="robust", proxy_threshold=300 if proxy else 5000, proxy_vertices=150)
     m = ico(3)  # 642 vertices
     v, f = np.asarray(m.vertices), np.asarray(m.faces)
-    net = wm_v._net_mesh(v, f, wm_v._stages(len(v), False, 4, "test"))
-    views = wm_v._attack_views(net)
-    assert len(views) == len(api.ATTACK_VIEWS) == 4
+    net = wm_v.pipeline.stages.prepare(v, f, Stages(4, False, "test"))
+    views = wm_v.pipeline.stages.attack_views(net)
+    assert len(views) == len(ATTACK_VIEWS) == 4
     pos = torch.as_tensor(net.pos, dtype=torch.float32)
     x = np.round((v - net.center) / net.scale, 6)  # the unit cube, where the attacks act (as in `roundtrip`)
-    for (family, strength, side), view in zip(api.ATTACK_VIEWS, views):
+    for (family, strength, side), view in zip(ATTACK_VIEWS, views):
         if family == "crop":
             keep = crop_mask(torch.as_tensor(x), strength, side).numpy()
             attacked, faces = x[keep], (np.cumsum(keep) - 1)[f[keep[f].all(1)]]
@@ -542,7 +552,7 @@ def test_attack_views_read_the_attacked_mesh_as_extraction_builds_it(card, proxy
             from lit_meshwm.attacks.topology import simplify_with_map
 
             attacked, faces, _ = simplify_with_map(x, f, strength)
-        read = wm_v._net_mesh(attacked, faces, wm_v._stages(len(attacked), False, 4, "test"))
+        read = wm_v.pipeline.stages.prepare(attacked, faces, Stages(4, False, "test"))
         base, edge_index = view(pos)
         assert torch.allclose(base, torch.as_tensor(read.pos, dtype=torch.float32), atol=1e-6)
         assert edge_index.shape[0] == 2 and int(edge_index.max()) == len(read.pos) - 1
@@ -550,31 +560,33 @@ def test_attack_views_read_the_attacked_mesh_as_extraction_builds_it(card, proxy
         moved, _ = view(pos + torch.tensor([0.01, 0.0, 0.0]))
         shift = torch.tensor([0.01 / read.scale, 0.0, 0.0])
         assert torch.allclose(moved - base, shift.expand_as(base), atol=1e-5)
-    assert api.load(card, budget="robust", attack_views=False)._attack_views(net) == []
+    assert api.load(card, budget="robust", attack_views=False).pipeline.stages.attack_views(net) == []
 
 
 def test_uv_seam_copies_move_together(wm):
     v, f, seam = _split_seam(ico(3))
-    v_w, _ = wm.embed((v, f), "HI")
+    result = wm.watermark((v, f), "HI")
+    v_w, _ = result.mesh
     n = len(v) - len(seam)
     assert np.array_equal(v_w[seam], v_w[n:])  # every copy of a seam vertex got the same displacement
-    assert wm.last_timings["network_vertices"] == n  # the network saw the closed surface
+    assert result.report["network_vertices"] == n  # the network saw the closed surface
 
 
 def test_meshes_above_the_threshold_go_through_a_proxy(card):
     wm_small = api.load(card, budget="robust", proxy_threshold=300, proxy_vertices=120)
     m = ico(3)  # 642 vertices
-    v_w, _ = wm_small.embed((m.vertices, m.faces), "HI")
-    assert wm_small.last_timings["mode"] == "proxy" and 100 <= wm_small.last_timings["network_vertices"] <= 140
+    result = wm_small.watermark((m.vertices, m.faces), "HI")
+    v_w, _ = result.mesh
+    assert result.report["mode"] == "proxy" and 100 <= result.report["network_vertices"] <= 140
     disp = np.linalg.norm(v_w - m.vertices, axis=1)
     assert np.isfinite(v_w).all() and (disp > 0).mean() > 0.99
     res = wm_small.extract((v_w, m.faces))
-    assert wm_small.last_timings["mode"] == "proxy" and res.bits.shape == (64,)
-    assert wm_small.last_timings["channel"] == "lattice" and wm_small.last_timings["network_vertices"] is None
-    assert "proxy" not in wm_small.last_timings  # the lattice read: no proxy built
+    assert res.report["mode"] == "proxy" and res.bits.shape == (64,)
+    assert res.channel == "lattice" and res.report["network_vertices"] is None
+    assert "proxy" not in res.report  # the lattice read: no proxy built
     turned = v_w @ trimesh.transformations.rotation_matrix(0.3, [1, 1, 0])[:3, :3].T
-    wm_small.extract((turned, m.faces))
-    assert wm_small.last_timings["channel"] == "network" and 100 <= wm_small.last_timings["network_vertices"] <= 140
+    res = wm_small.extract((turned, m.faces))
+    assert res.channel == "network" and 100 <= res.report["network_vertices"] <= 140
 
 
 def test_smooth_field_keeps_constant_fields_and_damps_kinks():
@@ -599,7 +611,7 @@ def test_proxy_smoothing_lowers_the_curvature_change_of_the_full_mesh(card):
         v_w, _ = wm_k.embed((m.vertices, m.faces), "HI")
         lcur[k] = mesh_distortion(m.vertices, v_w, m.faces)["l_cur"]
     assert lcur[3.0] < 0.5 * lcur[0.0]
-    with pytest.raises(api.MeshWMError, match="proxy_smoothing"):
+    with pytest.raises(MeshWMError, match="proxy_smoothing"):
         api.load(card, budget="robust", proxy_smoothing=-1)
 
 
@@ -612,7 +624,7 @@ def test_curvature_repair_removes_the_dents_of_the_carried_displacement():
     l_cur, rms, bits = {}, {}, {}
     for name, kwargs in settings.items():
         wm_k = api.load(budget="robust", proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False, **kwargs)
-        assert wm_k.curvature_repair == (50 if name == "repaired" else 0)
+        assert wm_k.settings.proxy.curvature_repair == (50 if name == "repaired" else 0)
         runs = []
         for text in ("HI", "ACME-0042"):
             v_w, _ = wm_k.embed((m.vertices, m.faces), text, key="k")
@@ -625,7 +637,7 @@ def test_curvature_repair_removes_the_dents_of_the_carried_displacement():
     assert rms["repaired"] <= rms["raw"] * (1 + 1e-9)  # never above the carried field's budget
     assert bits["repaired"] >= bits["smoothed"] - 0.05 and bits["repaired"] > 0.6  # reads like the smoothed mark
     for bad in (-1, 2.5, True):
-        with pytest.raises(api.MeshWMError, match="curvature_repair"):
+        with pytest.raises(MeshWMError, match="curvature_repair"):
             api.load(budget="robust", curvature_repair=bad)
 
 
@@ -655,18 +667,21 @@ def test_repair_curvature_keeps_a_smooth_field_and_its_budget():
 
 
 def test_very_large_meshes_share_the_transfer_look_ups_per_grid_cluster(card, monkeypatch):
-    monkeypatch.setattr(api, "CLUSTER_THRESHOLD", 1000)
+    from lit_meshwm.watermark import robust
+
     calls = []
     cluster = mesh_np.cluster_vertices
-    monkeypatch.setattr(api, "cluster_vertices", lambda *a, **k: calls.append(len(a[0])) or cluster(*a, **k))
-    wm_small = api.load(card, budget="robust", proxy_threshold=300, proxy_vertices=100, lattice=False)  # the network reads
+    monkeypatch.setattr(robust, "cluster_vertices", lambda *a, **k: calls.append(len(a[0])) or cluster(*a, **k))
+    wm_small = api.load(card, budget="robust", proxy_threshold=300, proxy_vertices=100, lattice=False,
+                        cluster_threshold=1000)  # the network reads
     m = ico(4)  # 2562 vertices
-    v_w, _ = wm_small.embed((m.vertices, m.faces), "HI")
-    assert calls == [2562] and wm_small.last_timings["mode"] == "proxy"
+    result = wm_small.watermark((m.vertices, m.faces), "HI")
+    v_w, _ = result.mesh
+    assert calls == [2562] and result.report["mode"] == "proxy"
     assert np.isfinite(v_w).all() and np.linalg.norm(v_w - m.vertices, axis=1).max() < 0.2
     soup = v_w[m.faces].reshape(-1, 3)  # a triangle soup of 7680 vertices: merged, so the same proxy
-    wm_small.extract((soup, np.arange(len(soup)).reshape(-1, 3)))
-    assert calls == [2562] and wm_small.last_timings["network_vertices"] == 100  # extraction needs no look-ups
+    res = wm_small.extract((soup, np.arange(len(soup)).reshape(-1, 3)))
+    assert calls == [2562] and res.report["network_vertices"] == 100  # extraction needs no look-ups
 
 
 def test_transferred_displacement_is_exact_at_proxy_vertices_and_bounded_between():
@@ -823,7 +838,8 @@ def test_other_suffix_converts(wm, tmp_path):
 @pytest.mark.skipif(not (MESHES / "spot.obj").is_file(), reason="../shared/meshes is absent")
 def test_spot_round_trip_keeps_faces_uvs_and_vertex_order(wm, tmp_path):
     src = MESHES / "spot.obj"
-    out = wm.embed(src, "ACME-0042", key="k", out=tmp_path / "spot_w.obj")
+    result = wm.watermark(src, "ACME-0042", key="k", out=tmp_path / "spot_w.obj")
+    out = result.mesh
     a_lines, b_lines = src.read_bytes().splitlines(), out.read_bytes().splitlines()
     assert len(a_lines) == len(b_lines)
     assert [x for x in a_lines if not x.startswith(b"v ")] == [y for y in b_lines if not y.startswith(b"v ")]
@@ -835,7 +851,7 @@ def test_spot_round_trip_keeps_faces_uvs_and_vertex_order(wm, tmp_path):
     _, inverse = mesh_np.merge_by_position(a.vertices)
     first = np.unique(inverse, return_index=True)[1]
     assert np.allclose(disp, disp[first][inverse], atol=1e-8)  # seams stay closed
-    assert wm.last_timings["network_vertices"] == 2930
+    assert result.report["network_vertices"] == 2930
     res = wm.extract(out, key="k")
     assert res.bits.shape == (64,)
 
@@ -843,8 +859,9 @@ def test_spot_round_trip_keeps_faces_uvs_and_vertex_order(wm, tmp_path):
 @pytest.mark.real_data
 @pytest.mark.skipif(not (MESHES / "armadillo_remeshed.obj").is_file(), reason="../shared/meshes is absent")
 def test_a_real_mesh_above_the_threshold_uses_the_proxy(wm, tmp_path):
-    out = wm.embed(MESHES / "armadillo_remeshed.obj", "HI", out=tmp_path / "arma.obj")
-    assert wm.last_timings["mode"] == "proxy" and wm.last_timings["network_vertices"] <= 1.05 * api.DEFAULT_PROXY_VERTICES
+    result = wm.watermark(MESHES / "armadillo_remeshed.obj", "HI", out=tmp_path / "arma.obj")
+    out = result.mesh
+    assert result.report["mode"] == "proxy" and result.report["network_vertices"] <= 1.05 * ProxySettings().vertices
     assert trimesh.load(out, process=False).vertices.shape == (14587, 3)
 
 

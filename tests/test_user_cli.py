@@ -367,7 +367,7 @@ def test_console_script_help_names_itself():
 def test_extract_says_reading_not_watermarking(tmp_path, caplog):
     import logging
 
-    from lit_meshwm.watermark import watermarker as api
+    from lit_meshwm import watermark as api
 
     m = trimesh.creation.icosphere(subdivisions=2)
     faces = np.vstack([m.faces, [[0, 0, 1]]])  # one degenerate face
@@ -394,16 +394,16 @@ def test_a_tiny_non_manifold_mesh_gets_one_line(tmp_path, capsys):
 
 
 def test_two_writers_of_one_output_cannot_both_claim_it(ball, tmp_path, capsys, monkeypatch):
-    from lit_meshwm.watermark import watermarker as api
+    from lit_meshwm.watermark.pipeline import Pipeline
 
     out = tmp_path / "b_wm.obj"
-    real = api.MeshWatermarker.embed_bits
+    real = Pipeline.embed
 
     def meanwhile(self, *args, **kwargs):  # a second `meshwm embed` finishes OUT while this one works
         out.write_text("the other writer's file")
         return real(self, *args, **kwargs)
 
-    monkeypatch.setattr(api.MeshWatermarker, "embed_bits", meanwhile)
+    monkeypatch.setattr(Pipeline, "embed", meanwhile)
     code = embed_main([str(ball), str(out), "-m", "HI", "--key", "k", "-q"])
     err = capsys.readouterr().err.strip().splitlines()  # (a small ball also warns of its invariant channel)
     assert code == 2 and "another process" in err[-1] and "Traceback" not in "".join(err), err

@@ -7,11 +7,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from helpers import irregular_sphere
-from lit_meshwm.watermark import watermarker as api
+from lit_meshwm import watermark as api
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.watermark.lattice import LatticeChannel
 from lit_meshwm.evaluation.roundtrip import procedural_meshes
-from lit_meshwm.watermark import BUDGETS, InvariantChannel, measure_distortion, resolve_budget
+from lit_meshwm.watermark import BUDGETS, measure_distortion, resolve_budget
+from lit_meshwm.watermark.invariant import InvariantChannel
+from lit_meshwm.watermark.watermarker import MAX_CORRECTED_BITS
 from lit_meshwm.watermark.invariant import bernstein_pvalue
 
 
@@ -154,9 +156,10 @@ def wm():
 
 def test_default_is_invisible_and_reports_its_distortion(wm):
     v, f = blob(2)
-    w, _ = wm.embed((v, f), "ACME-0042", key="k")
-    assert wm.budget.name == "invisible" and wm.last_timings["invariant_channel"]
-    d = wm.last_distortion
+    result = wm.watermark((v, f), "ACME-0042", key="k")
+    w, _ = result.mesh
+    assert wm.budget.name == "invisible" and result.report["invariant_channel"]
+    d = result.distortion
     assert d == measure_distortion(v, w, f) and d["mrms_diag"] <= 2.7e-4 and d["flipped"] == 0
     res = wm.extract((w, f), key="k")
     assert res.ok and res.message == "ACME-0042" and res.channel == "lattice+invariant"
@@ -198,7 +201,7 @@ def test_a_second_mark_under_another_key_leaves_the_first_detectable(wm):
     assert wm.extract((both, f), key="other").message == "EVIL-9999"
     owner = wm.extract((both, f), key="owner")  # damaged: the text or nothing, never another text
     assert owner.message in (None, "ACME-0042")
-    assert owner.message is None or owner.num_bit_errors <= api.MAX_CORRECTED_BITS
+    assert owner.message is None or owner.num_bit_errors <= MAX_CORRECTED_BITS
 
 
 def test_rotation_by_5_deg_and_loop_subdivision_never_give_a_wrong_text(wm):

@@ -378,20 +378,21 @@ def embed_main(argv: list[str]) -> int:
         wm = _load(args)
         wm.encode_message(message, key)  # a message that does not fit fails before any mesh work
         t0 = time.perf_counter()
-        wm.embed(inp, message, key, out=out, overwrite=args.force, progress=progress)
+        result = wm.watermark(inp, message, key, out=out, overwrite=args.force, progress=progress)
         seconds = time.perf_counter() - t0
+        report, d = result.report, result.distortion
         info = {"input": str(inp), "output": str(out), "model": wm.name, "num_bits": wm.num_bits,
                 "message": message if not hasattr(message, "tolist") else "".join(map(str, message.tolist())),
-                "key": key is not None, "mode": wm.last_timings.get("mode"),
-                "network_vertices": wm.last_timings.get("network_vertices"), "refine_steps": wm.refine_steps,
-                "spectral": wm.last_timings.get("spectral_channel", False),
-                "lattice": wm.last_timings.get("lattice_channel", False),
-                "invariant": wm.last_timings.get("invariant_channel", False), "budget": wm.budget.name,
-                "budget_mrms": wm.budget.mrms, "distortion": wm.last_distortion, "seconds": round(seconds, 3)}
+                "key": key is not None, "mode": report.get("mode"),
+                "network_vertices": report.get("network_vertices"),
+                "refine_steps": wm.settings.network.refine.steps,
+                "spectral": report.get("spectral_channel", False),
+                "lattice": report.get("lattice_channel", False),
+                "invariant": report.get("invariant_channel", False), "budget": wm.budget.name,
+                "budget_mrms": wm.budget.mrms, "distortion": d, "seconds": round(seconds, 3)}
         if args.json:
             print(json.dumps(info))
         else:
-            d = wm.last_distortion
             print(f"wrote {out} (message {_short(message)}, {'with' if key is not None else 'without'} key, "
                   f"budget {wm.budget.name}, {seconds:.2f} s; MRMS {d['mrms_diag']:.2g} and Hausdorff <= "
                   f"{d['hd_diag']:.2g} of the diagonal, normal change {d['ndev_mean']:.2f} deg mean, "
@@ -446,10 +447,10 @@ def extract_main(argv: list[str]) -> int:
         res = wm.extract(inp, key, kind=kind, progress=progress)
         if args.json:
             print(json.dumps({"input": str(inp), "model": wm.name, "kind": kind,
-                              "coherence": {"lattice": wm.last_timings.get("lattice_coherence"),
+                              "coherence": {"lattice": res.report.get("lattice_coherence"),
                                             ("invariant" if wm.budget.invisible_channels else "spectral"):
-                                                wm.last_timings.get("coherence")},
-                              "invariant_pvalue": wm.last_timings.get("invariant_pvalue"), **res.to_dict()}))
+                                                res.report.get("coherence")},
+                              "invariant_pvalue": res.report.get("invariant_pvalue"), **res.to_dict()}))
         elif kind == "bits":
             print("".join(map(str, res.bits.tolist())))
         elif res.ok:
@@ -623,7 +624,7 @@ def apply_attack_file(inp: Path, out: Path, name: str, strength: Optional[float]
     import torch
     import trimesh
 
-    from lit_meshwm.watermark.watermarker import export_mesh, read_mesh_file
+    from lit_meshwm.io import export_mesh, read_mesh_file
     from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
     from lit_meshwm.attacks import build_grid
     from lit_meshwm.io import mesh_to_data, normalization_of

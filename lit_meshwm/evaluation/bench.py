@@ -159,16 +159,17 @@ def _default_child(num_vertices: int) -> dict:
     wm = lit_meshwm.load()
     row["load_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    marked = wm.embed((verts, faces), "ACME-0042", key="k")
+    result = wm.watermark((verts, faces), "ACME-0042", key="k")
+    marked = result.mesh
     row["embed_s"] = time.perf_counter() - t0
-    row["embed_stages"] = _stage_seconds(wm.last_timings)
-    row["invariant_channel"] = bool(wm.last_timings.get("invariant_channel"))
-    row["mrms_diag"] = wm.last_distortion["mrms_diag"]
+    row["embed_stages"] = _stage_seconds(result.report)
+    row["invariant_channel"] = bool(result.report.get("invariant_channel"))
+    row["mrms_diag"] = result.distortion["mrms_diag"]
     t0 = time.perf_counter()
     res = wm.extract(marked, key="k")
     row["extract_s"] = time.perf_counter() - t0
     row["read_back"] = res.message == "ACME-0042"
-    row["extract_channel"] = wm.last_timings.get("channel")
+    row["extract_channel"] = res.channel
     row["torch_imported"] = "torch" in sys.modules
     row["peak_rss_mb"] = _peak_rss_mb()
     return row
@@ -219,7 +220,7 @@ def _large_child(num_vertices: int) -> dict:
 
 
 def _stage_seconds(timings: dict) -> dict:
-    """The per-stage seconds and counts of ``MeshWatermarker.last_timings`` (JSON-safe)."""
+    """The per-stage seconds and counts of a result's ``report`` (JSON-safe)."""
     return {k: float(v) if isinstance(v, float) else v for k, v in timings.items()
             if isinstance(v, (int, float)) and not isinstance(v, bool)}
 
@@ -234,32 +235,33 @@ def _api_child(num_vertices: int) -> dict:
     row = {"num_vertices": int(len(verts))}
     wm = lit_meshwm.load()
     t0 = time.perf_counter()
-    marked = wm.embed((verts, faces), "ACME-0042", key="k")
+    result = wm.watermark((verts, faces), "ACME-0042", key="k")
     row["embed_s_invisible"] = time.perf_counter() - t0
-    row["invisible_channel"] = bool(wm.last_timings.get("invariant_channel"))
+    row["invisible_channel"] = bool(result.report.get("invariant_channel"))
     t0 = time.perf_counter()
-    wm.extract(marked, key="k")
+    res = wm.extract(result.mesh, key="k")
     row["extract_s_invisible"] = time.perf_counter() - t0
-    row["extract_channel_invisible"] = wm.last_timings["channel"]
+    row["extract_channel_invisible"] = res.channel
     for label, refine in (("refine", None), ("refine0", 0)):
         wm = lit_meshwm.load(budget="robust", **({} if refine is None else {"refine": refine}))
         t0 = time.perf_counter()
-        marked = wm.embed((verts, faces), "ACME-0042")
+        result = wm.watermark((verts, faces), "ACME-0042")
+        marked = result.mesh
         row[f"embed_s_{label}"] = time.perf_counter() - t0
         if refine is None:
-            row["refine_steps"] = wm.refine.steps
-            row["network_vertices"] = int(wm.last_timings["network_vertices"])
-            row["embed_stages"] = _stage_seconds(wm.last_timings)
+            row["refine_steps"] = wm.settings.network.refine.steps
+            row["network_vertices"] = int(result.report["network_vertices"])
+            row["embed_stages"] = _stage_seconds(result.report)
             t0 = time.perf_counter()
-            wm.extract(marked)
+            res = wm.extract(marked)
             row["extract_s"] = time.perf_counter() - t0
-            row["extract_channel"] = wm.last_timings["channel"]
-            row["extract_stages"] = _stage_seconds(wm.last_timings)
+            row["extract_channel"] = res.channel
+            row["extract_stages"] = _stage_seconds(res.report)
             no_lattice = lit_meshwm.load(budget="robust", lattice=False)  # as a mesh the lattice does not read
             t0 = time.perf_counter()
-            no_lattice.extract(marked)
+            res = no_lattice.extract(marked)
             row["extract_s_no_lattice"] = time.perf_counter() - t0
-            row["extract_channel_no_lattice"] = no_lattice.last_timings["channel"]  # network above 60k
+            row["extract_channel_no_lattice"] = res.channel  # network above 60k
     row["peak_rss_mb"] = _peak_rss_mb()
     return row
 

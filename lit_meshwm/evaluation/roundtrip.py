@@ -71,15 +71,13 @@ import statistics
 import sys
 import tempfile
 import time
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterator, Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.watermark.watermarker import most_confident
 
 __all__ = [
     "AttackSpec",
@@ -246,7 +244,7 @@ class MeshCase:
 def load_mesh_files(paths: Sequence[str], limit: Optional[int] = None) -> list[MeshCase]:
     """Files and folders (every mesh file directly inside) -> real :class:`MeshCase`, smallest file
     first (at most ``limit``)."""
-    from lit_meshwm.watermark.watermarker import read_mesh_file
+    from lit_meshwm.io import read_mesh_file
     from lit_meshwm.io import MESH_SUFFIXES
 
     files: list[Path] = []
@@ -320,33 +318,6 @@ def make_messages(codec, num: int, seed: int, name: str) -> list[str]:
 # --------------------------------------------------------------------------------------------
 
 
-def _content_key(vertices: Any, faces: Any) -> bytes:
-    h = hashlib.sha1(np.ascontiguousarray(vertices, dtype=np.float64).tobytes())
-    h.update(np.ascontiguousarray(faces, dtype=np.int64).tobytes())
-    return h.digest()
-
-
-@contextmanager
-def memoised_logits(wm) -> Iterator[dict]:
-    """Memoise ``wm.extract_logits`` by mesh content while the block runs (extract / detect go through it)."""
-    cache: dict[tuple, tuple[np.ndarray, dict]] = {}
-    original = wm.extract_logits
-
-    def cached(vertices, faces, progress=None, search=None, poses=False, key=None, gated=True):
-        k = (_content_key(vertices, faces), search, repr(key), gated)
-        if k not in cache:  # every pose once; extract picks the most confident as the API does
-            cache[k] = (original(vertices, faces, progress=progress, search=search, poses=True, key=key,
-                                 gated=gated), dict(wm.last_timings))
-        arr, wm.last_timings = cache[k][0], dict(cache[k][1])  # as if it had run (the channel read)
-        return arr.copy() if poses else most_confident(arr).copy()
-
-    wm.extract_logits = cached
-    try:
-        yield cache
-    finally:
-        del wm.extract_logits  # the instance attribute: back to the method
-
-
 def _read(wm, mesh, key, text: str) -> dict:
     """One read of a (possibly attacked) mesh: extract, detect with the text, detect blind."""
     from lit_meshwm.watermark.messages import remove_key
@@ -354,9 +325,9 @@ def _read(wm, mesh, key, text: str) -> dict:
     t0 = time.perf_counter()
     ext = wm.extract(mesh, key=key)
     t_extract = time.perf_counter() - t0
-    channel = wm.last_timings.get("channel")
-    coherence = wm.last_timings.get("coherence")  # the spectral channel's lattice coherence (None: off)
-    lattice_z = wm.last_timings.get("lattice_coherence")  # the coordinate lattice's (None: not read or absent)
+    channel = ext.channel
+    coherence = ext.report.get("coherence")  # the spectral (or invariant) channel's coherence (None: not read)
+    lattice_z = ext.report.get("lattice_coherence")  # the coordinate lattice's (None: not read or absent)
     payload = remove_key(wm.encode_message(text, key), key)  # (L,) payload bits of the embedded text
     det = wm.detect(mesh, key=key, message=text)
     blind = wm.detect(mesh, key=key)
@@ -381,6 +352,15 @@ def _read(wm, mesh, key, text: str) -> dict:
     }
 
 
+def _settings_record(settings) -> dict:
+    """The settings a run used, JSON-ready (the fields earlier runs recorded, by their flat names)."""
+    flat = settings.flat()
+    return {"proxy_threshold": flat["proxy_threshold"], "normalization": flat["normalization"],
+            "proxy_vertices": flat["proxy_vertices"], "proxy_smoothing": flat["proxy_smoothing"],
+            "curvature_repair": flat["curvature_repair"], "refine": dataclasses.asdict(flat["refine"]),
+            "budget": dataclasses.asdict(flat["budget"])}
+
+
 def _failed(exc: BaseException) -> dict:
     return {**{m: (0.0 if m == "bit_acc" else False) for m in METRICS}, "decoded": None,
             "error": f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"[:200]}
@@ -396,14 +376,15 @@ def _rates(rows: list[dict], metrics: Sequence[str]) -> dict:
 def _write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> Path:
     import trimesh
 
-    from lit_meshwm.watermark.watermarker import export_mesh
+    from lit_meshwm.io import export_mesh
 
     return export_mesh(trimesh.Trimesh(vertices, faces, process=False), path)
 
 
 def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: int, key, wrong_keys: Sequence,
              seed: int = 0, files_dir: Optional[Path] = None) -> dict:
-    """All cases of one mesh (see the module docstring); the caller holds :func:`memoised_logits`."""
+    """All cases of one mesh (see the module docstring); the pipeline reads each attacked mesh once for
+    its extract and two detects (it remembers its last reads)."""
     from lit_meshwm.cli.meshwm import apply_attack_file
 
     texts = make_messages(wm.codec(key), num_messages, seed, mesh.name)
@@ -418,9 +399,10 @@ def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: in
         t0 = time.perf_counter()
         try:
             if work is None:
-                marked = wm.embed((mesh.vertices, mesh.faces), text, key=key)
+                result = wm.watermark((mesh.vertices, mesh.faces), text, key=key)
             else:
-                marked = wm.embed(original, text, key=key, out=work / f"marked{suffix}", overwrite=True)
+                result = wm.watermark(original, text, key=key, out=work / f"marked{suffix}", overwrite=True)
+            marked = result.mesh
         except (MeshWMError, ValueError, RuntimeError) as exc:
             for spec in attacks:
                 cases.append({"message": m, "attack": spec.key, **_failed(exc)})
@@ -428,7 +410,7 @@ def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: in
         embed_s.append(time.perf_counter() - t0)
         if work is None:
             distortion.append(mesh_distortion(mesh.vertices, marked[0], mesh.faces))
-        modes.add((wm.last_timings.get("mode"), int(wm.last_timings.get("network_vertices", 0))))
+        modes.add((result.report.get("mode"), int(result.report.get("network_vertices", 0))))
         for spec in attacks:
             case_seed = _seed("attack", seed, mesh.name, m, spec.key)
             t0 = time.perf_counter()
@@ -550,7 +532,7 @@ def run_roundtrip(wm, meshes: Sequence[MeshCase], attacks: Optional[Sequence[Att
     codec = wm.codec(key)
     t_start = time.perf_counter()
     results = []
-    with memoised_logits(wm), tempfile.TemporaryDirectory(prefix="meshwm_roundtrip_") as tmp:
+    with tempfile.TemporaryDirectory(prefix="meshwm_roundtrip_") as tmp:
         for i, mesh in enumerate(meshes):
             res = run_mesh(wm, mesh, attacks, num_messages, key, wrong_keys, seed, Path(tmp) if files else None)
             results.append(res)
@@ -563,12 +545,7 @@ def run_roundtrip(wm, meshes: Sequence[MeshCase], attacks: Optional[Sequence[Att
                     f"{_pct(fp['unmarked']['detected'])} %, wrong key detected {_pct(fp['wrong_key']['detected'])} %")
     return {
         "model": {"name": wm.name, "num_bits": wm.num_bits, "ecc_symbols": wm.ecc_symbols,
-                  "text_capacity": int(codec.text_capacity), "proxy_threshold": wm.proxy_threshold,
-                  "normalization": getattr(wm, "normalization", "bbox"),
-                  "proxy_vertices": wm.proxy_vertices, "proxy_smoothing": getattr(wm, "proxy_smoothing", None),
-                  "curvature_repair": getattr(wm, "curvature_repair", None),
-                  "refine": dataclasses.asdict(wm.refine) if hasattr(wm, "refine") else None,
-                  "budget": dataclasses.asdict(wm.budget) if hasattr(wm, "budget") else None},
+                  "text_capacity": int(codec.text_capacity), **_settings_record(wm.settings)},
         "settings": {"messages_per_mesh": num_messages, "key": key if isinstance(key, (str, int)) else repr(key),
                      "wrong_keys": num_wrong_keys, "seed": seed, "files": bool(files), "target": TARGET,
                      "detect_fpr": 1e-6, "detect_blind_fpr": max(1e-6, codec.blind_pvalue(0))},

@@ -1,17 +1,50 @@
-"""The watermarking pipeline's invisible, keyed channels and the distortion budget they share.
+"""The watermarking pipeline: the front door, the stages in one order, one module per channel.
 
-- :mod:`~lit_meshwm.watermark.budget`: the distortion budget (presets ``invisible`` / ``balanced`` /
-  ``robust`` or an MRMS fraction of the bounding-box diagonal) and the distortion a mark costs, measured
-  on the user's mesh in its own units (:func:`~lit_meshwm.watermark.budget.measure_distortion`).
-- :mod:`~lit_meshwm.watermark.invariant`: the pose-invariant, keyed spectral channel
-  (:class:`~lit_meshwm.watermark.invariant.InvariantChannel`): QIM of Laplacian spectral coefficients
-  expressed in a canonical frame of the mesh's own spectrum, so that any rotation, translation, scale
-  or vertex reordering reads the same bits, with carriers and dithers drawn from the key.
+Front door (what ``lit_meshwm`` exports)::
 
-The user API (:mod:`lit_meshwm.watermark.watermarker`) runs these with the coordinate lattice (:mod:`lit_meshwm.watermark.lattice`);
-the trained networks are the ``robust`` budget's channel.
+    wm = lit_meshwm.load()                          # a shipped card, a card .yaml or a .ckpt
+    wm.embed(mesh, "ACME-0042", key="secret")       # -> the watermarked mesh, same type
+    wm.extract(mesh_w, key="secret").message        # -> "ACME-0042"
+    wm.detect(mesh_w, key="secret", message="ACME-0042")
+
+- :mod:`~lit_meshwm.watermark.loading`: :func:`load` (card -> :class:`MeshWatermarker`).
+- :mod:`~lit_meshwm.watermark.watermarker`: :class:`MeshWatermarker`: mesh types in and out, messages,
+  ``embed`` / ``watermark`` / ``extract`` / ``detect``.
+- :mod:`~lit_meshwm.watermark.results`: :class:`Embedding`, :class:`Reading`, :class:`Extraction`,
+  :class:`Detection`: every statistic, channel and timing comes back in these.
+- :mod:`~lit_meshwm.watermark.settings`: one dataclass per stage (:class:`Settings`).
+- :mod:`~lit_meshwm.watermark.pipeline`: :class:`~lit_meshwm.watermark.pipeline.Pipeline`, the stage order.
+- :mod:`~lit_meshwm.watermark.prepare`: checked arrays, unit-cube frame, merged seams, the proxy.
+- :mod:`~lit_meshwm.watermark.invisible`: the budgeted stages (default): invariant channel + lattice.
+- :mod:`~lit_meshwm.watermark.robust`: the ``robust`` stages: networks + spectral channel + lattice.
+- channels, each ``embed`` (bits into a mesh, with a key, within a budget) and ``read`` (soft bits and
+  a reliability): :mod:`~lit_meshwm.watermark.invariant` (keyed, pose-invariant spectral QIM),
+  :mod:`~lit_meshwm.watermark.lattice` (keyed coordinate lattice), :mod:`~lit_meshwm.watermark.spectral`
+  (Laplacian spectral QIM), :mod:`~lit_meshwm.watermark.network` (the trained networks, rotation search)
+  with :mod:`~lit_meshwm.watermark.refine` (informed embedding).
+- :mod:`~lit_meshwm.watermark.budget`: distortion budgets and the distortion a mark costs.
+- :mod:`~lit_meshwm.watermark.messages`: the message code (Reed-Solomon, keys, detection statistics).
+- :mod:`~lit_meshwm.watermark.batch`: many files, worker processes or a Dask cluster.
+
+The default (invisible) pipeline is numpy and scipy only; torch is imported when the networks run.
+The pipeline never imports the training code (:mod:`lit_meshwm.training`) or the data modules.
 """
 from lit_meshwm.watermark.budget import BUDGETS, Budget, measure_distortion, resolve_budget
-from lit_meshwm.watermark.invariant import InvariantChannel, InvariantRead
+from lit_meshwm.watermark.loading import load
+from lit_meshwm.watermark.results import Detection, Embedding, Extraction, Reading
+from lit_meshwm.watermark.settings import Settings
+from lit_meshwm.watermark.watermarker import MeshWatermarker
 
-__all__ = ["BUDGETS", "Budget", "InvariantChannel", "InvariantRead", "measure_distortion", "resolve_budget"]
+__all__ = [
+    "BUDGETS",
+    "Budget",
+    "Detection",
+    "Embedding",
+    "Extraction",
+    "MeshWatermarker",
+    "Reading",
+    "Settings",
+    "load",
+    "measure_distortion",
+    "resolve_budget",
+]

@@ -98,7 +98,7 @@ _WATERMARKERS: dict = {}
 def _watermarker(model: Optional[str], settings: tuple):
     """One watermarker per worker process and settings (the model loads once, not once per file)."""
     if (model, settings) not in _WATERMARKERS:
-        from lit_meshwm.watermark.watermarker import load
+        from lit_meshwm.watermark.loading import load
 
         _WATERMARKERS[(model, settings)] = load(model, **dict(settings))
     return _WATERMARKERS[(model, settings)]
@@ -117,11 +117,11 @@ def run_task(task: Task) -> dict:
     try:
         wm = _watermarker(task.model, task.settings)
         if task.kind == "embed":
-            wm.embed(task.input, task.message, task.key, out=task.output)
-            d = wm.last_distortion or {}
+            result = wm.watermark(task.input, task.message, task.key, out=task.output)
+            d = result.distortion
             row.update(status="written", **{k: d.get(k) for k in ("mrms_diag", "hd_diag", "ndev_p99", "flipped")},
-                       invariant=bool(wm.last_timings.get("invariant_channel")),
-                       lattice=bool(wm.last_timings.get("lattice_channel")))
+                       invariant=bool(result.report.get("invariant_channel")),
+                       lattice=bool(result.report.get("lattice_channel")))
         elif task.kind == "extract":
             res = wm.extract(task.input, task.key)
             status = "decoded" if res.ok else ("no watermark" if res.channel is None else "not decoded")

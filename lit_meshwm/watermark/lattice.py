@@ -49,11 +49,15 @@ steps from the origin (float32 files would not hold the lattice) gets no mark.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import numpy as np
 
 from lit_meshwm.geometry.coarsen import splitmix64_finalize as _mix
+from lit_meshwm.watermark.messages import Key, key_seed
+
+if TYPE_CHECKING:
+    from lit_meshwm.watermark.prepare import PreparedMesh
 
 __all__ = ["LatticeChannel", "LatticeRead"]
 
@@ -182,6 +186,21 @@ class LatticeChannel:
             if found is not None and (best is None or found.coherence > best.coherence):
                 best = found
         return best if best is None or len(sample) == len(x) else self._read_at(x, best.exponent, salt)
+
+    # ---- the pipeline's interface: a prepared mesh and a key ------------------------------------
+
+    def write(self, mesh: PreparedMesh, out: np.ndarray, bits: np.ndarray, key: Key) -> bool:
+        """Put the watermarked vertices ``out (V, 3)`` (in place, the input's units) of a prepared mesh on
+        the lattice of ``bits`` under ``key``; whether it was written (no usable step: not)."""
+        moved = self.embed(out[mesh.rep], mesh.merged_faces, bits, key_seed(key, "lattice"))  # (P, 3)
+        if moved is None:
+            return False
+        mesh.place(out, moved)
+        return True
+
+    def read_mesh(self, mesh: PreparedMesh, vertices: np.ndarray, key: Key) -> Optional[LatticeRead]:
+        """:meth:`read` of the merged vertices of ``vertices (V, 3)`` under ``key``."""
+        return self.read(vertices[mesh.rep], mesh.merged_faces, key_seed(key, "lattice"))
 
     def _read_at(self, x: np.ndarray, k: int, salt: int = 0) -> Optional[LatticeRead]:
         """The read at the step ``2^k``, or ``None`` when the lattice is not there."""

@@ -392,7 +392,7 @@ def detect(scores: Any, expected_bits: Any, fpr: float = 1e-6) -> DetectionResul
 # --------------------------------------------------------------------------------------------
 
 
-def _symbol_layout(num_bits: int) -> tuple[int, int, int]:
+def symbol_layout(num_bits: int) -> tuple[int, int, int]:
     """``(symbol_bits m, num_symbols n, spare_bits)``: smallest ``m >= 4`` with ``L // m <= 2**m``."""
     for m in range(4, 9):
         n = num_bits // m
@@ -513,7 +513,7 @@ def capacity_table(num_bits: int = 64, alphabet: str = DEFAULT_ALPHABET) -> list
         characters, largest integer, correctable symbol errors (``ecc // 2``) and the smallest
         p-value blind detection can reach (``2^(data_bits - L)``).
     """
-    m, n, _ = _symbol_layout(num_bits)
+    m, n, _ = symbol_layout(num_bits)
     rows = []
     for ecc in range(n - 1):
         data_bits = (n - ecc) * m
@@ -595,7 +595,7 @@ class MessageCodec:
 
     def __post_init__(self) -> None:
         num_bits = _check_count(self.num_bits, "num_bits", 8, 8 * 256)
-        m, n, spare = _symbol_layout(num_bits)
+        m, n, spare = symbol_layout(num_bits)
         ecc = _check_count(self.ecc_symbols, "ecc_symbols", 0, n - 2)
         if len(self.alphabet) < 2 or len(set(self.alphabet)) != len(self.alphabet):
             raise MessageError(f"alphabet: expected at least 2 unique characters, got {self.alphabet!r}")

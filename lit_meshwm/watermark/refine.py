@@ -19,7 +19,6 @@ network sees.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
 
 import torch
@@ -28,33 +27,9 @@ from torch import Tensor, nn
 from torch_geometric.data import Data
 
 from lit_meshwm.losses.curvature import vertex_curvature
+from lit_meshwm.watermark.settings import RefineConfig
 
 __all__ = ["LinearView", "RefineConfig", "bbox_frame", "moments_frame", "refine_displacement", "repair_curvature"]
-
-
-@dataclass(frozen=True)
-class RefineConfig:
-    """Settings of :func:`refine_displacement`.
-
-    Args:
-        steps: Adam steps (0: the embedder's output unchanged).
-        lr: Adam learning rate, in unit-cube units per step (the displacement budget is ~0.03).
-        margin: Target logit margin: the loss is ``softplus(margin - s_k * logit_k)`` with ``s_k = +-1``.
-        w_curvature: Weight of the curvature-consistency penalty ``l_cur(original, watermarked)``
-            (10 keeps l_cur near the paper's 0.003 on the meshes we measured; 3 reads ~2 points more
-            of the bits at a few times the l_cur).
-        seed: Seed of the attack draws (same mesh and message -> same output).
-    """
-
-    steps: int = 100
-    lr: float = 2e-3
-    margin: float = 3.0
-    w_curvature: float = 10.0
-    seed: int = 0
-
-    def __post_init__(self):
-        if int(self.steps) < 0 or not float(self.lr) > 0 or not float(self.w_curvature) >= 0:
-            raise ValueError(f"refine: need steps >= 0, lr > 0, w_curvature >= 0, got {self}")
 
 
 def bbox_frame(pos: Tensor) -> Tensor:

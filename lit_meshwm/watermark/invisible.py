@@ -1,0 +1,152 @@
+"""The budgeted pipeline (``invisible``, ``balanced`` or a numeric MRMS budget), the default.
+
+Embedding, in order: prepare the mesh (merge seams; no proxy) -> the keyed pose-invariant spectral
+channel within the budget less the lattice's share -> the keyed coordinate lattice -> the distortion of
+both measured against the budget (smaller shares while it is exceeded) -> the mark read back as
+extraction will read it (refused, nothing written, if a bit reads wrong). Reading: both keyed
+channels; the logits of those present are summed. numpy and scipy only.
+"""
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import time
+from typing import Optional
+
+import numpy as np
+
+from lit_meshwm.errors import MeshInputError
+from lit_meshwm.geometry.mesh import compact, drop_degenerate
+from lit_meshwm.watermark.budget import measure_distortion
+from lit_meshwm.watermark.invariant import InvariantChannel, InvariantRead
+from lit_meshwm.watermark.lattice import LatticeChannel
+from lit_meshwm.watermark.messages import Key
+from lit_meshwm.watermark.prepare import FEW_VERTICES, PreparedMesh, Stages, prepare_mesh, stages_for
+from lit_meshwm.watermark.results import Reading
+from lit_meshwm.watermark.settings import Settings
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["INVARIANT_FPR", "InvisiblePipeline"]
+
+BUDGET_TRIES = 4  # rounds of 10 % smaller MRMS and normal-change shares for the invariant channel when both exceed
+# Budgeted extraction claims a mark when either keyed channel is present: the lattice at coherence >= 6 (a
+# ~N(0, 1) statistic over 7 step exponents: <= 7e-9) or the invariant channel at a family-wise p-value <=
+# INVARIANT_FPR, so that together they stay within the detector's 1e-6 per read.
+INVARIANT_FPR = 0.99e-6
+FUSED_RMS = 4.0  # each budgeted channel's logits are scaled to this RMS before they are summed
+
+
+class InvisiblePipeline:
+    """Embed and read with the keyed pose-invariant channel and the keyed lattice, within a budget."""
+
+    def __init__(self, num_bits: int, settings: Settings, lattice: Optional[LatticeChannel]):
+        self.num_bits, self.settings, self.lattice = int(num_bits), settings, lattice
+        self.budget = settings.budget
+        self.invariant = InvariantChannel(self.num_bits)
+
+    def prepare(self, v: np.ndarray, f: np.ndarray, stages: Stages, **kwargs) -> PreparedMesh:
+        return prepare_mesh(v, f, self.settings.frame, self.settings.proxy, stages, build_proxy=False, **kwargs)
+
+    def embed(self, v: np.ndarray, f: np.ndarray, bits: np.ndarray, key: Key,
+              progress: Optional[bool]) -> tuple[np.ndarray, dict]:
+        """``(watermarked vertices (V, 3), report)``; raises :class:`MeshInputError` (nothing written)
+        when no channel can carry the mark or it does not read back."""
+        stages = stages_for(len(v), progress, 2, f"embed {len(v)} vertices")
+        try:
+            notes: list = []  # warnings, logged once the mark is known to read back (a refusal is one line)
+            mesh = self.prepare(v, f, stages, notes=notes)
+            x, faces = v[mesh.rep], mesh.merged_faces  # merged vertices, the input's units
+            diag = float(np.linalg.norm(x.max(0) - x.min(0)))
+            if len(x) < FEW_VERTICES:
+                notes.append(f"mesh has only {len(x)} distinct vertices: {self.num_bits} bits may not read back")
+            share = float(self.budget.mrms)
+            k = None if self.lattice is None else self.lattice.exponent(x, faces)
+            if k is not None:  # the lattice's RMS (a uniform error of one step at most) comes off the budget
+                share = math.sqrt(max(share**2 - (2.0**k / math.sqrt(12.0) / diag) ** 2, (share / 2) ** 2))
+            cap = float(self.budget.max_normal_deg)
+            for _ in range(BUDGET_TRIES):  # both channels together must fit: smaller shares if they do not
+                part = dataclasses.replace(self.budget, mrms=share, max_normal_deg=cap)
+                found = self.invariant.embed(x, faces, bits, key, part, diag)
+                out = v.copy()
+                if found is not None:
+                    mesh.place(out, x + found[0])
+                on_lattice = self.lattice is not None and self.lattice.write(mesh, out, bits, key)
+                total = measure_distortion(x, out[mesh.rep], faces, diag)
+                if found is None or (total["mrms_diag"] <= self.budget.mrms and total["flipped"] == 0
+                                     and total["ndev_p99"] <= self.budget.max_normal_deg):
+                    break
+                share, cap = 0.9 * share, 0.9 * cap
+            stages.step("channels")
+            if found is None:
+                notes.append("mesh: the pose-invariant channel could not be written (too few vertices or more than "
+                             "100k, a spectrum without a stable frame, or no step within the budget): only the "
+                             "coordinate lattice carries the mark, and it does not survive rotation or noise")
+        finally:
+            stages.close()
+        report = {**stages.timings, "mode": "budgeted", "budget": self.budget.name,
+                  "invariant_channel": found is not None,
+                  "invariant_step": None if found is None else found[1], "lattice_channel": on_lattice}
+        if found is None and not on_lattice:
+            raise MeshInputError("mesh: no channel can carry the mark within the budget (too few distinct "
+                                 "vertices, or a degenerate spectrum): nothing written")
+        t0 = time.perf_counter()
+        back = self.read(out, f, key, False, warn=False).logit  # as extraction will (the layout is cached)
+        report["read_back"] = time.perf_counter() - t0
+        wrong = int(((back > 0) != bits.astype(bool)).sum())
+        if wrong:
+            raise MeshInputError(f"mesh: the mark does not read back from the watermarked mesh ({wrong} of "
+                                 f"{self.num_bits} bits wrong: too few distinct vertices, or degenerate faces): "
+                                 "nothing written")
+        for note in notes:
+            logger.warning(note)
+        return out, report
+
+    def read_invariant(self, mesh: PreparedMesh, v: np.ndarray, f: np.ndarray, key: Key) -> Optional[InvariantRead]:
+        """The invariant channel's read of the merged mesh, and (when merging joined vertices and that read
+        is not significant) of the unmerged one too: the better of the two, its p-value doubled."""
+        x, faces = v[mesh.rep], mesh.merged_faces
+        invariant = self.invariant.read(x, faces, key)
+        if len(x) < int(mesh.referenced.sum()) and (invariant is None or invariant.pvalue > INVARIANT_FPR):
+            # merging joined vertices: seam copies, or vertices an attack snapped together (quantisation);
+            # the embedding's connectivity may be the unmerged one: read that too (two tries: p x 2)
+            raw_x, raw_faces, _ = compact(v, drop_degenerate(f))
+            unmerged = self.invariant.read(raw_x, raw_faces, key)
+            found = [r for r in (invariant, unmerged) if r is not None]
+            invariant = None if not found else dataclasses.replace(
+                min(found, key=lambda r: r.pvalue), pvalue=min(1.0, 2.0 * min(r.pvalue for r in found)))
+        return invariant
+
+    def read(self, v: np.ndarray, f: np.ndarray, key: Key, progress: Optional[bool], gated: bool = True,
+             warn: bool = True) -> Reading:
+        """Fused logits of the keyed channels present (``channel`` names them; ``None`` and zero logits:
+        neither is there). ``gated=False`` (detection with a message, whose binomial test bounds the false
+        positives itself): when neither is present, the invariant channel's logits all the same."""
+        stages = stages_for(len(v), progress, 3, f"extract {len(v)} vertices")
+        try:
+            mesh = self.prepare(v, f, stages, doing="reading", warn=warn)
+            lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, v, key)
+            stages.step("lattice")
+            invariant = self.read_invariant(mesh, v, f, key)
+            stages.step("invariant")
+        finally:
+            stages.close()
+        found = []
+        if lattice is not None:
+            found.append(("lattice", lattice.logits))
+        if invariant is not None and invariant.pvalue <= INVARIANT_FPR:
+            found.append(("invariant", invariant.logits))
+        logits = np.zeros(self.num_bits)
+        # ungated and nothing present: the invariant read is the only evidence, for the binomial test to weigh
+        summed = found if gated or found or invariant is None else [("", invariant.logits)]
+        for _, part in summed:
+            rms = float(np.sqrt(np.mean(part**2)))
+            logits += part * (FUSED_RMS / rms) if rms > 0 else 0.0
+        channel = "+".join(name for name, _ in found) or None
+        report = {**stages.timings, "mode": "budgeted", "poses": 1, "channel": channel,
+                  "lattice_coherence": None if lattice is None else lattice.coherence,
+                  "coherence": None if invariant is None else invariant.coherence,
+                  "invariant_pvalue": None if invariant is None else invariant.pvalue,
+                  "invariant_smoothing": None if invariant is None else invariant.smoothing}
+        return Reading(logits[None, :], logits, channel, report)
