@@ -118,7 +118,7 @@ def bench_graph_building(repeats: int) -> dict:
 
 def torus_grid(num_vertices: int):
     """A ``n x m`` torus grid with about ``num_vertices`` vertices (numpy verts, faces)."""
-    from lit_meshwm.data.synthetic import torus
+    from lit_meshwm.data.procedural.synthetic import torus
 
     m = max(8, int(round((num_vertices / 4) ** 0.5)))
     n = max(8, num_vertices // m)

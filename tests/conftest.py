@@ -9,7 +9,7 @@ import torch
 from torch_geometric.data import Batch
 
 from lit_meshwm.data import mesh_to_data
-from lit_meshwm.data import synthetic
+from lit_meshwm.data.procedural import synthetic
 
 os.environ.setdefault("WANDB_MODE", "offline")
 torch.set_num_threads(1)

@@ -16,7 +16,7 @@ from helpers import OracleExtractor
 from lit_meshwm import roundtrip as rt
 from lit_meshwm.api import MeshWatermarker
 from lit_meshwm.cli import main as cli_main
-from lit_meshwm.data import synthetic
+from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.user_cli import apply_attack_file
 
 KEY = "test-key"

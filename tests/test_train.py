@@ -6,7 +6,7 @@ import pytest
 import trimesh
 
 from lit_meshwm.cli import lightning_main, main
-from lit_meshwm.data import synthetic
+from lit_meshwm.data.procedural import synthetic
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = ["--trainer.accelerator=cpu", "--trainer.devices=1", "--trainer.logger=false"]

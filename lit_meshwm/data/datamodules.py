@@ -22,6 +22,7 @@ import torch
 from torch_geometric.loader import DataLoader
 
 from lit_meshwm.data.datasets import MeshListDataset, TemplateMeshDataset, cache_key, cached
+from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.errors import DataError
 
 log = logging.getLogger(__name__)
@@ -118,8 +119,6 @@ class SyntheticMeshDataModule(MeshDataModule):
         self.num_train, self.num_val, self.num_test = num_train, num_val, num_test
 
     def build_splits(self) -> dict:
-        from lit_meshwm.data import synthetic
-
         verts, faces = synthetic.icosphere(self.subdivisions) if self.shape == "icosphere" else synthetic.torus()
         n = self.num_train + self.num_val + self.num_test
         frames = torch.from_numpy(synthetic.smooth_deformations(verts, n, seed=self.seed))

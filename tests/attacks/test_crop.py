@@ -5,7 +5,8 @@ import numpy as np
 import torch
 
 from lit_meshwm.attacks import Cropping
-from lit_meshwm.data import mesh_to_data, synthetic
+from lit_meshwm.data import mesh_to_data
+from lit_meshwm.data.procedural import synthetic
 
 
 def test_crop_keeps_the_requested_ratio_per_mesh(two_mesh_batch):

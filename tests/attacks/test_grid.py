@@ -5,7 +5,8 @@ import torch
 
 from lit_meshwm.attacks import Attack, Cropping, Rotation
 from lit_meshwm.attacks.grid import EvalAttack, benchmark_grid, build_grid, default_grid, paper_grid
-from lit_meshwm.data import mesh_to_data, synthetic
+from lit_meshwm.data import mesh_to_data
+from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.models import MeshExtractor
 
 GRID = default_grid()

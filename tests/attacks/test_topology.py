@@ -4,7 +4,8 @@ import torch
 from torch_geometric.data import Batch
 
 from lit_meshwm.attacks.topology import Simplification, Subdivision, merge_meshes, simplify_with_map, split_meshes
-from lit_meshwm.data import mesh_to_data, synthetic
+from lit_meshwm.data import mesh_to_data
+from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.geometry import edges_from_faces
 
 DEVICES = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])

@@ -1,6 +1,6 @@
 """Small procedural meshes and helpers for the classical-baseline tests (unit-cube normalised).
 
-These stand in for ``lit_meshwm.data.synthetic`` so the baseline tests do not depend on torch.
+These stand in for ``lit_meshwm.data.procedural.synthetic`` so the baseline tests do not depend on torch.
 """
 
 from __future__ import annotations

@@ -108,7 +108,7 @@ def test_veg_template_with_a_folder_of_meshes_keeps_interior_vertices(tmp_path):
 
 
 def test_folder_of_triangle_meshes_sharing_one_topology_is_a_template_set(tmp_path):
-    from lit_meshwm.data import synthetic
+    from lit_meshwm.data.procedural import synthetic
 
     verts, faces = synthetic.icosphere(1)
     (tmp_path / "m").mkdir()

@@ -4,7 +4,7 @@ from pathlib import Path
 import numpy as np
 
 from lit_meshwm.cli import main
-from lit_meshwm.data import synthetic
+from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.data.datamodules import HandDataModule
 from lit_meshwm.data.describe import describe, format_report
 

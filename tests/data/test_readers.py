@@ -9,8 +9,9 @@ import pytest
 import torch
 import trimesh
 
-from lit_meshwm.data import MeshFileError, synthetic
+from lit_meshwm.data import MeshFileError
 from lit_meshwm.data.datamodules import HandDataModule, split_indices
+from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.data.readers import read_split_file, read_template, scan_template_layout
 from lit_meshwm.errors import DataError
 from lit_meshwm.geometry import edges_from_faces

@@ -3,7 +3,8 @@ import pytest
 import torch
 
 from helpers import assert_close
-from lit_meshwm.data import mesh_to_data, synthetic
+from lit_meshwm.data import mesh_to_data
+from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.geometry import vertex_normals
 from lit_meshwm.losses import (
     WatermarkLoss,

@@ -1,0 +1,9 @@
+"""Procedural meshes: seeded shape and frame generators that stand in for data the project cannot ship.
+
+Everything here is generated from seeds in numpy (no downloads); what a DataModule builds from it is
+labelled as such (``data_source == "stand-in"``, or ``"procedural"`` for the general corpus), never as
+real data. The DataModules that serve these meshes live one level up, in :mod:`lit_meshwm.data`.
+
+- :mod:`~lit_meshwm.data.procedural.synthetic`: tiny shapes for tests (icosphere, torus, grid patch) and
+  smooth random deformations (the debug set).
+"""
