@@ -39,10 +39,11 @@ def _median_ms(fn: Callable[[], object], repeats: int, warmup: int = 10) -> floa
 def _hand_batch(num: int):
     from torch_geometric.data import Batch
 
-    from lit_meshwm.data import hand_standin, mesh_to_data
+    from lit_meshwm.data import mesh_to_data
+    from lit_meshwm.data.procedural import hand
 
-    faces = hand_standin.hand_template().faces
-    meshes = [mesh_to_data(v, faces) for v in hand_standin.generate_hands(num, seed=123)]
+    faces = hand.hand_template().faces
+    meshes = [mesh_to_data(v, faces) for v in hand.generate_hands(num, seed=123)]
     return meshes, Batch.from_data_list(meshes)
 
 
@@ -105,10 +106,10 @@ def bench_training(batch_size: int, steps: int) -> dict:
 def bench_graph_building(repeats: int) -> dict:
     import torch
 
-    from lit_meshwm.data import hand_standin
+    from lit_meshwm.data.procedural import hand
     from lit_meshwm.geometry import edges_from_faces, mean_adjacency
 
-    face = torch.tensor(np.asarray(hand_standin.hand_template().faces), dtype=torch.long).t().contiguous()
+    face = torch.tensor(np.asarray(hand.hand_template().faces), dtype=torch.long).t().contiguous()
     edges = edges_from_faces(face, 778)
     return {
         "edges_from_faces_ms": _median_ms(lambda: edges_from_faces(face, 778), repeats),

@@ -285,15 +285,15 @@ def hand_meshes(num: int, seed: int = 0) -> list[MeshCase]:
     """The first ``num`` meshes of the Hand stand-in's test split (``conf/hand.yaml``), in metres."""
     if num <= 0:
         return []
-    from lit_meshwm.data import hand_standin
+    from lit_meshwm.data.procedural import hand
 
     total, start = sum(HAND_SPLIT), HAND_SPLIT[0] + HAND_SPLIT[1]
     num = min(num, HAND_SPLIT[2])
-    params = hand_standin.sample_hand_params(total, seed)[start:start + num]
-    faces = np.asarray(hand_standin.hand_template().faces, dtype=np.int64)
+    params = hand.sample_hand_params(total, seed)[start:start + num]
+    faces = np.asarray(hand.hand_template().faces, dtype=np.int64)
     return [MeshCase(f"hand_standin-test{i}", "procedural", f"Hand stand-in test split, seed {seed}, frame {start + i}",
                      np.asarray(v, dtype=np.float64), faces)
-            for i, v in enumerate(hand_standin.pose_hands(params))]
+            for i, v in enumerate(hand.pose_hands(params))]
 
 
 def _seed(*parts: Any) -> int:

@@ -1,4 +1,4 @@
-"""Render six procedural stand-in hands (``lit_meshwm.data.hand_standin``) to a PNG.
+"""Render six procedural stand-in hands (``lit_meshwm.data.procedural.hand``) to a PNG.
 
 Usage:
     python scripts/render_hand_standin.py --out docs/img/hand_standin.png --seed 0
@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
-from lit_meshwm.data.hand_standin import generate_hands, hand_template  # noqa: E402
+from lit_meshwm.data.procedural.hand import generate_hands, hand_template  # noqa: E402
 
 log = logging.getLogger(__name__)
 

@@ -46,7 +46,7 @@ training:
     00:00:55:00 --trainer.default_root_dir runs/hand_v2 --trainer.logger lightning.pytorch.loggers.CSVLogger
     --trainer.logger.save_dir runs/hand_v2 --trainer.logger.name hand_v2 --trainer.log_every_n_steps
     10
-  data: procedural Hand stand-in (lit_meshwm.data.hand_standin), 1554 train meshes,
+  data: procedural Hand stand-in (lit_meshwm.data.procedural.hand), 1554 train meshes,
     seed 0
   time: 55 min (5326 optimizer steps of 16 meshes; best validation at step 5141)
   hardware: 2 CPU cores, 1 torch thread (OMP_NUM_THREADS=1), the other core running

@@ -51,7 +51,7 @@ training:
     --trainer.max_time 00:00:15:00 --trainer.default_root_dir runs/hand_v3 --trainer.logger
     lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir runs/hand_v3 --trainer.logger.name
     stage2 --trainer.log_every_n_steps 10
-  data: procedural Hand stand-in (lit_meshwm.data.hand_standin), 1554 train meshes,
+  data: procedural Hand stand-in (lit_meshwm.data.procedural.hand), 1554 train meshes,
     seed 0
   time: '60 min: stage 1 45 min (4820 optimizer steps of 16 meshes), stage 2 15 min
     (1742 steps) from stage 1''s last.ckpt, which (written before the ModelCheckpoint

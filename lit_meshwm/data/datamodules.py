@@ -22,7 +22,7 @@ import torch
 from torch_geometric.loader import DataLoader
 
 from lit_meshwm.data.datasets import MeshListDataset, TemplateMeshDataset, cache_key, cached
-from lit_meshwm.data.procedural import synthetic
+from lit_meshwm.data.procedural import hand, synthetic
 from lit_meshwm.errors import DataError
 
 log = logging.getLogger(__name__)
@@ -299,7 +299,7 @@ class HandDataModule(TemplateDataModule):
     training meshes. A folder whose meshes do not share the first mesh's topology, or holding an
     unreadable file, is refused with an error that names the file.
 
-    Without ``root``, the procedural stand-in (:mod:`lit_meshwm.data.hand_standin`: same counts and
+    Without ``root``, the procedural stand-in (:mod:`lit_meshwm.data.procedural.hand`: same counts and
     open wrist boundary, posed hands) is generated once, cached under ``cache_dir`` and used — with
     ``num_train`` / ``num_val`` / ``num_test`` meshes of disjoint random poses (paper: 1554 / - / 50).
 
@@ -330,16 +330,12 @@ class HandDataModule(TemplateDataModule):
 
     @property
     def standin_version(self) -> int:  # type: ignore[override]
-        from lit_meshwm.data import hand_standin
-
-        return getattr(hand_standin, "VERSION", 1)
+        return getattr(hand, "VERSION", 1)
 
     def _standin(self, n: int) -> dict:
-        from lit_meshwm.data import hand_standin
-
         return {
-            "frames": torch.from_numpy(hand_standin.generate_hands(n, self.seed)),
-            "faces": torch.tensor(np.asarray(hand_standin.hand_template().faces), dtype=torch.long),
+            "frames": torch.from_numpy(hand.generate_hands(n, self.seed)),
+            "faces": torch.tensor(np.asarray(hand.hand_template().faces), dtype=torch.long),
         }
 
 

@@ -24,7 +24,7 @@ terrain        height fields over discs with wavy boundaries or squares (grid or
 cap            closed shapes cut by a plane and / or with holes punched (hemispheres,   open, 1-5 boundaries
                caps, cut tori)
 tube           cylinders open at both ends or one (cups), bent, with radius profiles   open, 1-2 boundaries
-hand           the Hand stand-in (:mod:`.hand_standin`) in random poses: MANO           open, 1 boundary
+hand           the Hand stand-in (:mod:`.procedural.hand`) in random poses: MANO       open, 1 boundary
                connectivity or remeshed
 asiadragon     the Asiadragon stand-in's boundary surface (:mod:`.asiadragon_standin`)  closed, genus 0
                in random poses: its own connectivity or remeshed
@@ -59,6 +59,7 @@ import torch
 
 from lit_meshwm.data.datamodules import SPLITS, MeshDataModule, PackedMeshDataset, default_data_dir, pack_meshes
 from lit_meshwm.data.datasets import cache_key
+from lit_meshwm.data.procedural import hand
 from lit_meshwm.errors import DataError
 from lit_meshwm.geometry.mesh import compact_faces
 
@@ -880,10 +881,8 @@ def _dragon_surface() -> tuple[np.ndarray, np.ndarray]:
 
 
 def _hand(rng, count):
-    from lit_meshwm.data import hand_standin
-
-    v = hand_standin.generate_hands(1, int(rng.integers(2**31)))[0].astype(np.float64)
-    return v, np.asarray(hand_standin.hand_template().faces, dtype=np.int64), rng.random() < 0.4
+    v = hand.generate_hands(1, int(rng.integers(2**31)))[0].astype(np.float64)
+    return v, np.asarray(hand.hand_template().faces, dtype=np.int64), rng.random() < 0.4
 
 
 def _asiadragon(rng, count):
@@ -1033,12 +1032,12 @@ class GeneralMeshDataModule(MeshDataModule):
         self.packed: Optional[dict] = None
 
     def cache_params(self) -> dict:
-        from lit_meshwm.data import asiadragon_standin, hand_standin, remesh
+        from lit_meshwm.data import asiadragon_standin, remesh
 
         return {"kind": "general", "version": VERSION, "families": self.families, "seed": self.seed,
                 "sizes": [self.num_train, self.num_val, self.num_test],
                 "vertices": [self.min_vertices, self.max_vertices],
-                "remesh": remesh.VERSION, "hand": getattr(hand_standin, "VERSION", 1),
+                "remesh": remesh.VERSION, "hand": getattr(hand, "VERSION", 1),
                 "asiadragon": asiadragon_standin.VERSION, "format": 1}
 
     def build_splits(self) -> dict:

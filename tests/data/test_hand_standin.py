@@ -8,7 +8,7 @@ import pytest
 import trimesh
 from scipy.spatial import cKDTree
 
-from lit_meshwm.data import hand_standin as hs
+from lit_meshwm.data.procedural import hand as hs
 
 
 @pytest.fixture(scope="module")

@@ -6,4 +6,7 @@ real data. The DataModules that serve these meshes live one level up, in :mod:`l
 
 - :mod:`~lit_meshwm.data.procedural.synthetic`: tiny shapes for tests (icosphere, torus, grid patch) and
   smooth random deformations (the debug set).
+- :mod:`~lit_meshwm.data.procedural.hand`: the Hand (MANO) stand-in: its template with MANO's counts, skeleton,
+  skinning weights, pose / shape sampling and posing.
+- :mod:`~lit_meshwm.data.procedural.hand_silhouette`: the flat 2D grid the hand template is inflated from.
 """
