@@ -52,7 +52,7 @@ training:
     --trainer.max_time 00:00:15:00 --trainer.default_root_dir runs/dragon_v4 --trainer.logger
     lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir runs/dragon_v4 --trainer.logger.name
     stage2
-  data: 'procedural Asiadragon stand-in (lit_meshwm.data.asiadragon_standin: tet meshes,
+  data: 'procedural Asiadragon stand-in (lit_meshwm.data.procedural.asiadragon: tet meshes,
     959 vertices, 10364 faces), 7503 train meshes, seed 0'
   time: '100 min: stage 1 85 min (40 min, then resumed from its last.ckpt for 45 min;
     7363 optimizer steps of 16 meshes), stage 2 15 min (1292 steps) from stage 1''s

@@ -22,7 +22,7 @@ import torch
 from torch_geometric.loader import DataLoader
 
 from lit_meshwm.data.datasets import MeshListDataset, TemplateMeshDataset, cache_key, cached
-from lit_meshwm.data.procedural import hand, synthetic
+from lit_meshwm.data.procedural import asiadragon, hand, synthetic
 from lit_meshwm.errors import DataError
 
 log = logging.getLogger(__name__)
@@ -364,7 +364,7 @@ class AsiadragonDataModule(TemplateDataModule):
       the train / val / test frames come from separate trajectories (streams 0 / 1 / 2 of the
       seed). Generated once (minutes on one core) and cached under ``cache_dir``;
       ``data_source == "fem"``. These are new simulated frames, not Zhou et al.'s.
-    * ``"standin"``: the procedural stand-in (:mod:`lit_meshwm.data.asiadragon_standin`: a
+    * ``"standin"``: the procedural stand-in (:mod:`lit_meshwm.data.procedural.asiadragon`: a
       959-vertex dragon-like tet mesh, 2659 tets, deformed by spine skinning);
       ``data_source == "stand-in"``.
 
@@ -461,17 +461,14 @@ class AsiadragonDataModule(TemplateDataModule):
 
     @property
     def standin_version(self) -> int:  # type: ignore[override]
-        from lit_meshwm.data import asiadragon_standin
-
-        return asiadragon_standin.VERSION
+        return asiadragon.VERSION
 
     def _standin(self, n: int) -> dict:
-        from lit_meshwm.data import asiadragon_standin as standin
         from lit_meshwm.data.tet import tet_faces
 
-        tpl = standin.dragon_template()
+        tpl = asiadragon.dragon_template()
         return {
-            "frames": torch.from_numpy(standin.generate_dragons(n, self.seed)),
+            "frames": torch.from_numpy(asiadragon.generate_dragons(n, self.seed)),
             "faces": torch.from_numpy(tet_faces(tpl.tets)),
             "tets": torch.from_numpy(tpl.tets.copy()),
         }

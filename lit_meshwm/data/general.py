@@ -26,7 +26,7 @@ cap            closed shapes cut by a plane and / or with holes punched (hemisph
 tube           cylinders open at both ends or one (cups), bent, with radius profiles   open, 1-2 boundaries
 hand           the Hand stand-in (:mod:`.procedural.hand`) in random poses: MANO       open, 1 boundary
                connectivity or remeshed
-asiadragon     the Asiadragon stand-in's boundary surface (:mod:`.asiadragon_standin`)  closed, genus 0
+asiadragon     the Asiadragon stand-in's boundary surface (:mod:`.procedural.asiadragon`) closed, genus 0
                in random poses: its own connectivity or remeshed
 =============  ======================================================================  ========
 
@@ -59,7 +59,7 @@ import torch
 
 from lit_meshwm.data.datamodules import SPLITS, MeshDataModule, PackedMeshDataset, default_data_dir, pack_meshes
 from lit_meshwm.data.datasets import cache_key
-from lit_meshwm.data.procedural import hand
+from lit_meshwm.data.procedural import asiadragon, hand
 from lit_meshwm.errors import DataError
 from lit_meshwm.geometry.mesh import compact_faces
 
@@ -869,10 +869,9 @@ def _tube(rng, count):
 @functools.lru_cache(maxsize=1)
 def _dragon_surface() -> tuple[np.ndarray, np.ndarray]:
     """Vertex ids of the Asiadragon stand-in's boundary surface and its outward triangles (compacted)."""
-    from lit_meshwm.data import asiadragon_standin
     from lit_meshwm.data.tet import boundary_faces, orient_tets
 
-    tpl = asiadragon_standin.dragon_template()
+    tpl = asiadragon.dragon_template()
     faces = boundary_faces(orient_tets(tpl.vertices, tpl.tets))
     used = np.unique(faces)
     remap = np.full(tpl.num_vertices, -1, dtype=np.int64)
@@ -886,10 +885,8 @@ def _hand(rng, count):
 
 
 def _asiadragon(rng, count):
-    from lit_meshwm.data import asiadragon_standin
-
     used, faces = _dragon_surface()
-    v = asiadragon_standin.generate_dragons(1, int(rng.integers(2**31)))[0].astype(np.float64)[used]
+    v = asiadragon.generate_dragons(1, int(rng.integers(2**31)))[0].astype(np.float64)[used]
     return v, faces.copy(), rng.random() < 0.4
 
 
@@ -1032,13 +1029,13 @@ class GeneralMeshDataModule(MeshDataModule):
         self.packed: Optional[dict] = None
 
     def cache_params(self) -> dict:
-        from lit_meshwm.data import asiadragon_standin, remesh
+        from lit_meshwm.data import remesh
 
         return {"kind": "general", "version": VERSION, "families": self.families, "seed": self.seed,
                 "sizes": [self.num_train, self.num_val, self.num_test],
                 "vertices": [self.min_vertices, self.max_vertices],
                 "remesh": remesh.VERSION, "hand": getattr(hand, "VERSION", 1),
-                "asiadragon": asiadragon_standin.VERSION, "format": 1}
+                "asiadragon": asiadragon.VERSION, "format": 1}
 
     def build_splits(self) -> dict:
         path = self.cache_dir / "processed" / f"general-{cache_key(self.cache_params())}.pt"

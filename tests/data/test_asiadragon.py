@@ -8,8 +8,10 @@ import pytest
 import torch
 import trimesh
 
-from lit_meshwm.data import MeshFileError, asiadragon_standin as standin
+from lit_meshwm.data import MeshFileError
 from lit_meshwm.data.datamodules import AsiadragonDataModule
+from lit_meshwm.data.procedural import asiadragon as standin
+from lit_meshwm.data.procedural.asiadragon_body import _pinched_vertices, _tet_quality
 from lit_meshwm.data.tet import boundary_faces, signed_volumes, tet_edge_index, tet_faces, write_veg
 from lit_meshwm.errors import DataError
 
@@ -22,10 +24,10 @@ def test_standin_template_is_a_959_vertex_tet_mesh_with_a_closed_manifold_bounda
     assert tpl.vertices.shape == (959, 3) and tpl.tets.shape == (2659, 4)
     assert len(np.unique(tpl.tets)) == 959  # every vertex is in a tet
     assert (signed_volumes(tpl.vertices, tpl.tets) > 0).all()
-    assert standin._tet_quality(tpl.vertices, tpl.tets).min() > 0.05  # no slivers
+    assert _tet_quality(tpl.vertices, tpl.tets).min() > 0.05  # no slivers
     surface = trimesh.Trimesh(tpl.vertices, boundary_faces(tpl.tets), process=False)
     assert surface.is_watertight and surface.is_winding_consistent and surface.euler_number == 2
-    assert len(standin._pinched_vertices(surface.faces)) == 0
+    assert len(_pinched_vertices(surface.faces)) == 0
     assert surface.volume > 0 and np.isclose(surface.volume, signed_volumes(tpl.vertices, tpl.tets).sum())
 
 
