@@ -1,6 +1,6 @@
 # A general watermarking model: the model, loss, attack layers and optimizer of conf/hand.yaml (the
 # paper's), trained on a diverse PROCEDURAL corpus instead of one shape class, so that it watermarks
-# meshes it has never seen (a cow, a skull, a body, an armadillo). Data: lit_meshwm.data.general —
+# meshes it has never seen (a cow, a skull, a body, an armadillo). Data: lit_meshwm.data.procedural.shapes —
 # 11 families (blobs, ellipsoids, superquadrics, tori, genus 1-5 implicit surfaces, capsule
 # creatures, terrains, cut spheres / caps, open tubes, the Hand and Asiadragon stand-ins and their
 # remeshed variants), open and closed, 500-5000 vertices, every mesh its own topology; generated

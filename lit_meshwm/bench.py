@@ -287,7 +287,8 @@ def procedural_folder(folder: Path, num: int, min_vertices: int = 500, max_verti
     """``num`` meshes of the procedural general corpus (its 11 families in turn) as OBJ files."""
     import trimesh
 
-    from lit_meshwm.data.general import FAMILIES, make_mesh, mesh_problems
+    from lit_meshwm.data.procedural.shapes import FAMILIES, make_mesh
+    from lit_meshwm.data.procedural.surface import mesh_problems
 
     folder.mkdir(parents=True, exist_ok=True)
     rng, paths, i = np.random.default_rng(7), [], 0

@@ -273,7 +273,7 @@ def procedural_meshes(num: int, seed: int = 0) -> list[MeshCase]:
     families round-robin, 500-5000 vertices), named as the data module names them."""
     if num <= 0:
         return []
-    from lit_meshwm.data.general import FAMILIES, generate_split
+    from lit_meshwm.data.procedural.shapes import FAMILIES, generate_split
 
     meshes, names, _ = generate_split(FAMILIES, num, 2, seed, 500, 5000, label="roundtrip procedural")
     return [MeshCase(f"{fam}-{i}", "procedural", f"GeneralMeshDataModule test split, seed {seed}, mesh {i}",

@@ -70,7 +70,7 @@ training:
     --trainer.logger.save_dir runs/general_ft --trainer.logger.name general_ft --trainer.log_every_n_steps
     10 --ckpt_path runs/general_ft/general_ft/version_4/checkpoints/last.ckpt  # stopped
     by hand at step 20624'
-  data: 'procedural general corpus (lit_meshwm.data.general: 11 families, 500-5000
+  data: 'procedural general corpus (lit_meshwm.data.procedural.shapes: 11 families, 500-5000
     vertices, random orientations), 2000 train meshes, seed 0'
   time: '467 min of fine-tuning by Lightning''s Timer (20624 optimizer steps of 16
     meshes), from the Hand model after 2328 steps (24 min): 30 min, resumed from that

@@ -1,5 +1,5 @@
-"""The general procedural corpus (lit_meshwm.data.general): valid meshes of every family, bounds,
-determinism, disjoint splits, caching, batching, describe and a 2-step fit."""
+"""The general procedural corpus (lit_meshwm.data.procedural.shapes, served by lit_meshwm.data.general): valid
+meshes of every family, bounds, determinism, disjoint splits, caching, batching, describe and a 2-step fit."""
 from pathlib import Path
 
 import numpy as np
@@ -8,7 +8,9 @@ import torch
 from torch_geometric.loader import DataLoader
 
 from lit_meshwm.data import GeneralMeshDataModule
-from lit_meshwm.data.general import FAMILIES, marching_tets, mesh_problems, surface_stats
+from lit_meshwm.data.procedural.sdf import marching_tets
+from lit_meshwm.data.procedural.shapes import FAMILIES
+from lit_meshwm.data.procedural.surface import mesh_problems, surface_stats
 from lit_meshwm.errors import DataError
 from lit_meshwm.geometry import edges_from_faces
 

@@ -13,4 +13,11 @@ real data. The DataModules that serve these meshes live one level up, in :mod:`l
   its skinning data and its spine-skinned deformations.
 - :mod:`~lit_meshwm.data.procedural.asiadragon_body`: the dragon's body (tubes, implicit function) and its
   tetrahedralisation.
+- :mod:`~lit_meshwm.data.procedural.shapes`: the general corpus's eleven shape families, one mesh of a family
+  (``make_mesh``) and the seeded, checked meshes of one split (``generate_split``).
+- :mod:`~lit_meshwm.data.procedural.primitives`: connectivities (spheres, torus grids, discs) and smooth random
+  deformations the families are built from.
+- :mod:`~lit_meshwm.data.procedural.sdf`: signed distance primitives and marching tetrahedra (implicit surfaces).
+- :mod:`~lit_meshwm.data.procedural.surface`: the corpus's surface checks (``mesh_problems``,
+  ``surface_stats``) and repairs.
 """
