@@ -17,8 +17,8 @@ import numpy as np
 import torch
 
 from lit_meshwm.data import remesh
-from lit_meshwm.data.datamodules import SPLITS, MeshDataModule, PackedMeshDataset, default_data_dir, pack_meshes
-from lit_meshwm.data.datasets import cache_key
+from lit_meshwm.data.datamodules import SPLITS, MeshDataModule, default_data_dir
+from lit_meshwm.data.datasets import PackedMeshDataset, cache_key, pack_meshes
 from lit_meshwm.data.procedural import asiadragon, hand
 from lit_meshwm.data.procedural.shapes import FAMILIES, VERSION, generate_split
 from lit_meshwm.data.procedural.surface import surface_stats
@@ -28,11 +28,11 @@ log = logging.getLogger(__name__)
 
 
 class GeneralMeshDataModule(MeshDataModule):
-    """A diverse **procedural** corpus for a general watermarking model (see :mod:`lit_meshwm.data.procedural.shapes`).
+    """A diverse **procedural** corpus for a general watermarking model (:mod:`lit_meshwm.data.procedural.shapes`).
 
-    Every mesh has its own topology (a non-template set, stored as a :class:`PackedMeshDataset`),
-    is normalised to the unit cube like the other datasets and has ``min_vertices`` to
-    ``max_vertices`` vertices. The corpus is generated once (about 1-2 minutes for the defaults on
+    Every mesh has its own topology (a non-template set, stored as a
+    :class:`~lit_meshwm.data.datasets.PackedMeshDataset`), is normalised to the unit cube like the other
+    datasets and has ``min_vertices`` to ``max_vertices`` vertices. The corpus is generated once (about 1-2 minutes for the defaults on
     one core) and cached under ``<cache_dir>/processed/`` with a key of every parameter.
 
     Args:

@@ -5,8 +5,9 @@ import torch
 import trimesh
 from torch_geometric.loader import DataLoader
 
+from lit_meshwm.data.datamodules import RemeshedDataModule
+from lit_meshwm.data.datasets import PackedMeshDataset, pack_meshes
 from lit_meshwm.data.procedural import synthetic
-from lit_meshwm.data.datamodules import PackedMeshDataset, RemeshedDataModule, pack_meshes
 from lit_meshwm.data.remesh import (
     decimate_to_vertices, remesh_frames, remesh_to_vertices, subdivision, surface_defects,
 )
