@@ -32,8 +32,9 @@ class GeneralMeshDataModule(MeshDataModule):
 
     Every mesh has its own topology (a non-template set, stored as a
     :class:`~lit_meshwm.data.datasets.PackedMeshDataset`), is normalised to the unit cube like the other
-    datasets and has ``min_vertices`` to ``max_vertices`` vertices. The corpus is generated once (about 1-2 minutes for the defaults on
-    one core) and cached under ``<cache_dir>/processed/`` with a key of every parameter.
+    datasets and has ``min_vertices`` to ``max_vertices`` vertices. The corpus is generated once (about
+    1-2 minutes for the defaults on one core) and cached under ``<cache_dir>/processed/`` with a key of
+    every parameter.
 
     Args:
         families (list of str, optional): which of :data:`FAMILIES` to use (default: all), assigned

@@ -42,11 +42,12 @@ connectivity 40 % of the time and are otherwise remeshed to the target: decimate
 subdivided when they have fewer vertices (midpoint subdivision, as in
 :func:`~lit_meshwm.data.remesh.remesh_to_vertices`, leaves collinear vertices that the decimation
 folds into zero-area triangles). Implicit surfaces are meshed by marching tetrahedra
-(:func:`~lit_meshwm.data.procedural.sdf.marching_tets`), smoothed twice and decimated. Then a random rotation, and every mesh is checked
-(:func:`~lit_meshwm.data.procedural.surface.mesh_problems`: finite, one connected, edge- and vertex-manifold, consistently oriented
-surface without degenerate or duplicated triangles, vertex count in bounds) and redrawn from the
-next seed if it fails. Mesh ``i`` of split ``s`` comes from its own seed ``(seed, s, i, attempt)``,
-so the splits are disjoint by construction and a mesh does not change when the split sizes do.
+(:func:`~lit_meshwm.data.procedural.sdf.marching_tets`), smoothed twice and decimated. Then a random
+rotation, and every mesh is checked (:func:`~lit_meshwm.data.procedural.surface.mesh_problems`: finite,
+one connected, edge- and vertex-manifold, consistently oriented surface without degenerate or
+duplicated triangles, vertex count in bounds) and redrawn from the next seed if it fails. Mesh ``i``
+of split ``s`` comes from its own seed ``(seed, s, i, attempt)``, so the splits are disjoint by
+construction and a mesh does not change when the split sizes do.
 """
 from __future__ import annotations
 
