@@ -22,9 +22,13 @@ import numpy as np
 import torch
 from torch_geometric.loader import DataLoader
 
+from lit_meshwm.data import fem, remesh
 from lit_meshwm.data.datasets import PackedMeshDataset, TemplateMeshDataset, cache_key, cached, pack_meshes
 from lit_meshwm.data.procedural import asiadragon, hand, synthetic
+from lit_meshwm.data.readers import load_template_layout, scan_template_layout
+from lit_meshwm.data.tet import boundary_faces, orient_tets, tet_edge_index, tet_faces
 from lit_meshwm.errors import DataError
+from lit_meshwm.geometry import edges_from_faces
 
 log = logging.getLogger(__name__)
 
@@ -178,9 +182,6 @@ def split_indices(n: int, parts: dict, num_train: int, num_val: int, num_test: i
 
 def _edge_index(faces: np.ndarray, tets: Optional[np.ndarray], num_vertices: int) -> torch.Tensor:
     """Graph edges of a template: every tet edge for tet meshes, else every triangle edge."""
-    from lit_meshwm.data.tet import tet_edge_index
-    from lit_meshwm.geometry import edges_from_faces
-
     if tets is not None:
         return tet_edge_index(tets, num_vertices)
     return edges_from_faces(torch.as_tensor(faces, dtype=torch.long).t(), num_vertices)
@@ -246,8 +247,6 @@ class TemplateDataModule(MeshDataModule):
         return self._subsets(data, {"train": idx[:a], "val": idx[a:b], "test": idx[b:]})
 
     def _real_splits(self) -> dict:
-        from lit_meshwm.data.readers import load_template_layout, scan_template_layout
-
         layout = scan_template_layout(self.root, self.template, self.split_file)
         params = {"kind": f"{self.name}_real", "version": READER_VERSION, **layout.signature()}
         key = cache_key(params)
@@ -411,9 +410,6 @@ class AsiadragonDataModule(TemplateDataModule):
         return super().build_splits()
 
     def _fem_splits(self) -> dict:
-        from lit_meshwm.data import fem
-        from lit_meshwm.data.tet import tet_faces
-
         sizes = {"train": self.num_train, "val": self.num_val, "test": self.num_test}
         params = {"kind": "asiadragon_fem", "version": fem.VERSION, "template": fem.template_sha256(),
                   "sizes": sizes, "seed": self.seed, "format": 1}
@@ -465,8 +461,6 @@ class AsiadragonDataModule(TemplateDataModule):
         return asiadragon.VERSION
 
     def _standin(self, n: int) -> dict:
-        from lit_meshwm.data.tet import tet_faces
-
         tpl = asiadragon.dragon_template()
         return {
             "frames": torch.from_numpy(asiadragon.generate_dragons(n, self.seed)),
@@ -538,9 +532,6 @@ class RemeshedDataModule(MeshDataModule):
                    cache_dir=str(self.source_cache_dir), seed=self.seed, **kwargs)
 
     def build_splits(self) -> dict:
-        from lit_meshwm.data import remesh
-        from lit_meshwm.data.tet import boundary_faces, orient_tets
-
         src = self.source_datamodule()
         params = {"kind": "remeshed", "version": remesh.VERSION, "target": self.target_vertices, "format": 1}
         source_splits = src.build_splits()  # (from its own cache) gives the key of the exact source frames

@@ -47,7 +47,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from lit_meshwm.data.io import MeshFileError, PathLike
-from lit_meshwm.data.tet import TetMesh, read_veg, signed_volumes
+from lit_meshwm.data.tet import TetMesh, boundary_faces, read_veg, signed_volumes
 
 log = logging.getLogger(__name__)
 
@@ -422,8 +422,6 @@ def render_gallery(frames: np.ndarray, path: PathLike, picks: Optional[list[int]
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
-    from lit_meshwm.data.tet import boundary_faces
 
     model = dragon_model()
     frames = np.asarray(frames, dtype=np.float64)

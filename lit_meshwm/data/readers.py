@@ -26,6 +26,7 @@ from typing import Optional
 import numpy as np
 
 from lit_meshwm.data.io import MESH_SUFFIXES, MeshFileError, PathLike, load_trimesh
+from lit_meshwm.data.tet import read_veg, tet_faces
 from lit_meshwm.errors import DataError
 
 log = logging.getLogger(__name__)
@@ -183,8 +184,6 @@ def read_template(path: PathLike) -> Template:
     is read as tets (a common way of storing a tet mesh in OBJ), otherwise polygons are split into
     triangles (fans).
     """
-    from lit_meshwm.data.tet import read_veg, tet_faces
-
     path = Path(path)
     if path.suffix.lower() == ".veg":
         tet = read_veg(path)
