@@ -35,7 +35,7 @@ from typing import Optional
 import numpy as np
 
 from lit_meshwm.errors import DataError
-from lit_meshwm.geometry.mesh import compact_faces
+from lit_meshwm.geometry.mesh import compact, compact_faces, drop_degenerate
 
 log = logging.getLogger(__name__)
 
@@ -114,8 +114,7 @@ def _replay_face_count(num_vertices: int, faces: np.ndarray, collapses: np.ndarr
     parent = np.arange(num_vertices)
     for i0, i1 in collapses[::-1]:  # in reverse, parent[i0] is already final when i1 joins it
         parent[i1] = parent[i0]
-    f = parent[faces]
-    return int(((f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])).sum())
+    return len(drop_degenerate(parent[faces]))
 
 
 def decimate_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int,
@@ -223,11 +222,8 @@ def remesh_frames(frames: np.ndarray, faces: np.ndarray, target: int = 1024, log
     Returns:
         ``T`` pairs ``(vertices (V_i, 3) float64, faces (F_i, 3) int64)``.
     """
-    faces = np.asarray(faces, dtype=np.int64)
-    used = np.unique(faces)
-    remap = np.full(frames.shape[1], -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    faces = remap[faces]
+    _, faces, new_id = compact(frames[0], np.asarray(faces, dtype=np.int64))
+    used = np.flatnonzero(new_id >= 0)
     subdiv = subdivision(len(used), faces, min_vertices=2 * target)
     out = []
     t0 = time.perf_counter()

@@ -16,6 +16,7 @@ import logging
 import numpy as np
 
 from lit_meshwm.data.tet import boundary_faces, orient_tets, tet_faces
+from lit_meshwm.geometry.mesh import compact
 
 log = logging.getLogger(__name__)
 
@@ -332,11 +333,8 @@ def _tetrahedralise(density: float, extra: int = 0) -> tuple[np.ndarray, np.ndar
     inside = body_sdf(pts[tets].mean(1)) < _INSIDE_MARGIN  # centroid well inside the body
     keep = _repair(pts, tets, inside, np.unique(tets[inside]))
     tets = _peel_slivers(pts, tets[keep], _SLIVER_QUALITY)
-    used = np.unique(tets)
-    remap = np.full(len(pts), -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    verts = pts[used]
-    return verts, orient_tets(verts, remap[tets])
+    verts, tets, _ = compact(pts, tets)
+    return verts, orient_tets(verts, tets)
 
 
 def _acceptable(verts: np.ndarray, tets: np.ndarray) -> bool:

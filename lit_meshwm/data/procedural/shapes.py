@@ -79,6 +79,7 @@ from lit_meshwm.data.procedural.surface import Mesh, _largest_component, _orient
 from lit_meshwm.data.remesh import decimate_to_vertices
 from lit_meshwm.data.tet import boundary_faces, orient_tets
 from lit_meshwm.errors import DataError
+from lit_meshwm.geometry.mesh import compact
 
 log = logging.getLogger(__name__)
 
@@ -362,11 +363,8 @@ def _tube(rng, count):
 def _dragon_surface() -> tuple[np.ndarray, np.ndarray]:
     """Vertex ids of the Asiadragon stand-in's boundary surface and its outward triangles (compacted)."""
     tpl = dragon_template()
-    faces = boundary_faces(orient_tets(tpl.vertices, tpl.tets))
-    used = np.unique(faces)
-    remap = np.full(tpl.num_vertices, -1, dtype=np.int64)
-    remap[used] = np.arange(len(used))
-    return used, remap[faces]
+    _, faces, new_id = compact(tpl.vertices, boundary_faces(orient_tets(tpl.vertices, tpl.tets)))
+    return np.flatnonzero(new_id >= 0), faces
 
 
 def _hand(rng, count):

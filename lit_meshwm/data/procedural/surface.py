@@ -11,7 +11,7 @@ from typing import Optional
 
 import numpy as np
 
-from lit_meshwm.geometry.mesh import compact_faces
+from lit_meshwm.geometry.mesh import compact_faces, drop_degenerate
 
 Mesh = tuple[np.ndarray, np.ndarray]
 
@@ -72,7 +72,7 @@ def mesh_problems(vertices: np.ndarray, faces: np.ndarray, min_vertices: Optiona
         return out + ["face index out of range"]
     if len(np.unique(f)) != n:
         out.append(f"{n - len(np.unique(f))} unreferenced vertices")
-    if ((f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])).any():
+    if len(drop_degenerate(f)) < len(f):
         return out + ["degenerate triangles (repeated vertex)"]
     area2 = np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
     if (area2 <= 1e-12 * float(extent.max()) ** 2).any():
