@@ -39,10 +39,11 @@ def _median_ms(fn: Callable[[], object], repeats: int, warmup: int = 10) -> floa
 def _hand_batch(num: int):
     from torch_geometric.data import Batch
 
-    from lit_meshwm.data import hand_standin, mesh_to_data
+    from lit_meshwm.data import mesh_to_data
+    from lit_meshwm.data.procedural import hand
 
-    faces = hand_standin.hand_template().faces
-    meshes = [mesh_to_data(v, faces) for v in hand_standin.generate_hands(num, seed=123)]
+    faces = hand.hand_template().faces
+    meshes = [mesh_to_data(v, faces) for v in hand.generate_hands(num, seed=123)]
     return meshes, Batch.from_data_list(meshes)
 
 
@@ -105,10 +106,10 @@ def bench_training(batch_size: int, steps: int) -> dict:
 def bench_graph_building(repeats: int) -> dict:
     import torch
 
-    from lit_meshwm.data import hand_standin
+    from lit_meshwm.data.procedural import hand
     from lit_meshwm.geometry import edges_from_faces, mean_adjacency
 
-    face = torch.tensor(np.asarray(hand_standin.hand_template().faces), dtype=torch.long).t().contiguous()
+    face = torch.tensor(np.asarray(hand.hand_template().faces), dtype=torch.long).t().contiguous()
     edges = edges_from_faces(face, 778)
     return {
         "edges_from_faces_ms": _median_ms(lambda: edges_from_faces(face, 778), repeats),
@@ -118,7 +119,7 @@ def bench_graph_building(repeats: int) -> dict:
 
 def torus_grid(num_vertices: int):
     """A ``n x m`` torus grid with about ``num_vertices`` vertices (numpy verts, faces)."""
-    from lit_meshwm.data.synthetic import torus
+    from lit_meshwm.data.procedural.synthetic import torus
 
     m = max(8, int(round((num_vertices / 4) ** 0.5)))
     n = max(8, num_vertices // m)
@@ -288,7 +289,8 @@ def procedural_folder(folder: Path, num: int, min_vertices: int = 500, max_verti
     """``num`` meshes of the procedural general corpus (its 11 families in turn) as OBJ files."""
     import trimesh
 
-    from lit_meshwm.data.general import FAMILIES, make_mesh, mesh_problems
+    from lit_meshwm.data.procedural.shapes import FAMILIES, make_mesh
+    from lit_meshwm.data.procedural.surface import mesh_problems
 
     folder.mkdir(parents=True, exist_ok=True)
     rng, paths, i = np.random.default_rng(7), [], 0
