@@ -150,3 +150,31 @@ def test_evaluate_needs_a_config_or_meshes_not_both(tmp_path, capsys):
     assert main(["evaluate", "--config", DEBUG, "--meshes", str(tmp_path), "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 2 and all("--config" in line and "--meshes" in line for line in err)
+
+
+@pytest.mark.parametrize("steps", [0, 12])
+def test_evaluate_embeds_through_the_pipeline_users_run(steps):
+    """`evaluate` (one pass, or `--refine STEPS`) writes exactly what the API writes with the paper's
+    protocol settings, for the same mesh, message and seed: one pipeline, not two."""
+    import numpy as np
+    import torch
+    import trimesh
+
+    import lit_meshwm
+    from lit_meshwm.evaluation.evaluate import refine_config
+    from lit_meshwm.evaluation.methods import build_method
+    from lit_meshwm.io import mesh_to_data
+
+    sphere = trimesh.creation.icosphere(3)
+    v = np.asarray(sphere.vertices) * [1.0, 0.8, 0.6]
+    mesh = mesh_to_data(v, sphere.faces)  # the unit cube, as evaluate frames every mesh
+    bits = torch.randint(0, 2, (1, 64), generator=torch.Generator().manual_seed(3)).float()
+    refine = refine_config(steps, ["seed=5"] if steps else [])
+    method = build_method("model", ckpt_path="meshwm_general_64", refine=refine)
+    ours = method.embed(mesh, bits).double().numpy()
+    api = lit_meshwm.load("meshwm_general_64", budget="robust", normalization="none", spectral_step=0,
+                          lattice=False, attack_views=False, rotation_search=False, refine_retries=0,
+                          refine={"steps": steps, "seed": 5} if steps else 0, proxy_threshold=10**9)
+    theirs = api.embed_bits(mesh.pos.double().numpy(), sphere.faces, bits.view(-1).numpy())
+    assert np.array_equal(ours, theirs.astype(np.float32).astype(np.float64))
+    assert np.abs(ours - mesh.pos.double().numpy()).max() > 1e-3  # a mark was written

@@ -29,45 +29,40 @@ class WatermarkMethod:
 
 
 class ModelMethod(WatermarkMethod):
-    """A trained :class:`~lit_meshwm.models.Watermarker` (eval mode).
+    """A trained :class:`~lit_meshwm.models.Watermarker` (eval mode), embedding through the user API's
+    pipeline at the paper's protocol (:meth:`lit_meshwm.watermark.settings.Settings.paper_protocol`:
+    the networks alone on the mesh as given, one pass or informed), so that ``evaluate`` measures
+    the pipeline users run.
 
     Args:
         watermarker: The model.
         name: Its name in tables.
-        refine: Informed embedding (:mod:`lit_meshwm.watermark.refine`, what the user API does by default): the
-            embedder's displacement is refined against the unchanged extractor through the training
-            attack layers. ``None`` or 0 steps: the paper's one network pass. Extraction reads the mesh
-            as it is (no re-normalisation), as evaluation does, so the refinement uses the same frame.
+        refine: Informed embedding (:class:`~lit_meshwm.watermark.settings.RefineConfig`, what the
+            robust budget does by default): the embedder's displacement is refined against the unchanged
+            extractor through the training attack layers. ``None`` or 0 steps: the paper's one network
+            pass. Extraction reads the mesh as it is (no re-normalisation), as evaluation does, so the
+            refinement uses the same frame.
     """
 
     def __init__(self, watermarker, name: str = "model", refine=None):
+        from lit_meshwm.watermark.settings import Settings
+        from lit_meshwm.watermark.watermarker import MeshWatermarker
+
         self.watermarker = watermarker.eval()
         self.name, self.num_bits = name, watermarker.num_bits
         self.refine = refine if refine is not None and refine.steps else None
-        self._refine_attacks = None
+        self.api = MeshWatermarker(watermarker.embedder, watermarker.extractor, Settings.paper_protocol(self.refine),
+                                   name=name)
 
     def embed(self, mesh: Data, msg: Tensor) -> Tensor:
-        with torch.no_grad():
-            pos_w = self.watermarker.embed(mesh, msg)
-        if self.refine is None:
-            return pos_w
-        from lit_meshwm.attacks import paper_attacks
-        from lit_meshwm.watermark.refine import refine_displacement
-
-        if self._refine_attacks is None:
-            self._refine_attacks = paper_attacks()
-        disp = refine_displacement(self.watermarker.extractor, mesh.pos, mesh.face, mesh.edge_index, msg,
-                                   pos_w - mesh.pos, self._refine_attacks, self.refine, frame=_as_read)
-        return mesh.pos + disp
+        verts, faces = mesh.pos.detach().cpu().double().numpy(), mesh.face.t().cpu().numpy()
+        bits = msg.view(-1).cpu().numpy().astype(np.uint8)
+        out = self.api.pipeline.embed(verts, faces, bits, warn=False).vertices
+        return torch.as_tensor(out, dtype=mesh.pos.dtype, device=mesh.pos.device)
 
     @torch.inference_mode()
     def extract(self, mesh: Data) -> Tensor:
         return self.watermarker.extract(mesh)
-
-
-def _as_read(pos: Tensor) -> Tensor:
-    """Evaluation's extraction frame: the mesh as it is."""
-    return pos
 
 
 class BaselineMethod(WatermarkMethod):

@@ -50,7 +50,7 @@ class InvisiblePipeline:
         return prepare_mesh(v, f, self.settings.frame, self.settings.proxy, stages, build_proxy=False, **kwargs)
 
     def embed(self, v: np.ndarray, f: np.ndarray, bits: np.ndarray, key: Key,
-              progress: Optional[bool]) -> tuple[np.ndarray, dict]:
+              progress: Optional[bool], warn: bool = True) -> tuple[np.ndarray, dict]:
         """``(watermarked vertices (V, 3), report)``; raises :class:`MeshInputError` (nothing written)
         when no channel can carry the mark or it does not read back."""
         stages = stages_for(len(v), progress, 2, f"embed {len(v)} vertices")
@@ -99,7 +99,7 @@ class InvisiblePipeline:
             raise MeshInputError(f"mesh: the mark does not read back from the watermarked mesh ({wrong} of "
                                  f"{self.num_bits} bits wrong: too few distinct vertices, or degenerate faces): "
                                  "nothing written")
-        for note in notes:
+        for note in notes if warn else ():
             logger.warning(note)
         return out, report
 

@@ -114,6 +114,8 @@ class Networks:
         """Positions ``(..., n, 3)`` brought to the networks' frame (:mod:`lit_meshwm.watermark.refine`)."""
         from lit_meshwm.watermark.refine import bbox_frame, moments_frame
 
+        if self.frame.normalization == "none":
+            return pos
         return bbox_frame(pos) if self.frame.normalization == "bbox" else moments_frame(self.frame.moments_radius)(pos)
 
     @contextmanager

@@ -61,11 +61,12 @@ class Pipeline:
         return bits
 
     def embed(self, vertices: Any, faces: Any, bits: Any, key: Key = None,
-              progress: Optional[bool] = None) -> Embedding:
-        """Write ``bits (L,)`` into ``vertices (V, 3)`` (any scale and position) with ``key``."""
+              progress: Optional[bool] = None, warn: bool = True) -> Embedding:
+        """Write ``bits (L,)`` into ``vertices (V, 3)`` (any scale and position) with ``key``
+        (``warn=False``: no warnings about the mesh, e.g. a tet mesh's interior faces)."""
         v, f = check_arrays(vertices, faces)
         bits = self.check_bits(bits)
-        out, report = self.stages.embed(v, f, bits, key, progress)
+        out, report = self.stages.embed(v, f, bits, key, progress, warn)
         return Embedding(out, measure_distortion(v, out, f), report)
 
     def read(self, vertices: Any, faces: Any, key: Key = None, progress: Optional[bool] = None,

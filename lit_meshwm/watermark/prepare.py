@@ -139,6 +139,8 @@ def check_arrays(vertices: Any, faces: Any, what: str = "mesh") -> tuple[np.ndar
 def unit_frame(vertices: np.ndarray, referenced: np.ndarray, frame: FrameSettings) -> tuple[np.ndarray, float]:
     """``(center, scale)``: the networks see ``(vertices - center) / scale``."""
     used = vertices[referenced]
+    if frame.normalization == "none":
+        return np.zeros(3), 1.0
     if frame.normalization == "moments":
         center = used.mean(0)
         scale = float(np.sqrt(((used - center) ** 2).sum(1).mean())) / frame.moments_radius

@@ -52,7 +52,7 @@ class RobustPipeline:
     # ---- embedding ------------------------------------------------------------------------------
 
     def embed(self, v: np.ndarray, f: np.ndarray, bits: np.ndarray, key: Key,
-              progress: Optional[bool]) -> tuple[np.ndarray, dict]:
+              progress: Optional[bool], warn: bool = True) -> tuple[np.ndarray, dict]:
         """``(watermarked vertices (V, 3), report)``."""
         import torch
 
@@ -62,8 +62,8 @@ class RobustPipeline:
         retries = self.settings.network.refine_retries
         stages = stages_for(len(v), progress, 8, f"embed {len(v)} vertices")
         try:
-            mesh = self.prepare(v, f, stages)
-            if mesh.num_merged < FEW_VERTICES:
+            mesh = self.prepare(v, f, stages, warn=warn)
+            if warn and mesh.num_merged < FEW_VERTICES:
                 logger.warning("mesh has only %d distinct vertices: %d bits may not read back (the text came back "
                                "on a 162-vertex sphere, not on a 42-vertex one)", mesh.num_merged, self.num_bits)
             msg = torch.as_tensor(bits, dtype=torch.float32, device=nets.device).view(1, -1)  # (1, L)

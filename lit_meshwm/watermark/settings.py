@@ -47,15 +47,16 @@ class CodecSettings:
 @dataclass(frozen=True)
 class FrameSettings:
     """How a mesh is brought to the networks' unit-cube frame, at embedding and extraction alike:
-    ``"bbox"`` (bounding-box centre and longest side, as the training data) or ``"moments"`` (vertex
-    centroid and RMS radius, scaled so the RMS radius is ``moments_radius``)."""
+    ``"bbox"`` (bounding-box centre and longest side, as the training data), ``"moments"`` (vertex
+    centroid and RMS radius, scaled so the RMS radius is ``moments_radius``) or ``"none"`` (the mesh as
+    given, already in the unit cube: the paper's evaluation protocol)."""
 
     normalization: str = "bbox"
     moments_radius: float = 0.3
 
     def __post_init__(self):
-        if self.normalization not in ("bbox", "moments") or not float(self.moments_radius) > 0:
-            raise MeshWMError(f"normalization must be 'bbox' or 'moments' (moments_radius > 0), "
+        if self.normalization not in ("bbox", "moments", "none") or not float(self.moments_radius) > 0:
+            raise MeshWMError(f"normalization must be 'bbox', 'moments' or 'none' (moments_radius > 0), "
                               f"got {self.normalization!r}")
 
 
@@ -226,6 +227,16 @@ class Settings:
             _steps(values["curvature_repair"], "curvature_repair")
         replaced = {stage: dataclasses.replace(getattr(settings, stage), **kw) for stage, kw in stages.items()}
         return dataclasses.replace(settings, **replaced, **top)
+
+    @classmethod
+    def paper_protocol(cls, refine: Optional[RefineConfig] = None) -> Settings:
+        """The paper's evaluation protocol (``evaluate``): the networks alone, on a mesh already in the unit
+        cube and read as given (no spectral channel, lattice, proxy, attack views, read-back retries or
+        rotation search), in one pass or with ``refine`` steps of informed embedding."""
+        return cls.from_flat(budget="robust", normalization="none", spectral_step=0, lattice=False,
+                             attack_views=False, rotation_search=False, refine_retries=0,
+                             refine=0 if refine is None else refine, proxy_threshold=2**62,
+                             cluster_threshold=2**62)
 
     def flat(self) -> dict[str, Any]:
         """The settings under their flat names (a card's ``inference`` section)."""
