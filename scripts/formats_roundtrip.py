@@ -19,7 +19,7 @@ import numpy as np
 import trimesh
 
 import lit_meshwm
-from lit_meshwm.evaluation.roundtrip import default_shared_meshes
+from lit_meshwm.evaluation.cases import default_shared_meshes
 from lit_meshwm.cli.meshwm import apply_attack_file
 
 FORMATS = ("ply", "stl", "off", "glb", "obj")

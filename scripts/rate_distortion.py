@@ -31,7 +31,7 @@ import numpy as np
 import lit_meshwm
 from lit_meshwm.baselines import BaselineInputError, build_baseline
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.evaluation.roundtrip import AttackSpec, attack_arrays, load_mesh_files, procedural_meshes
+from lit_meshwm.evaluation.cases import AttackSpec, attack_arrays, load_mesh_files, procedural_meshes
 from lit_meshwm.watermark import measure_distortion
 
 ATTACKS = [("identity", None), ("similarity", 45.0), ("similarity", 90.0), ("similarity", 180.0), ("rotation", 30.0),

@@ -292,7 +292,7 @@ def test_the_spectral_channel_reads_gaussian_noise_and_the_lattice_reads_a_crop(
     """The tiny model reads next to nothing; the spectral channel carries the text through noise of the
     training strength, the coordinate lattice through a crop (another connectivity, the same
     coordinates), and what neither reads goes to the network."""
-    from lit_meshwm.evaluation.roundtrip import AttackSpec, attack_arrays
+    from lit_meshwm.evaluation.cases import AttackSpec, attack_arrays
 
     v, f = irregular_sphere()
     v = 3.0 * v + 7.0  # its own units: the channel does not care
@@ -512,7 +512,7 @@ def test_merge_seams_closes_seams_and_soups_but_not_vertices_an_attack_snapped_t
 
 
 def test_extraction_rebuilds_the_embedding_proxy_and_reads_the_text(card):
-    from lit_meshwm.evaluation.roundtrip import AttackSpec, attack_arrays
+    from lit_meshwm.evaluation.cases import AttackSpec, attack_arrays
 
     wm_k = api.load(budget="robust", proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False)
     m = ico(4)  # 2562 vertices through a 600-vertex proxy, with the shipped default model

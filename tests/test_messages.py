@@ -8,19 +8,9 @@ import numpy as np
 import pytest
 from scipy.stats import binom, norm
 
-from lit_meshwm.watermark import messages
-from lit_meshwm.watermark.messages import (
-    DEFAULT_ALPHABET,
-    MessageCodec,
-    MessageError,
-    MessageTooLongError,
-    apply_key,
-    capacity_table,
-    detect,
-    detection_pvalue,
-    detection_threshold,
-    remove_key,
-)
+from lit_meshwm.watermark import codec
+from lit_meshwm.watermark.codec import MessageCodec, capacity_table
+from lit_meshwm.watermark.messages import DEFAULT_ALPHABET, MessageError, MessageTooLongError, apply_key, detect, detection_pvalue, detection_threshold, remove_key
 
 
 def _flip_symbols(
@@ -47,7 +37,7 @@ def test_default_codec_fits_nine_characters_and_48_bit_integers():
 
 
 def test_capacity_table_matches_module_docstring():
-    doc = messages.__doc__
+    doc = codec.__doc__
     for row in capacity_table()[:11]:
         assert f"{row.data_bits:>6} {row.text_chars:>11}      0 .. 2^{row.data_bits}-1" in doc
     assert [r.text_chars for r in capacity_table()[:5]] == [12, 11, 10, 9, 9]

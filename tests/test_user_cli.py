@@ -303,7 +303,7 @@ def test_extract_says_how_likely_a_clean_decode_is_by_chance(tmp_path, capsys, m
     capsys.readouterr()
     assert extract_main([str(out), "--key", "k", "--json", "-q"]) == 0
     res = json.loads(capsys.readouterr().out)
-    from lit_meshwm.watermark.messages import MessageCodec
+    from lit_meshwm.watermark.codec import MessageCodec
 
     assert res["message"] == "HI" and res["chance"] == MessageCodec(key="k").blind_pvalue(res["num_bit_errors"])
     monkeypatch.setattr(user_cli, "CHANCE_WARNING", -1.0)  # every decode "could be chance" now

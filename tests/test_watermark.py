@@ -10,7 +10,7 @@ from helpers import irregular_sphere
 from lit_meshwm import watermark as api
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.watermark.lattice import LatticeChannel
-from lit_meshwm.evaluation.roundtrip import procedural_meshes
+from lit_meshwm.evaluation.cases import procedural_meshes
 from lit_meshwm.watermark import BUDGETS, measure_distortion, resolve_budget
 from lit_meshwm.watermark.invariant import InvariantChannel
 from lit_meshwm.watermark.watermarker import MAX_CORRECTED_BITS
@@ -205,7 +205,7 @@ def test_a_second_mark_under_another_key_leaves_the_first_detectable(wm):
 
 
 def test_rotation_by_5_deg_and_loop_subdivision_never_give_a_wrong_text(wm):
-    from lit_meshwm.evaluation.roundtrip import AttackSpec, attack_arrays
+    from lit_meshwm.evaluation.cases import AttackSpec, attack_arrays
 
     mesh = procedural_meshes(5)[4]
     w, _ = wm.embed((mesh.vertices, mesh.faces), "ACME-0042", key="k")

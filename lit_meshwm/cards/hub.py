@@ -81,7 +81,7 @@ class ModelCard:
         model: ``{"embedder": {class_path, init_args}, "extractor": {...}, "share_features": bool}``.
         checkpoint: Weights file (``.pt``), or the ``.ckpt`` itself.
         sha256: Expected hex digest of ``checkpoint`` (``None`` for a plain ``.ckpt``: nothing to verify).
-        message: :class:`~lit_meshwm.watermark.messages.MessageCodec` settings (e.g. ``{"ecc_symbols": 4}``).
+        message: :class:`~lit_meshwm.watermark.codec.MessageCodec` settings (e.g. ``{"ecc_symbols": 4}``).
         inference: :class:`~lit_meshwm.watermark.watermarker.MeshWatermarker` settings (``proxy_threshold``, ...).
         training: How the model was trained (config, data, time, hardware), free-form.
         metrics: Measured metrics, free-form.

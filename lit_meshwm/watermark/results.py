@@ -62,7 +62,7 @@ class Extraction:
         message: The decoded text (``kind="text"``), integer (``"int"``) or payload bits (``"bits"``);
             ``None`` when no code word decoded cleanly.
         ok: A code word was found within the code's correction radius (see
-            :class:`lit_meshwm.watermark.messages.DecodeResult`: beyond the radius a wrong word can still be
+            :class:`lit_meshwm.watermark.codec.DecodeResult`: beyond the radius a wrong word can still be
             found; use :meth:`MeshWatermarker.detect` to decide whether a mark is present).
         bits: Hard payload bits after key removal, shape ``(L,)`` uint8 (raw, uncorrected).
         confidence: Per-bit confidence ``|2 sigmoid(logit) - 1| = |tanh(logit / 2)|`` in ``[0, 1)``,
@@ -71,7 +71,7 @@ class Extraction:
         num_bit_errors: Bits the decoder corrected (0 when not ``ok``).
         value: The packed integer of the code word (texts are packed integers too), or ``None``.
         chance: When ``ok``, how often random bits decode to *some* code word within that many bit
-            corrections (:meth:`~lit_meshwm.watermark.messages.MessageCodec.blind_pvalue`): 1.5e-5 with none,
+            corrections (:meth:`~lit_meshwm.watermark.codec.MessageCodec.blind_pvalue`): 1.5e-5 with none,
             1e-3 with one, 0.03 with two, for the default code. A large value means the text may be
             chance; :meth:`MeshWatermarker.detect` with the expected message is the ownership test
             (measured: 15-20 % of unmarked meshes decode to some text, none is detected).

@@ -36,7 +36,7 @@ def _steps(value: Any, name: str, what: str = "a number of steps") -> int:
 
 @dataclass(frozen=True)
 class CodecSettings:
-    """The message code (:class:`lit_meshwm.watermark.messages.MessageCodec`): ``ecc_symbols`` Reed-Solomon
+    """The message code (:class:`lit_meshwm.watermark.codec.MessageCodec`): ``ecc_symbols`` Reed-Solomon
     parity symbols (``None``: 4, or fewer for short payloads) and the text ``alphabet`` (``None``: the
     codec's 40 characters)."""
 

@@ -67,7 +67,7 @@ simplification). Extraction reads the coordinate lattice first, when it is prese
 test); else the spectral channel, when its key-free lattice coherence is at least
 ``SpectralSettings.min_coherence``; else the network (a turned, re-meshed or smoothed-and-cropped mesh).
 
-**Messages** go through :class:`lit_meshwm.watermark.messages.MessageCodec` (extended Reed-Solomon over
+**Messages** go through :class:`lit_meshwm.watermark.codec.MessageCodec` (extended Reed-Solomon over
 GF(16); for 64 bits: 9 characters of ``A-Z 0-9 space - _ .`` or an integer below 2^48, 2 symbol
 errors corrected; raw bits for research use), whitened and permuted by ``key``.
 
@@ -95,8 +95,9 @@ from lit_meshwm.errors import MeshInputError, MeshWMError
 from lit_meshwm.io.load import MESH_SUFFIXES, MeshFileError
 from lit_meshwm.io.atomic import file_identity
 from lit_meshwm.io.meshfile import MeshFile, read_mesh_file, scene_parts
-from lit_meshwm.watermark.messages import Key, MessageCodec, MessageError, detect as binomial_detect, remove_key
-from lit_meshwm.watermark.messages import symbol_layout
+from lit_meshwm.watermark.codec import MessageCodec
+from lit_meshwm.watermark.messages import Key, MessageError, detect as binomial_detect, remove_key
+from lit_meshwm.watermark.codec import symbol_layout
 from lit_meshwm.watermark.network import Networks
 from lit_meshwm.watermark.pipeline import Pipeline
 from lit_meshwm.watermark.results import Detection, Embedding, Extraction, Reading
