@@ -20,7 +20,7 @@ import trimesh
 
 import lit_meshwm
 from lit_meshwm.evaluation.cases import default_shared_meshes
-from lit_meshwm.cli.meshwm import apply_attack_file
+from lit_meshwm.attacks.files import apply_attack_file
 
 FORMATS = ("ply", "stl", "off", "glb", "obj")
 ATTACKS = [("identity", None), ("crop", 0.8), ("simplification", 0.3), ("simplification", 0.1),

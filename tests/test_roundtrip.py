@@ -17,7 +17,7 @@ from lit_meshwm.evaluation import roundtrip as rt
 from lit_meshwm.watermark.watermarker import MeshWatermarker
 from lit_meshwm.cli import main as cli_main
 from lit_meshwm.data.procedural import synthetic
-from lit_meshwm.cli.meshwm import apply_attack_file
+from lit_meshwm.attacks.files import apply_attack_file
 
 KEY = "test-key"
 

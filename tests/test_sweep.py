@@ -10,7 +10,9 @@ import matplotlib.image
 import pytest
 import yaml
 
+from lit_meshwm.cli import sweep as sweep_cli
 from lit_meshwm.evaluation import sweep as sweep_mod
+from lit_meshwm.evaluation import sweep_report
 from lit_meshwm.cli import lightning_main, main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -32,7 +34,7 @@ def tiny_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep") / "ablations"
     with pytest.MonkeyPatch.context() as mp:
         mp.chdir(ROOT)
-        assert sweep_mod.main([*TINY, "--out", str(out)]) == 0
+        assert sweep_cli.main([*TINY, "--out", str(out)]) == 0
     return out
 
 
@@ -69,7 +71,7 @@ def test_sweep_trains_and_evaluates_every_variant_and_writes_the_table(tiny_out)
 def test_a_second_invocation_skips_finished_runs(tiny_out, monkeypatch):
     monkeypatch.chdir(ROOT)
     t0 = time.perf_counter()
-    assert sweep_mod.main([*TINY, "--out", str(tiny_out)]) == 0
+    assert sweep_cli.main([*TINY, "--out", str(tiny_out)]) == 0
     assert time.perf_counter() - t0 < 15  # no fit subprocess (each costs more than that)
     assert (tiny_out / "sweep.log").read_text().count("done, skipped") == 2
     assert len(json.loads((tiny_out / "paper/seed0/segments.json").read_text())) == 1
@@ -83,7 +85,7 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(tiny_out, tmp_path,
     shutil.rmtree(run / "eval")
     monkeypatch.chdir(ROOT)
     longer = [*TINY, "--set", "budget.max_steps=5"]  # later --set wins: the resumed segment continues at step 3
-    assert sweep_mod.main([*longer, "--out", str(out), "--variant", "paper"]) == 0
+    assert sweep_cli.main([*longer, "--out", str(out), "--variant", "paper"]) == 0
     segments = json.loads((run / "segments.json").read_text())
     assert len(segments) == 2 and segments[1]["resumed_from"].endswith("last.ckpt")
     assert "Restoring states from the checkpoint path" in (run / "fit.log").read_text()
@@ -92,7 +94,7 @@ def test_an_interrupted_run_resumes_from_its_last_checkpoint(tiny_out, tmp_path,
         steps = {int(r["step"]) for r in csv.DictReader(f) if r.get("train/loss_step")}
     assert len(steps) == 2 and min(steps) > 2  # (Lightning's logging step skips one after a resume)
     assert (run / "logs/metrics.seg000.csv").is_file()  # the first segment's log is kept for the plot
-    key, curve = sweep_mod.read_loss_curve(run)
+    key, curve = sweep_report.read_loss_curve(run)
     assert key == "train/loss_step" and [s for s, _ in curve][:3] == [0, 1, 2] and len(curve) == 5
 
 

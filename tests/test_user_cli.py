@@ -432,7 +432,7 @@ def test_sigterm_during_a_write_leaves_no_temporary_file(ball, tmp_path, capsys,
 
 
 def test_a_uv_seam_split_obj_is_counted_as_the_file_stores_it(tmp_path):
-    from lit_meshwm.cli.meshwm import apply_attack_file
+    from lit_meshwm.attacks.files import apply_attack_file
     from lit_meshwm.viz.displacement import displacement_from_files
 
     box = trimesh.creation.box()

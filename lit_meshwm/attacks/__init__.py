@@ -1,4 +1,5 @@
-"""Attack layers: ``(mesh, strength=None, generator=None) -> mesh`` (see :mod:`.base`)."""
+"""Attack layers: ``(mesh, strength=None, generator=None) -> mesh`` (see :mod:`.base`); the benchmark grid
+(:mod:`.grid`) and the grid applied to mesh files (:mod:`.files`)."""
 from lit_meshwm.attacks.base import Attack, graph_ids, keep_vertices, replace
 from lit_meshwm.attacks.benchmark import IteratedLaplacianSmoothing, UniformNoise
 from lit_meshwm.attacks.crop import Cropping

@@ -29,7 +29,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "attack": ("lit_meshwm.cli.meshwm", "attack_main", "apply an evaluation attack to a mesh file"),
     "viz": ("lit_meshwm.cli.viz", "main", "displacement colormaps and Laplace-Beltrami spectra"),
     "data": ("lit_meshwm.cli.describe", "main", "describe a dataset config (counts, sizes, sample PNG)"),
-    "sweep": ("lit_meshwm.evaluation.sweep", "main", "run an ablation sweep and write its comparison table"),
+    "sweep": ("lit_meshwm.cli.sweep", "main", "run an ablation sweep and write its comparison table"),
 }
 
 

@@ -555,18 +555,13 @@ examples:
 
 def _attack_table() -> str:
     from lit_meshwm.attacks import default_grid
+    from lit_meshwm.attacks.files import default_strength
 
     lines = [f"{'attack':<22s} {'strength (unit)':<58s} {'grid':<30s} default"]
     for e in default_grid():
         grid = ", ".join(f"{s:g}" for s in e.strengths)
-        lines.append(f"{e.family:<22s} {e.label:<58s} {grid:<30s} {_default_strength(e):g}")
+        lines.append(f"{e.family:<22s} {e.label:<58s} {grid:<30s} {default_strength(e):g}")
     return "\n".join(lines)
-
-
-def _default_strength(entry) -> float:
-    if entry.training_strength is not None:
-        return float(entry.training_strength)
-    return float(entry.strengths[len(entry.strengths) // 2])
 
 
 def attack_main(argv: list[str]) -> int:
@@ -592,6 +587,8 @@ def attack_main(argv: list[str]) -> int:
         _quiet(args)
         inp = _check_input(args.input)
         out = _check_output(inp, args.output, args.force)
+        from lit_meshwm.attacks.files import apply_attack_file
+
         info = apply_attack_file(inp, out, args.attack, args.strength, args.seed)
         if args.json:
             print(json.dumps(info))
@@ -610,54 +607,3 @@ def attack_main(argv: list[str]) -> int:
     return _run("meshwm attack", p, argv, guarded)
 
 
-def apply_attack_file(inp: Path, out: Path, name: str, strength: Optional[float] = None, seed: int = 0) -> dict:
-    """Read ``inp``, apply the evaluation attack ``name`` at ``strength`` in the unit cube, write ``out``.
-
-    The attack sees the mesh merged by position (UV seams closed). When it keeps the vertices and
-    faces, the file is rewritten faithfully (every seam copy moves with its vertex); otherwise a
-    plain mesh is written.
-
-    Returns:
-        A summary dict (attack, strength, vertex counts).
-    """
-    import numpy as np
-    import torch
-    import trimesh
-
-    from lit_meshwm.io import export_mesh, read_mesh_file
-    from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
-    from lit_meshwm.attacks import build_grid
-    from lit_meshwm.io import mesh_to_data, normalization_of
-
-    try:
-        entry = build_grid([name])[0]
-    except ValueError as exc:
-        raise MeshWMError(str(exc).replace("build_grid: unknown attack family", "unknown attack")) from None
-    s = _default_strength(entry) if strength is None else float(strength)
-    src = read_mesh_file(inp)
-    vertices = np.asarray(src.mesh.vertices, dtype=np.float64)
-    faces = np.asarray(src.mesh.faces, dtype=np.int64)
-    merged, inverse = merge_by_position(vertices)
-    try:
-        data = mesh_to_data(merged, drop_degenerate(inverse[faces]))
-    except ValueError as exc:
-        raise MeshWMError(f"{inp}: {exc}") from None
-    gen = torch.Generator().manual_seed(int(seed))
-    try:
-        attacked = entry.attack(data, strength=s, generator=gen)
-    except (ValueError, RuntimeError) as exc:
-        raise MeshWMError(f"attack {entry.family} at strength {s:g}: {exc}") from None
-    norm = normalization_of(data)
-    pos = norm.denormalize(attacked.pos.detach().double()).numpy()  # (N', 3) in the file's units
-    face = attacked.face.t().cpu().numpy()
-    same_topology = (pos.shape[0] == merged.shape[0] and face.shape == data.face.t().shape
-                     and bool(torch.equal(attacked.face, data.face)))
-    if same_topology and not getattr(entry.attack, "changes_topology", False):
-        vertices_w = vertices + (pos - merged)[inverse]  # seam copies move together
-        src.write(vertices_w, out)
-        n_out = src.file_vertex_count  # the same file structure
-    else:
-        export_mesh(trimesh.Trimesh(pos, face, process=False), out)
-        n_out = len(pos)
-    return {"input": str(inp), "output": str(out), "attack": entry.family, "strength": s, "seed": int(seed),
-            "vertices_in": int(src.file_vertex_count), "vertices_out": int(n_out)}

@@ -67,7 +67,7 @@ def parse_attacks(text: Optional[str]) -> list[AttackSpec]:
     strength, else the middle of its grid, as ``meshwm attack``); ``None``, ``""`` or ``"default"``:
     :func:`default_attacks`."""
     from lit_meshwm.attacks import build_grid
-    from lit_meshwm.cli.meshwm import _default_strength
+    from lit_meshwm.attacks.files import default_strength
 
     if not text or text.strip() == "default":
         return default_attacks()
@@ -88,7 +88,7 @@ def parse_attacks(text: Optional[str]) -> list[AttackSpec]:
                 raise MeshWMError(str(exc).replace("build_grid: unknown attack family", "--attacks: unknown attack")
                                   ) from None
             try:
-                s = float(strength) if strength else _default_strength(entry)
+                s = float(strength) if strength else default_strength(entry)
             except ValueError:
                 raise MeshWMError(f"--attacks: {item!r}: strength must be a number") from None
             if entry.training_strength is not None and s == entry.training_strength:

@@ -33,7 +33,7 @@ the default code) and which channel extraction read (``spectral``, with its latt
 API call counts as a failed case (``error`` in the JSON).
 
 **Attacks** (``--attacks``; ``identity`` = no attack) are applied the way ``meshwm attack`` applies
-them to a file (:func:`attack_arrays` mirrors :func:`lit_meshwm.cli.meshwm.apply_attack_file`; with
+them to a file (:func:`attack_arrays` mirrors :func:`lit_meshwm.attacks.files.apply_attack_file`; with
 ``--files`` the real function is used on real files): the watermarked mesh is merged by position,
 normalised to the unit cube (bounding-box centre, longest side 1: the frame of the training data,
 where the training attacks acted, so Gaussian sigma 0.03 and the other strengths mean what they
@@ -193,7 +193,7 @@ def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: in
              seed: int = 0, files_dir: Optional[Path] = None) -> dict:
     """All cases of one mesh (see the module docstring); the pipeline reads each attacked mesh once for
     its extract and two detects (it remembers its last reads)."""
-    from lit_meshwm.cli.meshwm import apply_attack_file
+    from lit_meshwm.attacks.files import apply_attack_file
 
     texts = make_messages(wm.codec(key), num_messages, seed, mesh.name)
     cases, unmarked, wrong, embed_s, distortion, modes = [], [], [], [], [], set()
