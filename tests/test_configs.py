@@ -4,7 +4,7 @@ from pathlib import Path
 import pytest
 
 from lit_meshwm.training.callbacks import ModelCheckpoint
-from lit_meshwm.cli import lightning_main
+from lit_meshwm.training.config import lightning_main
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = sorted(p for p in (ROOT / "conf").rglob("*.yaml") if "ablations" not in p.parts and "recipes" not in p.parts

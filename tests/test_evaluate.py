@@ -5,7 +5,8 @@ from pathlib import Path
 import matplotlib.image
 import pytest
 
-from lit_meshwm.cli import lightning_main, main
+from lit_meshwm.cli import main
+from lit_meshwm.training.config import lightning_main
 
 ROOT = Path(__file__).resolve().parents[1]
 DEBUG = str(ROOT / "conf/debug.yaml")

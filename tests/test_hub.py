@@ -6,7 +6,7 @@ import torch
 import yaml
 
 from lit_meshwm.cards import hub
-from lit_meshwm.cli import lightning_main
+from lit_meshwm.training.config import lightning_main
 from lit_meshwm.cards.hub import DEFAULT_MODEL, ModelLoadError, export_card, load_card
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -13,7 +13,8 @@ import yaml
 from lit_meshwm.cli import sweep as sweep_cli
 from lit_meshwm.evaluation import sweep as sweep_mod
 from lit_meshwm.evaluation import sweep_report
-from lit_meshwm.cli import lightning_main, main
+from lit_meshwm.cli import main
+from lit_meshwm.training.config import lightning_main
 
 ROOT = Path(__file__).resolve().parents[1]
 ABLATIONS = ROOT / "conf/sweeps/ablations.yaml"

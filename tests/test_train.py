@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from lit_meshwm.cli import lightning_main, main
+from lit_meshwm.cli import main
+from lit_meshwm.training.config import lightning_main
 from lit_meshwm.data.procedural import synthetic
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -211,7 +211,7 @@ def render_samples(dm, path: Path, per_split: Sequence[tuple[str, int]] = (("tra
 
 
 def _datamodule(config: list[str], overrides: list[str]):
-    from lit_meshwm.cli import lightning_main
+    from lit_meshwm.training.config import lightning_main
 
     args = [a for c in config for a in ("--config", c)] + ["--trainer.logger=false", *overrides]
     return lightning_main(args, run=False).datamodule

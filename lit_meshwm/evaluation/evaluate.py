@@ -219,7 +219,7 @@ def table_md(results: list[dict], common: dict) -> str:
 
 def load_test_meshes(config: str, extra: Sequence[str] = ()) -> tuple[list[Data], object]:
     """The test split of the DataModule a config describes (and the DataModule)."""
-    from lit_meshwm.cli import lightning_main
+    from lit_meshwm.training.config import lightning_main
 
     cli = lightning_main(["--config", config, "--trainer.logger=false", *extra], run=False)
     dm = cli.datamodule
@@ -323,7 +323,7 @@ def main(argv: Optional[list[str]] = None) -> int:
     args.data = [d if d.startswith("--") else f"--{d}" for d in args.data]
     system = None
     if "model" in names and args.random_init:
-        from lit_meshwm.cli import lightning_main
+        from lit_meshwm.training.config import lightning_main
 
         torch.manual_seed(args.seed)
         system = lightning_main(["--config", args.config, "--trainer.logger=false", *args.data], run=False).model

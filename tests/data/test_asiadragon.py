@@ -157,7 +157,7 @@ def test_bad_real_data_is_refused_with_one_line_naming_the_file(tmp_path, case, 
 
 
 def test_fit_fast_dev_run_on_the_asiadragon_config(tmp_path):
-    from lit_meshwm.cli import lightning_main
+    from lit_meshwm.training.config import lightning_main
 
     cli = lightning_main([
         "fit", "--config", str(ROOT / "conf/asiadragon.yaml"), "--trainer.fast_dev_run=true",

@@ -163,7 +163,7 @@ def test_describe_reports_families_and_vertex_range(tmp_path, capsys):
 
 
 def test_fit_two_steps_on_the_general_corpus(tmp_path):
-    from lit_meshwm.cli import lightning_main
+    from lit_meshwm.training.config import lightning_main
 
     tiny = {"num_bits": 8, "hidden_channels": 8, "num_blocks": 1}
     args = ["fit", "--config", str(ROOT / "conf/general.yaml"), "--trainer.accelerator=cpu", "--trainer.devices=1",
