@@ -19,8 +19,8 @@ import numpy as np
 import trimesh
 
 import lit_meshwm
-from lit_meshwm.evaluation.cases import default_shared_meshes
 from lit_meshwm.attacks.files import apply_attack_file
+from lit_meshwm.evaluation.cases import default_shared_meshes
 
 FORMATS = ("ply", "stl", "off", "glb", "obj")
 ATTACKS = [("identity", None), ("crop", 0.8), ("simplification", 0.3), ("simplification", 0.1),

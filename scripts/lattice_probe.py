@@ -16,9 +16,16 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_meshwm.watermark.lattice import LatticeChannel
-from lit_meshwm.evaluation.cases import AttackSpec, attack_arrays, default_shared_meshes, hand_meshes, load_mesh_files, procedural_meshes
+from lit_meshwm.evaluation.cases import (
+    AttackSpec,
+    attack_arrays,
+    default_shared_meshes,
+    hand_meshes,
+    load_mesh_files,
+    procedural_meshes,
+)
 from lit_meshwm.evaluation.roundtrip import mesh_distortion
+from lit_meshwm.watermark.lattice import LatticeChannel
 
 ATTACKS = ["identity", "crop=0.8", "crop=0.5", "simplification=0.1", "simplification=0.3", "simplification=0.5",
            "subdivision_midpoint=1", "subdivision_loop=1", "reordering=1", "uniform_noise=0.0005", "quantization=11", "gaussian_noise=0.03",

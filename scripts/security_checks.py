@@ -31,10 +31,17 @@ from pathlib import Path
 import numpy as np
 
 import lit_meshwm
-from lit_meshwm.evaluation.bench import torus_grid
 from lit_meshwm.errors import MeshWMError
+from lit_meshwm.evaluation.bench import torus_grid
+from lit_meshwm.evaluation.cases import (
+    AttackSpec,
+    MeshCase,
+    attack_arrays,
+    hand_meshes,
+    load_mesh_files,
+    procedural_meshes,
+)
 from lit_meshwm.watermark.messages import remove_key
-from lit_meshwm.evaluation.cases import AttackSpec, MeshCase, attack_arrays, hand_meshes, load_mesh_files, procedural_meshes
 
 
 def variants(mesh: MeshCase, seed: int) -> dict:

@@ -18,8 +18,15 @@ import numpy as np
 from lit_meshwm.watermark.settings import SpectralSettings
 
 SPECTRAL_MIN_COHERENCE = SpectralSettings().min_coherence
+from lit_meshwm.evaluation.cases import (
+    AttackSpec,
+    attack_arrays,
+    default_shared_meshes,
+    hand_meshes,
+    load_mesh_files,
+    procedural_meshes,
+)
 from lit_meshwm.geometry.mesh import compact, drop_degenerate, merge_seams
-from lit_meshwm.evaluation.cases import AttackSpec, attack_arrays, default_shared_meshes, hand_meshes, load_mesh_files, procedural_meshes
 from lit_meshwm.watermark.spectral import SpectralChannel
 
 ATTACKS = ["identity", "gaussian_noise=0.03", "smoothing=0.2", "iterated_smoothing=5", "quantization=10",

@@ -2,7 +2,6 @@
 huge header counts and deep or cyclic scene graphs (deterministic for a given seed)."""
 from __future__ import annotations
 
-import io
 import json
 import struct
 

@@ -14,21 +14,20 @@ import numpy as np
 import pytest
 import torch
 import trimesh
+from helpers import OracleExtractor, irregular_sphere
+from test_hub import fit_tiny_checkpoint
 from torch_geometric.data import Data
 
-from helpers import OracleExtractor, irregular_sphere
 from lit_meshwm import watermark as api
-from lit_meshwm.geometry import mesh as mesh_np
+from lit_meshwm.cards.hub import export_card
 from lit_meshwm.errors import MeshInputError, MeshWMError
+from lit_meshwm.geometry import mesh as mesh_np
+from lit_meshwm.io import MeshFileError
 from lit_meshwm.watermark import Detection, Extraction, MeshWatermarker
+from lit_meshwm.watermark.messages import MessageError, MessageTooLongError
 from lit_meshwm.watermark.prepare import Stages, unit_frame
 from lit_meshwm.watermark.robust import ATTACK_VIEWS
 from lit_meshwm.watermark.settings import ProxySettings
-from lit_meshwm.io import MeshFileError
-from lit_meshwm.cards.hub import export_card
-from lit_meshwm.watermark.messages import MessageError, MessageTooLongError
-
-from test_hub import fit_tiny_checkpoint
 
 
 def RobustWatermarker(*args, **kwargs) -> MeshWatermarker:

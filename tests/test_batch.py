@@ -5,10 +5,10 @@ import json
 
 import pytest
 import trimesh
-
 from helpers import irregular_sphere
-from lit_meshwm.watermark.batch import collect_inputs, is_batch_input
+
 from lit_meshwm.cli.meshwm import detect_main, embed_main, extract_main
+from lit_meshwm.watermark.batch import collect_inputs, is_batch_input
 
 
 @pytest.fixture(scope="module")

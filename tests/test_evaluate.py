@@ -126,7 +126,6 @@ def test_refine_settings_need_steps(debug_ckpt, tmp_path, capsys, args):
 def test_evaluate_on_a_folder_of_mesh_files(debug_ckpt, tmp_path, capsys):
     import numpy as np
     import trimesh
-
     from helpers import irregular_sphere
 
     folder = tmp_path / "meshes"

@@ -6,8 +6,8 @@ import io
 import time
 
 import pytest
-
 from fuzz_meshes import crafted_files, mutated_files, seed_files
+
 from lit_meshwm.cli.meshwm import embed_main, extract_main
 
 N_MUTATED = 520

@@ -6,8 +6,8 @@ import torch
 import yaml
 
 from lit_meshwm.cards import hub
-from lit_meshwm.training.config import lightning_main
 from lit_meshwm.cards.hub import DEFAULT_MODEL, ModelLoadError, export_card, load_card
+from lit_meshwm.training.config import lightning_main
 
 ROOT = Path(__file__).resolve().parents[1]
 DEBUG = str(ROOT / "conf/debug.yaml")

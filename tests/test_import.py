@@ -12,7 +12,6 @@ def test_the_default_embedding_runs_without_torch(tmp_path):
     """The invisible budget is numpy and scipy only: a command line that embeds and reads it never pays
     for importing torch, PyG or Lightning (the networks are built on first use, for --budget robust)."""
     import trimesh
-
     from helpers import irregular_sphere
 
     v, f = irregular_sphere(seed=1, n=600)

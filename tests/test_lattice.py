@@ -1,11 +1,10 @@
 """The coordinate-lattice channel: step, round trip, what it reads through, what it does not, false reads."""
 import numpy as np
 import pytest
+from helpers import irregular_sphere
 
 from lit_meshwm.attacks.topology import simplify_with_map
 from lit_meshwm.watermark.lattice import LatticeChannel
-
-from helpers import irregular_sphere
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,16 @@ from scipy.stats import binom, norm
 
 from lit_meshwm.watermark import codec
 from lit_meshwm.watermark.codec import MessageCodec, capacity_table
-from lit_meshwm.watermark.messages import DEFAULT_ALPHABET, MessageError, MessageTooLongError, apply_key, detect, detection_pvalue, detection_threshold, remove_key
+from lit_meshwm.watermark.messages import (
+    DEFAULT_ALPHABET,
+    MessageError,
+    MessageTooLongError,
+    apply_key,
+    detect,
+    detection_pvalue,
+    detection_threshold,
+    remove_key,
+)
 
 
 def _flip_symbols(

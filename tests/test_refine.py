@@ -8,7 +8,6 @@ import trimesh
 from lit_meshwm.attacks import GaussianNoise, Identity, paper_attacks
 from lit_meshwm.geometry import edges_from_faces
 from lit_meshwm.losses.curvature import curvature_consistency
-from lit_meshwm.models import MeshExtractor
 from lit_meshwm.watermark.refine import RefineConfig, bbox_frame, moments_frame, refine_displacement
 
 

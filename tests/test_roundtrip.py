@@ -10,14 +10,14 @@ import json
 import numpy as np
 import pytest
 import trimesh
+from helpers import OracleExtractor
 
 import lit_meshwm
-from helpers import OracleExtractor
-from lit_meshwm.evaluation import roundtrip as rt
-from lit_meshwm.watermark.watermarker import MeshWatermarker
+from lit_meshwm.attacks.files import apply_attack_file
 from lit_meshwm.cli import main as cli_main
 from lit_meshwm.data.procedural import synthetic
-from lit_meshwm.attacks.files import apply_attack_file
+from lit_meshwm.evaluation import roundtrip as rt
+from lit_meshwm.watermark.watermarker import MeshWatermarker
 
 KEY = "test-key"
 

@@ -1,12 +1,10 @@
 """The spectral QIM channel: basis, layout, round trip, what it reads through and what it does not."""
 import numpy as np
 import pytest
-import torch
 import trimesh
+from helpers import irregular_sphere as irregular
 
 from lit_meshwm.watermark.spectral import SpectralChannel, laplacian_basis
-
-from helpers import irregular_sphere as irregular
 
 
 def unit_cube(v):

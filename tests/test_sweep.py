@@ -10,10 +10,10 @@ import matplotlib.image
 import pytest
 import yaml
 
+from lit_meshwm.cli import main
 from lit_meshwm.cli import sweep as sweep_cli
 from lit_meshwm.evaluation import sweep as sweep_mod
 from lit_meshwm.evaluation import sweep_report
-from lit_meshwm.cli import main
 from lit_meshwm.training.config import lightning_main
 
 ROOT = Path(__file__).resolve().parents[1]

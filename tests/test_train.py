@@ -1,13 +1,11 @@
 """End-to-end fits through the CLI (fast_dev_run / a few steps on CPU)."""
 from pathlib import Path
 
-import numpy as np
-import pytest
 import trimesh
 
 from lit_meshwm.cli import main
-from lit_meshwm.training.config import lightning_main
 from lit_meshwm.data.procedural import synthetic
+from lit_meshwm.training.config import lightning_main
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = ["--trainer.accelerator=cpu", "--trainer.devices=1", "--trainer.logger=false"]

@@ -7,13 +7,12 @@ import numpy as np
 import pytest
 import torch
 import trimesh
-
 from helpers import irregular_sphere
+from test_hub import fit_tiny_checkpoint
+
 from lit_meshwm import cli
 from lit_meshwm.cards.hub import export_card
 from lit_meshwm.cli.meshwm import attack_main, detect_main, embed_main, extract_main
-
-from test_hub import fit_tiny_checkpoint
 
 ROOT = Path(__file__).resolve().parents[1]
 MESHES = Path(os.environ.get("MESHWM_SHARED_MESHES", ROOT.parent / "shared" / "meshes"))

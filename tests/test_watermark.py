@@ -4,17 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import irregular_sphere
 from scipy.spatial.transform import Rotation
 
-from helpers import irregular_sphere
 from lit_meshwm import watermark as api
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.watermark.lattice import LatticeChannel
 from lit_meshwm.evaluation.cases import procedural_meshes
 from lit_meshwm.watermark import BUDGETS, measure_distortion, resolve_budget
-from lit_meshwm.watermark.invariant import InvariantChannel
+from lit_meshwm.watermark.invariant import InvariantChannel, bernstein_pvalue
+from lit_meshwm.watermark.lattice import LatticeChannel
 from lit_meshwm.watermark.watermarker import MAX_CORRECTED_BITS
-from lit_meshwm.watermark.invariant import bernstein_pvalue
 
 
 def blob(seed=0, n=6000):

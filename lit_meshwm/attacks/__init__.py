@@ -4,6 +4,7 @@ from lit_meshwm.attacks.base import Attack, graph_ids, keep_vertices, replace
 from lit_meshwm.attacks.benchmark import IteratedLaplacianSmoothing, UniformNoise
 from lit_meshwm.attacks.crop import Cropping
 from lit_meshwm.attacks.geometric import Identity, Rotation, rotation_matrices
+from lit_meshwm.attacks.grid import EvalAttack, benchmark_grid, build_grid, default_grid, paper_grid  # noqa: E402
 from lit_meshwm.attacks.noise import GaussianNoise
 from lit_meshwm.attacks.quantize import Quantization
 from lit_meshwm.attacks.random import RandomAttack
@@ -11,7 +12,6 @@ from lit_meshwm.attacks.reorder import FaceReorder, VertexReorder
 from lit_meshwm.attacks.similarity import RandomAxisRotation, SimilarityTransform, Translation, UniformScaling
 from lit_meshwm.attacks.smoothing import LaplacianSmoothing
 from lit_meshwm.attacks.topology import Simplification, Subdivision
-from lit_meshwm.attacks.grid import EvalAttack, benchmark_grid, build_grid, default_grid, paper_grid  # noqa: E402
 
 __all__ = [
     "Attack",

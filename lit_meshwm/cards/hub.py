@@ -36,8 +36,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Optional, Union
 
-from lit_meshwm.io.atomic import default_permissions
 from lit_meshwm.errors import MeshWMError
+from lit_meshwm.io.atomic import default_permissions
 
 logger = logging.getLogger(__name__)
 

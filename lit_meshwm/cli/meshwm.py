@@ -214,8 +214,8 @@ def _add_batch(p: argparse.ArgumentParser, writes: bool) -> None:
 
 def _batch(kind: str, args: argparse.Namespace, message: Any = None) -> int:
     """Folder / glob / list mode of embed, extract and detect: one row per file, bad files skipped."""
-    from lit_meshwm.watermark import batch
     from lit_meshwm.io import MESH_SUFFIXES, MeshFileError
+    from lit_meshwm.watermark import batch
 
     if args.jobs is not None and args.jobs < 1:
         raise MeshWMError(f"--jobs: expected at least 1, got {args.jobs}")

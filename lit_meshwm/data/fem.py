@@ -46,8 +46,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from lit_meshwm.io import MeshFileError, PathLike
 from lit_meshwm.data.tet import TetMesh, boundary_faces, read_veg, signed_volumes
+from lit_meshwm.io import MeshFileError, PathLike
 
 log = logging.getLogger(__name__)
 

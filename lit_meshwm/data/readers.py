@@ -25,9 +25,9 @@ from typing import Optional
 
 import numpy as np
 
-from lit_meshwm.io import MESH_SUFFIXES, MeshFileError, PathLike, load_trimesh
 from lit_meshwm.data.tet import read_veg, tet_faces
 from lit_meshwm.errors import DataError
+from lit_meshwm.io import MESH_SUFFIXES, MeshFileError, PathLike, load_trimesh
 
 log = logging.getLogger(__name__)
 

@@ -34,8 +34,8 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from lit_meshwm.io import MeshFileError, PathLike, atomic_write
 from lit_meshwm.geometry import edges_from_tets
+from lit_meshwm.io import MeshFileError, PathLike, atomic_write
 
 log = logging.getLogger(__name__)
 

@@ -118,8 +118,8 @@ def attack_arrays(vertices: np.ndarray, faces: np.ndarray, spec: AttackSpec, see
     """
     import torch
 
-    from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
     from lit_meshwm.attacks import build_grid
+    from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
     from lit_meshwm.io import mesh_to_data, normalization_of
 
     vertices = np.asarray(vertices, dtype=np.float64)
@@ -154,8 +154,7 @@ class MeshCase:
 def load_mesh_files(paths: Sequence[str], limit: Optional[int] = None) -> list[MeshCase]:
     """Files and folders (every mesh file directly inside) -> real :class:`MeshCase`, smallest file
     first (at most ``limit``)."""
-    from lit_meshwm.io import read_mesh_file
-    from lit_meshwm.io import MESH_SUFFIXES
+    from lit_meshwm.io import MESH_SUFFIXES, read_mesh_file
 
     files: list[Path] = []
     for p in map(Path, paths):

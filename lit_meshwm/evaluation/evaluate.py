@@ -38,8 +38,8 @@ from torch_geometric.data import Data
 
 from lit_meshwm.attacks import EvalAttack, build_grid, paper_attacks, replace
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.losses import curvature_consistency
 from lit_meshwm.evaluation.methods import WatermarkMethod, build_method
+from lit_meshwm.losses import curvature_consistency
 from lit_meshwm.metrics import bit_accuracy
 
 log = logging.getLogger(__name__)
@@ -236,8 +236,8 @@ def load_mesh_files(spec: str) -> tuple[list[Data], list[dict]]:
         MeshWMError: no readable mesh.
     """
     from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
-    from lit_meshwm.watermark.batch import collect_inputs
     from lit_meshwm.io import load_trimesh, mesh_to_data
+    from lit_meshwm.watermark.batch import collect_inputs
 
     meshes, records = [], []
     for path, _ in collect_inputs(spec):

@@ -270,12 +270,11 @@ def mesh_distortion(vertices: np.ndarray, marked: np.ndarray, faces: np.ndarray)
     loss between the original and the watermarked mesh (the paper's l_cur metric); and in the mesh's own
     units (:func:`lit_meshwm.watermark.measure_distortion`): ``mrms_diag``, ``hd_diag``, ``ndev_mean``,
     ``ndev_p99``, ``flipped``."""
-    from lit_meshwm.watermark import measure_distortion
-
     import torch
 
     from lit_meshwm.geometry import edges_from_faces
     from lit_meshwm.losses.curvature import curvature_consistency
+    from lit_meshwm.watermark import measure_distortion
 
     v = np.asarray(vertices, dtype=np.float64)
     scale = float(np.ptp(v, axis=0).max())

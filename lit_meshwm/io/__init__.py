@@ -11,9 +11,9 @@ None of these import torch at module level: reading and writing a file stays lig
 """
 from lit_meshwm.io.atomic import atomic_write, default_permissions, file_identity
 from lit_meshwm.io.load import (
-    PathLike,
     MESH_SUFFIXES,
     MeshFileError,
+    PathLike,
     data_to_arrays,
     load_trimesh,
     mesh_to_data,

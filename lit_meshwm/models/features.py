@@ -8,10 +8,8 @@ from torch import Tensor, nn
 
 from lit_meshwm.geometry.adjacency import neighbour_mean
 from lit_meshwm.geometry.frame import principal_frame, to_frame
-
 from lit_meshwm.nn import GraphResBlock
 from lit_meshwm.typing import Adj
-
 
 FRAMES = ("world", "principal")
 # name -> number of input channels of the first residual block

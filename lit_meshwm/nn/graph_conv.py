@@ -1,7 +1,6 @@
 """The paper's topology-agnostic GraphConv, as a PyG ``MessagePassing`` layer with a sparse fast path."""
 from __future__ import annotations
 
-import torch
 from torch import Tensor
 from torch_geometric.nn import MessagePassing
 from torch_geometric.nn.dense.linear import Linear

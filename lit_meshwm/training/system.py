@@ -87,8 +87,8 @@ class LitMeshWatermark(pl.LightningModule):
             self._init_from(init_from)
 
     def _init_from(self, source: str) -> None:
-        from lit_meshwm.errors import MeshWMError
         from lit_meshwm.cards.hub import load_card
+        from lit_meshwm.errors import MeshWMError
 
         embedder, extractor = load_card(source).build()
         try:

@@ -22,8 +22,8 @@ import time
 from pathlib import Path
 from typing import Any, Callable, Iterable, Optional, Sequence
 
-from lit_meshwm.io import MESH_SUFFIXES, MeshFileError
 from lit_meshwm.errors import MeshWMError
+from lit_meshwm.io import MESH_SUFFIXES, MeshFileError
 
 __all__ = ["Task", "collect_inputs", "default_jobs", "is_batch_input", "run_batch", "run_task", "write_report"]
 

@@ -64,7 +64,21 @@ from typing import Any, NamedTuple
 import numpy as np
 import reedsolo
 
-from lit_meshwm.watermark.messages import DEFAULT_ALPHABET, DetectionResult, Key, MessageError, MessageTooLongError, _as_bits_or_scores, _check_count, _check_fpr, _hard, _key_bytes, apply_key, detect, remove_key
+from lit_meshwm.watermark.messages import (
+    DEFAULT_ALPHABET,
+    DetectionResult,
+    Key,
+    MessageError,
+    MessageTooLongError,
+    _as_bits_or_scores,
+    _check_count,
+    _check_fpr,
+    _hard,
+    _key_bytes,
+    apply_key,
+    detect,
+    remove_key,
+)
 
 logger = logging.getLogger(__name__)
 

@@ -92,12 +92,12 @@ from typing import Any, Literal, Optional, Sequence, Union
 import numpy as np
 
 from lit_meshwm.errors import MeshInputError, MeshWMError
-from lit_meshwm.io.load import MESH_SUFFIXES, MeshFileError
 from lit_meshwm.io.atomic import file_identity
+from lit_meshwm.io.load import MESH_SUFFIXES, MeshFileError
 from lit_meshwm.io.meshfile import MeshFile, read_mesh_file, scene_parts
-from lit_meshwm.watermark.codec import MessageCodec
-from lit_meshwm.watermark.messages import Key, MessageError, detect as binomial_detect, remove_key
-from lit_meshwm.watermark.codec import symbol_layout
+from lit_meshwm.watermark.codec import MessageCodec, symbol_layout
+from lit_meshwm.watermark.messages import Key, MessageError, remove_key
+from lit_meshwm.watermark.messages import detect as binomial_detect
 from lit_meshwm.watermark.network import Networks
 from lit_meshwm.watermark.pipeline import Pipeline
 from lit_meshwm.watermark.results import Detection, Embedding, Extraction, Reading

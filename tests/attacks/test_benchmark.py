@@ -1,8 +1,8 @@
 import pytest
 import torch
+from helpers import assert_close
 from torch_geometric.data import Batch, Data
 
-from helpers import assert_close
 from lit_meshwm.attacks import LaplacianSmoothing
 from lit_meshwm.attacks.benchmark import IteratedLaplacianSmoothing, UniformNoise, mean_distance_to_centroid
 

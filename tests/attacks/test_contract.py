@@ -1,8 +1,8 @@
 """The attack contract, checked for every attack layer."""
 import pytest
 import torch
-
 from helpers import assert_close
+
 from lit_meshwm.attacks import (
     Cropping,
     GaussianNoise,

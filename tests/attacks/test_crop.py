@@ -1,7 +1,6 @@
 import math
 
 import numpy as np
-
 import torch
 
 from lit_meshwm.attacks import Cropping

@@ -1,8 +1,8 @@
 import pytest
 import torch
+from helpers import assert_close
 from torch_geometric.data import Batch
 
-from helpers import assert_close
 from lit_meshwm.attacks.quantize import Quantization, segment_min_max
 
 DEVICES = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])

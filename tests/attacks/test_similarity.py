@@ -2,8 +2,8 @@ import math
 
 import pytest
 import torch
-
 from helpers import assert_close
+
 from lit_meshwm.attacks.similarity import (
     RandomAxisRotation,
     SimilarityTransform,

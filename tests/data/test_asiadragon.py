@@ -12,7 +12,7 @@ from lit_meshwm.data import MeshFileError
 from lit_meshwm.data.datamodules import AsiadragonDataModule
 from lit_meshwm.data.procedural import asiadragon as standin
 from lit_meshwm.data.procedural.asiadragon_body import _pinched_vertices, _tet_quality
-from lit_meshwm.data.tet import boundary_faces, signed_volumes, tet_edge_index, tet_faces, write_veg
+from lit_meshwm.data.tet import boundary_faces, signed_volumes, tet_edge_index, write_veg
 from lit_meshwm.errors import DataError
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -4,9 +4,9 @@ from pathlib import Path
 import numpy as np
 
 from lit_meshwm.cli import main
-from lit_meshwm.data.procedural import synthetic
-from lit_meshwm.data.datamodules import HandDataModule
 from lit_meshwm.cli.describe import describe, format_report
+from lit_meshwm.data.datamodules import HandDataModule
+from lit_meshwm.data.procedural import synthetic
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -9,9 +9,9 @@ import torch
 import trimesh
 from torch_geometric.loader import DataLoader
 
-from lit_meshwm.data import MeshFileError, data_to_arrays, mesh_to_data, read_mesh
-from lit_meshwm.io import atomic_write, file_identity
+from lit_meshwm.data import MeshFileError, data_to_arrays, read_mesh
 from lit_meshwm.data.procedural import synthetic
+from lit_meshwm.io import atomic_write, file_identity
 
 
 @pytest.mark.parametrize("suffix", [".obj", ".ply", ".off", ".stl"])

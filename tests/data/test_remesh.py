@@ -9,7 +9,11 @@ from lit_meshwm.data.datamodules import RemeshedDataModule
 from lit_meshwm.data.datasets import PackedMeshDataset, pack_meshes
 from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.data.remesh import (
-    decimate_to_vertices, remesh_frames, remesh_to_vertices, subdivision, surface_defects,
+    decimate_to_vertices,
+    remesh_frames,
+    remesh_to_vertices,
+    subdivision,
+    surface_defects,
 )
 from lit_meshwm.geometry import edges_from_faces
 

@@ -6,7 +6,13 @@ import trimesh
 
 from lit_meshwm.data import MeshFileError
 from lit_meshwm.data.tet import (
-    boundary_faces, orient_tets, read_veg, signed_volumes, tet_edge_index, tet_faces, write_veg,
+    boundary_faces,
+    orient_tets,
+    read_veg,
+    signed_volumes,
+    tet_edge_index,
+    tet_faces,
+    write_veg,
 )
 from lit_meshwm.geometry import edges_from_tets, faces_from_tets
 

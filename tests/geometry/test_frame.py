@@ -1,8 +1,8 @@
 import pytest
 import torch
+from helpers import assert_close
 from scipy.spatial.transform import Rotation
 
-from helpers import assert_close
 from lit_meshwm.geometry.frame import principal_frame, to_frame, unit_cube_frame, vectors_from_frame
 
 

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 import torch
-
 from helpers import assert_close
+
 from lit_meshwm.data import mesh_to_data
 from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.geometry import vertex_normals

@@ -1,9 +1,8 @@
 import pytest
 import torch
-from torch_geometric.data import Batch
-
 from helpers import assert_close, permute_vertices
-from lit_meshwm.attacks import paper_attacks, RandomAttack
+
+from lit_meshwm.attacks import RandomAttack, paper_attacks
 from lit_meshwm.models import MeshEmbedder, MeshExtractor, Watermarker
 
 

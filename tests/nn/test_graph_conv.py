@@ -1,7 +1,7 @@
 import torch
+from helpers import assert_close
 from torch_geometric.nn import GraphConv as PyGGraphConv
 
-from helpers import assert_close
 from lit_meshwm.geometry import edges_from_faces, mean_adjacency
 from lit_meshwm.nn import GraphConv, GraphResBlock
 

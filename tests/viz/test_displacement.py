@@ -9,7 +9,6 @@ import pytest
 import trimesh
 from matplotlib import colormaps
 
-from lit_meshwm.viz import render
 from lit_meshwm.viz.displacement import (
     DisplacementError,
     displacement_colors,
