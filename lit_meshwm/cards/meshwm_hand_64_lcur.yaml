@@ -38,8 +38,25 @@ model:
       correlate: laplacian
       frame: world
   share_features: false
-message: {}
-inference: {}
+message:  # the message code (lit_meshwm.watermark.settings.CodecSettings; null: the payload's default)
+  ecc_symbols: null
+  alphabet: null
+inference:  # the pipeline's settings (lit_meshwm.watermark.settings.Settings, flat names); load(**kw) overrides them
+  budget: invisible
+  lattice: true
+  spectral_step: 1.0
+  refine: {steps: 100, lr: 0.002, margin: 3.0, w_curvature: 10.0, seed: 0}
+  refine_retries: 2
+  rotation_search: true
+  attack_views: true
+  strength: null
+  proxy_threshold: 5000
+  proxy_vertices: 5000
+  proxy_smoothing: 1.0
+  curvature_repair: 50
+  cluster_threshold: 200000
+  normalization: bbox
+  moments_radius: 0.3
 training:
   command: OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/hand.yaml --config
     conf/recipes/hand_fast.yaml --data.init_args.batch_size=16 --trainer.max_time
