@@ -74,9 +74,8 @@ def main() -> int:
         for f in files:
             out = Path(tmp) / f"{f.stem}_wm{f.suffix}"
             t0 = time.perf_counter()
-            wm.embed(f, args.message, args.key, out=out)
+            estimate = dict(wm.watermark(f, args.message, args.key, out=out).distortion)
             seconds = time.perf_counter() - t0
-            estimate = dict(wm.last_distortion)
             read = wm.extract(out, args.key)
             row = {"mesh": f.name, "data": "real" if "shared" in str(f.parent) else "user folder",
                    "vertices": int(len(trimesh.load(f, force="mesh", process=False).vertices)),

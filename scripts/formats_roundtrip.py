@@ -50,10 +50,11 @@ def main() -> None:
                 if attack != "identity":
                     target = tmp / f"{src.stem}_{attack}.{ext}"
                     apply_attack_file(out, target, attack, strength, seed=1)
-                good = wm.extract(target, key="k").message == "ACME-0042"
+                read = wm.extract(target, key="k")
+                good = read.message == "ACME-0042"
                 ok, total = ok + good, total + 1
                 row.append(f"{attack}{'' if strength is None else f'={strength:g}'}: "
-                           f"{'ok' if good else 'FAIL'} ({wm.last_timings['channel'][:3]})")
+                           f"{'ok' if good else 'FAIL'} ({(read.channel or '-')[:3]})")
             print(f"{src.stem:24s} {ext:4s} " + ", ".join(row), flush=True)
     print(f"{ok} of {total} texts back")
 

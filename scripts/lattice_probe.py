@@ -28,8 +28,8 @@ from lit_meshwm.evaluation.roundtrip import mesh_distortion
 from lit_meshwm.watermark.lattice import LatticeChannel
 
 ATTACKS = ["identity", "crop=0.8", "crop=0.5", "simplification=0.1", "simplification=0.3", "simplification=0.5",
-           "subdivision_midpoint=1", "subdivision_loop=1", "reordering=1", "uniform_noise=0.0005", "quantization=11", "gaussian_noise=0.03",
-           "smoothing=0.2", "rotation=15", "similarity=0"]
+           "subdivision_midpoint=1", "subdivision_loop=1", "reordering=1", "uniform_noise=0.0005", "quantization=11",
+           "gaussian_noise=0.03", "smoothing=0.2", "rotation=15", "similarity=0"]
 
 
 def main() -> None:
@@ -44,7 +44,7 @@ def main() -> None:
     ch = LatticeChannel()
     rng = np.random.default_rng(0)
     rows = {a: [] for a in ATTACKS}
-    added, unmarked_reads, unmarked_tries, z_max = [], 0, 0, -np.inf
+    added, unmarked_reads, unmarked_tries = [], 0, 0
     for mesh in meshes:
         v, f = np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
         bits = rng.integers(0, 2, 64)

@@ -163,7 +163,8 @@ def main() -> int:
              "| method | setting | MRMS | normal p99 | folded | " + " | ".join(names) + " |",
              "|" + "---|" * (5 + len(names))]
     for r in rows:
-        lines.append(f"| {r['method']} | {r['setting']} | {r['mrms_diag']:.1e} | {r['ndev_p99']:.1f} | {r['flipped']:.1f} | "
+        lines.append(f"| {r['method']} | {r['setting']} | {r['mrms_diag']:.1e} | {r['ndev_p99']:.1f} | "
+                     f"{r['flipped']:.1f} | "
                      + " | ".join(f"{100 * r[n]:.0f}" for n in names) + " |")
     table = "\n".join(lines) + "\n"
     (out / "table.md").write_text(table)

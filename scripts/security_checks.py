@@ -117,7 +117,8 @@ def main() -> int:
         rows.append(row)
         for name, variant in variants(mesh, i).items():
             for k in [owner] + [f"guess-{i}-{j}" for j in range(args.keys)]:
-                fp.append({"mesh": mesh.name, "group": mesh.group, "what": f"unmarked, {name}", **false_claims(wm, variant, k, text)})
+                fp.append({"mesh": mesh.name, "group": mesh.group, "what": f"unmarked, {name}",
+                           **false_claims(wm, variant, k, text)})
         noisy = attack_arrays(w, f, AttackSpec("uniform_noise", 0.001), i)
         for j in range(args.wrong_keys):
             target = (w, f) if j % 2 == 0 else noisy
@@ -138,23 +139,27 @@ def main() -> int:
         "meshes": len(ok), "skipped": [r for r in rows if "error" in r],
         "owner_reads": sum(r["owner_reads"] for r in ok),
         "raw_agreement_mean": float(np.mean([r["raw_agreement"] for r in ok])),
-        "forgery_detected": sum(r["forgery_detected"] for r in ok), "forgery_text": sum(r["forgery_text"] for r in ok),
+        "forgery_detected": sum(r["forgery_detected"] for r in ok),
+        "forgery_text": sum(r["forgery_text"] for r in ok),
         "reembedded_owner_detected": sum(r["reembedded_owner_detected"] for r in ok),
         "reembedded_cases": sum(r["reembedded_cases"] for r in ok),
         "reembedded_real": [sum(r["reembedded_owner_detected"] for r in ok if r["group"] == "real"),
                             sum(r["reembedded_cases"] for r in ok if r["group"] == "real")],
         "false_positive_reads": len(fp), "false_texts": sum(r["text"] for r in fp),
-        "false_detections": sum(r["detected"] for r in fp), "false_blind_detections": sum(r["detected_blind"] for r in fp),
+        "false_detections": sum(r["detected"] for r in fp),
+        "false_blind_detections": sum(r["detected_blind"] for r in fp),
         "seconds": time.perf_counter() - t0,
     }
     n = summary["false_positive_reads"]
     claims = summary["false_texts"] + summary["false_detections"] + summary["false_blind_detections"]
     summary["false_positive_rate_upper_95"] = (3.0 / n if claims == 0 else None)  # the rule of three
-    lines = [f"{summary['meshes']} meshes ({len(real)} real), default budget, model {wm.name}; {summary['seconds']:.0f} s.", "",
+    lines = [f"{summary['meshes']} meshes ({len(real)} real), default budget, model {wm.name}; "
+             f"{summary['seconds']:.0f} s.", "",
              "| check | result |", "|---|---|",
              f"| owner's key reads the text | {summary['owner_reads']} / {len(ok)} |",
              f"| raw read without the key: payload bits agreeing, mean | {summary['raw_agreement_mean']:.1f} / 64 |",
-             f"| copy of the raw read onto another mesh: detected with the owner's key | {summary['forgery_detected']} / {len(ok)} |",
+             f"| copy of the raw read onto another mesh: detected with the owner's key | "
+             f"{summary['forgery_detected']} / {len(ok)} |",
              f"| ... gives the owner's text | {summary['forgery_text']} / {len(ok)} |",
              f"| re-embedded under another key: owner's mark still detected, real meshes | "
              f"{summary['reembedded_real'][0]} / {summary['reembedded_real'][1]} |",
@@ -163,7 +168,8 @@ def main() -> int:
              f"| ... texts reported / detections / blind detections | {summary['false_texts']} / "
              f"{summary['false_detections']} / {summary['false_blind_detections']} |"]
     if summary["false_positive_rate_upper_95"] is not None:
-        lines.append(f"| false-positive rate, 95 % upper bound (none in {n}) | {summary['false_positive_rate_upper_95']:.1e} |")
+        lines.append(f"| false-positive rate, 95 % upper bound (none in {n}) | "
+                     f"{summary['false_positive_rate_upper_95']:.1e} |")
     table = "\n".join(lines) + "\n"
     print(table)
     out = Path(args.out)

@@ -15,9 +15,6 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_meshwm.watermark.settings import SpectralSettings
-
-SPECTRAL_MIN_COHERENCE = SpectralSettings().min_coherence
 from lit_meshwm.evaluation.cases import (
     AttackSpec,
     attack_arrays,
@@ -27,7 +24,10 @@ from lit_meshwm.evaluation.cases import (
     procedural_meshes,
 )
 from lit_meshwm.geometry.mesh import compact, drop_degenerate, merge_seams
+from lit_meshwm.watermark.settings import SpectralSettings
 from lit_meshwm.watermark.spectral import SpectralChannel
+
+SPECTRAL_MIN_COHERENCE = SpectralSettings().min_coherence
 
 ATTACKS = ["identity", "gaussian_noise=0.03", "smoothing=0.2", "iterated_smoothing=5", "quantization=10",
            "reordering=1", "similarity=0", "rotation=15", "crop=0.8", "simplification=0.1", "simplification=0.3"]
@@ -67,7 +67,8 @@ def main() -> None:
             rms.append((mesh.name, len(pos), float(np.sqrt((disp ** 2).sum(1).mean()))))
             for name in ATTACKS:
                 family, _, strength = name.partition("=")
-                va, fa = attack_arrays(pos + disp, f, AttackSpec(family, float(strength) if strength else None, ""), seed=1)
+                spec = AttackSpec(family, float(strength) if strength else None, "")
+                va, fa = attack_arrays(pos + disp, f, spec, seed=1)
                 pa, ga = merged(va, fa)
                 read = ch.read(pa, ch.basis(ga, len(pa)))
                 acc, z = (float(((read[0] > 0) == bits).mean()), read[1]) if read else (float("nan"), float("nan"))
@@ -80,7 +81,8 @@ def main() -> None:
         report[str(step)] = {"attacks": table, "rms": rms, "no_layout": skipped}
         print(f"step {step}: {len(rms)} meshes ({len(skipped)} without a layout: {', '.join(skipped) or '-'}); "
               f"added vertex RMS {min(r[2] for r in rms):.4f}-{max(r[2] for r in rms):.4f} (unit cube)")
-        print(f"| attack | bits % | all bits right % | coherence >= {SPECTRAL_MIN_COHERENCE:g} (read) % | coherence min-max |")
+        print(f"| attack | bits % | all bits right % | coherence >= {SPECTRAL_MIN_COHERENCE:g} (read) % "
+              "| coherence min-max |")
         print("|---|---|---|---|---|")
         for a, t in table.items():
             print(f"| {a} | {100 * t['bits']:.1f} | {100 * t['all_bits_right']:.0f} | {100 * t['chosen']:.0f} | "

@@ -213,7 +213,8 @@ def test_moments_normalization_is_a_similarity_frame_that_the_watermark_barely_m
     c2, s2 = unit_frame(3.0 * v + 7.0, used, moments.settings.frame)  # follows scale and position
     assert np.allclose(c2, 3.0 * center + 7.0) and s2 == pytest.approx(3.0 * scale)
     d = np.zeros_like(v)
-    d[np.argmax(v[:, 2])] = [0, 0, 0.05]  # the extreme vertex of the longest side moves: the bounding box follows it, moments hardly
+    # the extreme vertex of the longest side moves: the bounding box follows it, moments hardly
+    d[np.argmax(v[:, 2])] = [0, 0, 0.05]
     bbox = api.load(card, budget="robust").settings.frame
     _, s_bbox = unit_frame(v + d, used, bbox)
     _, s_bbox0 = unit_frame(v, used, bbox)
@@ -248,7 +249,8 @@ def test_refine_zero_is_the_embedder_alone_and_refinement_is_read_better(card):
     """``refine=0`` is one embedder pass; with steps the output moves, within the same budget, and reads
     at least as many of the bits (how much better: tests/test_refine.py, with the shipped model)."""
     m = ico(3)
-    plain, refined = (api.load(card, budget="robust", lattice=False, **kw) for kw in (dict(refine=0), dict(refine=dict(steps=40))))
+    plain, refined = (api.load(card, budget="robust", lattice=False, **kw)
+                      for kw in (dict(refine=0), dict(refine=dict(steps=40))))
     assert plain.settings.network.refine.steps == 0 and refined.settings.network.refine.steps == 40
     bits = plain.encode_message("ACME-0042")
     out_plain = plain.embed_bits(m.vertices, m.faces, bits)
@@ -596,7 +598,8 @@ def test_smooth_field_keeps_constant_fields_and_damps_kinks():
     rough = np.random.default_rng(0).normal(size=(len(m.vertices), 3))
     assert mesh_np.smooth_field(rough, faces, 0) is rough
     assert mesh_np.smooth_field(rough, faces, 5).std() < 0.5 * rough.std()
-    assert np.array_equal(mesh_np.smooth_field(rough, faces, 10**6), mesh_np.smooth_field(rough, faces, mesh_np.MAX_SMOOTH_ITERATIONS))
+    assert np.array_equal(mesh_np.smooth_field(rough, faces, 10**6),
+                          mesh_np.smooth_field(rough, faces, mesh_np.MAX_SMOOTH_ITERATIONS))
 
 
 def test_proxy_smoothing_lowers_the_curvature_change_of_the_full_mesh(card):
@@ -605,8 +608,8 @@ def test_proxy_smoothing_lowers_the_curvature_change_of_the_full_mesh(card):
     m = ico(4)  # 2562 vertices through a 160-vertex proxy
     lcur = {}
     for k in (0.0, 3.0):
-        wm_k = api.load(card, budget="robust", proxy_threshold=300, proxy_vertices=160, proxy_smoothing=k, curvature_repair=0, refine=0,
-                        lattice=False)  # the field's kinks alone
+        wm_k = api.load(card, budget="robust", proxy_threshold=300, proxy_vertices=160, proxy_smoothing=k,
+                        curvature_repair=0, refine=0, lattice=False)  # the field's kinks alone
         v_w, _ = wm_k.embed((m.vertices, m.faces), "HI")
         lcur[k] = mesh_distortion(m.vertices, v_w, m.faces)["l_cur"]
     assert lcur[3.0] < 0.5 * lcur[0.0]
@@ -622,13 +625,15 @@ def test_curvature_repair_removes_the_dents_of_the_carried_displacement():
                 "repaired": {}}  # the default repairs (and smoothing does not run then)
     l_cur, rms, bits = {}, {}, {}
     for name, kwargs in settings.items():
-        wm_k = api.load(budget="robust", proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False, **kwargs)
+        wm_k = api.load(budget="robust", proxy_threshold=1000, proxy_vertices=600, refine=20, rotation_search=False,
+                        **kwargs)
         assert wm_k.settings.proxy.curvature_repair == (50 if name == "repaired" else 0)
         runs = []
         for text in ("HI", "ACME-0042"):
             v_w, _ = wm_k.embed((m.vertices, m.faces), text, key="k")
             read = wm_k.extract_logits(v_w, m.faces) > 0
-            runs.append((mesh_distortion(m.vertices, v_w, m.faces), np.mean(read == wm_k.encode_message(text, key="k"))))
+            runs.append((mesh_distortion(m.vertices, v_w, m.faces),
+                         np.mean(read == wm_k.encode_message(text, key="k"))))
         l_cur[name] = np.mean([d["l_cur"] for d, _ in runs])
         rms[name] = np.mean([d["rms"] for d, _ in runs])
         bits[name] = np.mean([b for _, b in runs])

@@ -45,8 +45,9 @@ def test_a_folder_is_embedded_in_parallel_bad_files_skipped_and_resumed(folder, 
     assert code == 2  # one file was refused; the others are written
     assert err.count("meshwm embed: error:") == 1 and "broken.obj" in err and "Traceback" not in err
     rows = _report(out / "meshwm_report.csv")
-    assert {k: r["status"] for k, r in rows.items()} == {"broken.obj": "error", "m0.obj": "written", "m2.obj": "written",
-                                                         "m1.obj": "written", "m3.obj": "written"}
+    assert {k: r["status"] for k, r in rows.items()} == {"broken.obj": "error", "m0.obj": "written",
+                                                         "m2.obj": "written", "m1.obj": "written",
+                                                         "m3.obj": "written"}
     assert (out / "sub" / "m1.obj").is_file() and not (out / "broken.obj").exists()
     first = (out / "m0.obj").read_bytes()
     # again: finished outputs are skipped, only the bad file is tried

@@ -33,7 +33,8 @@ def test_demo_overlay_composes_with_hand(tmp_path):
 
 @pytest.mark.parametrize("overlay", ["principal_frame.yaml", "hand_curvature.yaml", "reframe.yaml"])
 def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
-    cli = lightning_main(["--config", str(ROOT / "conf/hand.yaml"), "--config", str(ROOT / "conf/recipes/hand_fast.yaml"),
+    cli = lightning_main(["--config", str(ROOT / "conf/hand.yaml"),
+                          "--config", str(ROOT / "conf/recipes/hand_fast.yaml"),
                           "--config", str(ROOT / "conf/recipes" / overlay), "--trainer.logger=false",
                           f"--trainer.default_root_dir={tmp_path}"], run=False)
     model = cli.model

@@ -71,7 +71,8 @@ def test_the_curvature_reference_makes_refinement_offset_another_displacement(me
     cfg = RefineConfig(steps=30, w_curvature=100.0)
     plain = refine_displacement(extractor, base, face, ei, bits, _start(pos), [Identity()], cfg)
     offset = refine_displacement(extractor, base, face, ei, bits, _start(pos), [Identity()], cfg, reference=pos)
-    assert curvature_consistency(pos, base + offset, face, ei) < 0.7 * curvature_consistency(pos, base + plain, face, ei)
+    assert (curvature_consistency(pos, base + offset, face, ei)
+            < 0.7 * curvature_consistency(pos, base + plain, face, ei))
 
 
 def test_refinement_through_noise_is_what_makes_the_bits_survive_noise(mesh, extractor):
@@ -108,7 +109,8 @@ def test_zero_steps_is_the_identity_and_the_extractor_is_unchanged(mesh, extract
     pos, face, ei = mesh
     bits = torch.ones(64)
     d0 = _start(pos)
-    assert torch.equal(refine_displacement(extractor, pos, face, ei, bits, d0, paper_attacks(), RefineConfig(steps=0)), d0)
+    unrefined = refine_displacement(extractor, pos, face, ei, bits, d0, paper_attacks(), RefineConfig(steps=0))
+    assert torch.equal(unrefined, d0)
     before = {k: v.clone() for k, v in extractor.state_dict().items()}
     refine_displacement(extractor, pos, face, ei, bits, d0, paper_attacks(), RefineConfig(steps=5))
     assert all(torch.equal(before[k], v) for k, v in extractor.state_dict().items())

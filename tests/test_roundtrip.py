@@ -75,7 +75,8 @@ def test_structure_and_false_positives(wm, mesh):
 def test_oracle_identity_is_perfect_and_checks_go_through_the_extractor(wm, mesh):
     text = rt.make_messages(wm.codec(KEY), 1, 0, mesh.name)[0]
     channel = wm.encode_message(text, KEY)
-    oracle = MeshWatermarker(wm.embedder, OracleExtractor(np.where(channel > 0, 4.0, -4.0)), name="oracle", budget="robust")
+    oracle = MeshWatermarker(wm.embedder, OracleExtractor(np.where(channel > 0, 4.0, -4.0)), name="oracle",
+                             budget="robust")
     res = rt.run_roundtrip(oracle, [mesh], rt.parse_attacks("identity,reordering,crop=0.8"), num_messages=1,
                            key=KEY, num_wrong_keys=3)
     (m,) = res["meshes"]

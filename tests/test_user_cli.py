@@ -41,37 +41,38 @@ def one_line_error(capsys, code: int, expected: str) -> str:
 
 
 def test_embed_extract_detect_round_trip_exit_codes(model, ball, tmp_path, capsys):
+    robust = ("--model", model["card"], "--budget", "robust")
     out = tmp_path / "ball_w.obj"
-    assert embed_main([str(ball), str(out), "--message", "ACME-0042", "--key", "k", "--model", model["card"], "--budget", "robust"]) == 0
+    assert embed_main([str(ball), str(out), "--message", "ACME-0042", "--key", "k", *robust]) == 0
     assert out.is_file() and "wrote" in capsys.readouterr().out
-    code = extract_main([str(out), "--key", "k", "--model", model["card"], "--budget", "robust", "--json"])
+    code = extract_main([str(out), "--key", "k", *robust, "--json"])
     res = json.loads(capsys.readouterr().out)
     assert code == (0 if res["ok"] else 1) and len(res["bits"]) == 64 and len(res["confidence"]) == 64
-    code = detect_main([str(ball), "--key", "k", "--message", "ACME-0042", "--model", model["card"], "--budget", "robust", "--json"])
+    code = detect_main([str(ball), "--key", "k", "--message", "ACME-0042", *robust, "--json"])
     det = json.loads(capsys.readouterr().out)
     assert code == 1 and not det["detected"] and det["fpr"] == 1e-6  # unmarked
     assert det["poses"] == 53 and det["threshold"] == 54  # 51 of 64 at 1e-6, union bound over the poses
-    code = detect_main([str(ball), "--key", "k", "--message", "ACME-0042", "--model", model["card"], "--budget", "robust", "--json",
-                        "--no-search"])
+    code = detect_main([str(ball), "--key", "k", "--message", "ACME-0042", *robust, "--json", "--no-search"])
     det = json.loads(capsys.readouterr().out)
     assert code == 1 and det["poses"] == 1 and det["threshold"] == 51
-    code = detect_main([str(ball), "--key", "k", "--model", model["card"], "--budget", "robust"])
+    code = detect_main([str(ball), "--key", "k", *robust])
     text = capsys.readouterr().out
     assert code == 1 and text.startswith("detected: no") and "blind" in text and "1.5e-05" in text
 
 
 def test_the_spectral_channel_through_the_cli(model, tmp_path, capsys):
+    robust = ("--model", model["card"], "--budget", "robust")
     src = tmp_path / "lumpy.ply"
     trimesh.Trimesh(*irregular_sphere(), process=False).export(src)
     for step, channel in (("1.0", "spectral"), ("0", "network")):
         out = tmp_path / f"lumpy_w{step}.ply"
-        assert embed_main([str(src), str(out), "--message", "ACME-0042", "--key", "k", "--model", model["card"], "--budget", "robust",
-                           "--spectral-step", step, "--json"]) == 0
+        assert embed_main([str(src), str(out), "--message", "ACME-0042", "--key", "k", *robust, "--spectral-step", step,
+                           "--json"]) == 0
         assert json.loads(capsys.readouterr().out)["spectral"] is (channel == "spectral")
         noisy = tmp_path / f"noisy{step}.ply"
         assert attack_main([str(out), str(noisy), "--attack", "gaussian_noise", "--strength", "0.03", "-q"]) == 0
         capsys.readouterr()
-        code = extract_main([str(noisy), "--key", "k", "--model", model["card"], "--budget", "robust", "--json"])
+        code = extract_main([str(noisy), "--key", "k", *robust, "--json"])
         res = json.loads(capsys.readouterr().out)
         assert res["channel"] == channel
         if channel == "spectral":  # the tiny model reads nothing through this noise; the channel does
@@ -79,17 +80,17 @@ def test_the_spectral_channel_through_the_cli(model, tmp_path, capsys):
 
 
 def test_the_lattice_channel_through_the_cli(model, tmp_path, capsys):
+    robust = ("--model", model["card"], "--budget", "robust")
     src = tmp_path / "lumpy.obj"
     trimesh.Trimesh(*irregular_sphere(), process=False).export(src)
     for flag, on in (([], True), (["--no-lattice"], False)):
         out = tmp_path / f"lumpy_{on}.obj"
-        assert embed_main([str(src), str(out), "--message", "ACME-0042", "--key", "k", "--model", model["card"], "--budget", "robust",
-                           "--json", *flag]) == 0
+        assert embed_main([str(src), str(out), "--message", "ACME-0042", "--key", "k", *robust, "--json", *flag]) == 0
         assert json.loads(capsys.readouterr().out)["lattice"] is on
         cropped = tmp_path / f"cropped_{on}.ply"  # through an OBJ and a PLY file
         assert attack_main([str(out), str(cropped), "--attack", "crop", "--strength", "0.8", "-q"]) == 0
         capsys.readouterr()
-        code = extract_main([str(cropped), "--key", "k", "--model", model["card"], "--budget", "robust", "--json"])
+        code = extract_main([str(cropped), "--key", "k", *robust, "--json"])
         res = json.loads(capsys.readouterr().out)
         assert res["channel"] == ("lattice" if on else "network")
         assert (res["coherence"]["lattice"] is not None) is on  # read first ...
@@ -99,27 +100,30 @@ def test_the_lattice_channel_through_the_cli(model, tmp_path, capsys):
 
 
 def test_int_and_bits_messages_and_a_key_file(model, ball, tmp_path, capsys):
+    robust = ("--model", model["card"], "--budget", "robust")
     keyfile = tmp_path / "key.txt"
     keyfile.write_text("my secret\n")
     assert embed_main([str(ball), str(tmp_path / "a.ply"), "--int", "123456", "--key-file", str(keyfile),
-                       "--model", model["card"], "--budget", "robust", "--json"]) == 0
+                       *robust, "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["message"] == 123456 and info["key"] is True and info["refine_steps"] == 100
     bits = "01" * 32
-    assert embed_main([str(ball), str(tmp_path / "b.off"), "--bits", bits, "--model", model["card"], "--budget", "robust"]) == 0
+    assert embed_main([str(ball), str(tmp_path / "b.off"), "--bits", bits, *robust]) == 0
     capsys.readouterr()
-    assert extract_main([str(tmp_path / "b.off"), "--raw", "--model", model["card"], "--budget", "robust"]) == 0
+    assert extract_main([str(tmp_path / "b.off"), "--raw", *robust]) == 0
     assert len(capsys.readouterr().out.strip()) == 64
 
 
 def test_refine_steps_are_passed_and_bad_values_refused(model, ball, tmp_path, capsys):
+    robust = ("--model", model["card"], "--budget", "robust")
     plain, refined = tmp_path / "plain.obj", tmp_path / "refined.obj"
-    assert embed_main([str(ball), str(plain), "-m", "HI", "--model", model["card"], "--budget", "robust", "--refine", "0", "-q"]) == 0
-    assert embed_main([str(ball), str(refined), "-m", "HI", "--model", model["card"], "--budget", "robust", "--refine", "5", "-q"]) == 0
-    assert not np.array_equal(trimesh.load(plain, process=False).vertices, trimesh.load(refined, process=False).vertices)
+    assert embed_main([str(ball), str(plain), "-m", "HI", *robust, "--refine", "0", "-q"]) == 0
+    assert embed_main([str(ball), str(refined), "-m", "HI", *robust, "--refine", "5", "-q"]) == 0
+    assert not np.array_equal(trimesh.load(plain, process=False).vertices,
+                              trimesh.load(refined, process=False).vertices)
     capsys.readouterr()
     bad = tmp_path / "bad.obj"
-    code = embed_main([str(ball), str(bad), "-m", "HI", "--model", model["card"], "--budget", "robust", "--refine", "-1"])
+    code = embed_main([str(ball), str(bad), "-m", "HI", *robust, "--refine", "-1"])
     one_line_error(capsys, code, "refine")
     assert not bad.exists()
 
@@ -180,14 +184,12 @@ def test_missing_input_is_reported(model, tmp_path, capsys):
 
 
 def test_a_message_too_long_for_the_payload_exits_2_before_writing(model, ball, tmp_path, capsys):
+    robust = ("--model", model["card"], "--budget", "robust")
     out = tmp_path / "out.obj"
-    one_line_error(capsys, embed_main([str(ball), str(out), "-m", "ACME-00420", "--model", model["card"], "--budget", "robust"]),
-                   "capacity is 9")
-    one_line_error(capsys, embed_main([str(ball), str(out), "--int", str(2**48), "--model", model["card"], "--budget", "robust"]),
-                   "out of range")
-    one_line_error(capsys, embed_main([str(ball), str(out), "--bits", "0101", "--model", model["card"], "--budget", "robust"]),
-                   "shape (64,)")
-    one_line_error(capsys, embed_main([str(ball), str(out), "-m", "lower", "--model", model["card"], "--budget", "robust"]), "upper case")
+    one_line_error(capsys, embed_main([str(ball), str(out), "-m", "ACME-00420", *robust]), "capacity is 9")
+    one_line_error(capsys, embed_main([str(ball), str(out), "--int", str(2**48), *robust]), "out of range")
+    one_line_error(capsys, embed_main([str(ball), str(out), "--bits", "0101", *robust]), "shape (64,)")
+    one_line_error(capsys, embed_main([str(ball), str(out), "-m", "lower", *robust]), "upper case")
     assert not out.exists()
 
 
@@ -212,10 +214,11 @@ def test_corrupt_or_foreign_checkpoints_exit_2(model, ball, tmp_path, capsys, ki
 
 
 def test_the_input_is_never_overwritten_without_force(model, ball, capsys):
+    robust = ("--model", model["card"], "--budget", "robust")
     before = ball.read_bytes()
-    one_line_error(capsys, embed_main([str(ball), str(ball), "-m", "HI", "--model", model["card"], "--budget", "robust"]), "--force")
+    one_line_error(capsys, embed_main([str(ball), str(ball), "-m", "HI", *robust]), "--force")
     assert ball.read_bytes() == before
-    assert embed_main([str(ball), str(ball), "-m", "HI", "--model", model["card"], "--budget", "robust", "--force"]) == 0
+    assert embed_main([str(ball), str(ball), "-m", "HI", *robust, "--force"]) == 0
     assert ball.read_bytes() != before
 
 
@@ -283,12 +286,13 @@ def test_attack_bad_input_exits_2(ball, tmp_path, capsys):
 @pytest.mark.real_data
 @pytest.mark.skipif(not (MESHES / "spot.obj").is_file(), reason="../shared/meshes is absent")
 def test_spot_through_the_cli_keeps_its_file_structure(model, tmp_path, capsys):
+    robust = ("--model", model["card"], "--budget", "robust")
     src, out = MESHES / "spot.obj", tmp_path / "spot_w.obj"
-    assert embed_main([str(src), str(out), "-m", "ACME-0042", "--key", "k", "--model", model["card"], "--budget", "robust"]) == 0
+    assert embed_main([str(src), str(out), "-m", "ACME-0042", "--key", "k", *robust]) == 0
     a, b = src.read_bytes().splitlines(), out.read_bytes().splitlines()
     assert [x for x in a if not x.startswith(b"v ")] == [y for y in b if not y.startswith(b"v ")]
     assert sum(x.startswith(b"v ") for x in b) == 2930
-    assert detect_main([str(out), "--key", "k", "-m", "ACME-0042", "--model", model["card"], "--budget", "robust"]) in (0, 1)
+    assert detect_main([str(out), "--key", "k", "-m", "ACME-0042", *robust]) in (0, 1)
 
 
 def test_extract_says_how_likely_a_clean_decode_is_by_chance(tmp_path, capsys, monkeypatch):
@@ -451,7 +455,8 @@ def test_a_uv_seam_split_obj_is_counted_as_the_file_stores_it(tmp_path):
 
 def test_a_mesh_of_zero_area_faces_is_refused(tmp_path, capsys):
     path, out = tmp_path / "line.obj", tmp_path / "line_wm.obj"
-    path.write_text("".join(f"v {i} 0 0\n" for i in range(8)) + "".join(f"f {i + 1} {i + 2} {i + 3}\n" for i in range(6)))
+    path.write_text("".join(f"v {i} 0 0\n" for i in range(8))
+                    + "".join(f"f {i + 1} {i + 2} {i + 3}\n" for i in range(6)))
     before = path.read_bytes()
     code = embed_main([str(path), str(out), "-m", "HI", "--key", "k", "-q"])
     err = capsys.readouterr().err.strip().splitlines()

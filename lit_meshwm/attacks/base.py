@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import Optional
+from typing import Optional, Sequence
 
 import torch
 from torch import Tensor, nn
@@ -47,7 +47,7 @@ class Attack(nn.Module):
     changes_topology: bool = False
     strength_name: str = "strength"
 
-    def __init__(self, strength: tuple[float, float] = (0.0, 0.0)):
+    def __init__(self, strength: Sequence[float] = (0.0, 0.0)):
         super().__init__()
         lo, hi = float(strength[0]), float(strength[1])
         if hi < lo:
@@ -73,7 +73,7 @@ class Attack(nn.Module):
             s = torch.full((num_graphs,), float(strength))
         return self.apply(mesh, s.to(mesh.pos.device, mesh.pos.dtype), batch, num_graphs, generator)
 
-    def apply(
+    def apply(  # type: ignore[override]  # the attack hook shadows nn.Module.apply(fn), by design
         self, mesh: Data, strength: Tensor, batch: Tensor, num_graphs: int, generator: Optional[torch.Generator]
     ) -> Data:
         raise NotImplementedError

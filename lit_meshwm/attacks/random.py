@@ -1,10 +1,10 @@
 """One attack per mini-batch, drawn with normalised weights (the paper's attack-layer selection)."""
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from typing import Optional, Sequence, cast
 
 import torch
-from torch import nn
+from torch import Tensor, nn
 from torch_geometric.data import Data
 
 from lit_meshwm.attacks.base import Attack
@@ -19,6 +19,8 @@ class RandomAttack(nn.Module):
         weights (list[float], optional): sampling weights, normalised to probabilities.
     """
 
+    probs: Tensor  # buffer
+
     def __init__(self, attacks: Sequence[Attack], weights: Optional[Sequence[float]] = None):
         super().__init__()
         if len(attacks) == 0:
@@ -31,9 +33,9 @@ class RandomAttack(nn.Module):
 
     @property
     def names(self) -> list[str]:
-        return [a.name for a in self.attacks]
+        return [cast(Attack, a).name for a in self.attacks]
 
     def forward(self, mesh: Data, generator: Optional[torch.Generator] = None) -> tuple[Data, str]:
         i = int(torch.multinomial(self.probs.cpu(), 1, generator=generator))
-        attack = self.attacks[i]
+        attack = cast(Attack, self.attacks[i])
         return attack(mesh, generator=generator), attack.name

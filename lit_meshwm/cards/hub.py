@@ -186,7 +186,8 @@ def _torch_load(path: Path) -> Any:
         ) from None
     except Exception as exc:  # zip / EOF / runtime errors of a truncated or foreign file
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ModelLoadError(f"{path}: corrupt or truncated PyTorch file ({type(exc).__name__}: {first[:100]})") from None
+        raise ModelLoadError(
+            f"{path}: corrupt or truncated PyTorch file ({type(exc).__name__}: {first[:100]})") from None
 
 
 def _read_weights(path: Path) -> dict:
@@ -233,7 +234,8 @@ def _instantiate(spec: Any, where: str):
     try:
         cls = getattr(importlib.import_module(module_name), cls_name)
     except (ImportError, AttributeError):
-        raise ModelLoadError(f"{where}: unknown class {class_path!r} (card made by another lit_meshwm version?)") from None
+        raise ModelLoadError(
+            f"{where}: unknown class {class_path!r} (card made by another lit_meshwm version?)") from None
     if not (isinstance(cls, type) and issubclass(cls, torch.nn.Module)):
         raise ModelLoadError(f"{where}: {class_path!r} is not a torch.nn.Module")
     try:
@@ -244,7 +246,7 @@ def _instantiate(spec: Any, where: str):
 
 def _model_spec(hparams: Mapping, path: Path) -> dict:
     """``model:`` section from a checkpoint's ``hyper_parameters`` (written by LightningCLI)."""
-    spec = {}
+    spec: dict[str, Any] = {}
     for part in ("embedder", "extractor"):
         value = hparams.get(part)
         if not isinstance(value, Mapping) or "class_path" not in value:
@@ -379,7 +381,8 @@ def load_card(name_or_path: Optional[PathLike] = None, verify: bool = True) -> M
     if not looks_like_path and not path.exists():
         if not _NAME_RE.match(text):
             raise ModelLoadError(f"{text!r} is neither a model name nor an existing file")
-        card_path = next((CARDS_DIR / f"{text}{s}" for s in CARD_SUFFIXES if (CARDS_DIR / f"{text}{s}").is_file()), None)
+        card_path = next((CARDS_DIR / f"{text}{s}" for s in CARD_SUFFIXES
+                          if (CARDS_DIR / f"{text}{s}").is_file()), None)
         if card_path is None:
             raise _unknown_name(text)
         path = card_path
@@ -402,6 +405,7 @@ def load_card(name_or_path: Optional[PathLike] = None, verify: bool = True) -> M
         raise ModelLoadError(f"{path}: its weights file {card.checkpoint} is missing (reinstall or re-export)")
     if verify:
         digest = sha256_file(card.checkpoint)
+        assert card.sha256 is not None  # a card file always names it
         if digest != card.sha256:
             raise ModelLoadError(
                 f"{card.checkpoint}: sha256 mismatch (card says {card.sha256[:12]}..., file is "

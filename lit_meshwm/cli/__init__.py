@@ -20,9 +20,11 @@ from typing import Optional
 LIGHTNING_COMMANDS = ("fit", "validate", "test", "predict")
 # subcommand -> (module, function(argv) -> exit code, one-line help)
 COMMANDS: dict[str, tuple[str, str, str]] = {
-    "evaluate": ("lit_meshwm.evaluation.evaluate", "main", "robustness curves and the paper's Table 1 for a model or baseline"),
+    "evaluate": ("lit_meshwm.evaluation.evaluate", "main",
+                 "robustness curves and the paper's Table 1 for a model or baseline"),
     "bench": ("lit_meshwm.evaluation.bench", "main", "latency, throughput and large-mesh timings (writes bench.json)"),
-    "roundtrip": ("lit_meshwm.evaluation.roundtrip", "main", "does a text survive embed, attack, extract? (roundtrip.json)"),
+    "roundtrip": ("lit_meshwm.evaluation.roundtrip", "main",
+                  "does a text survive embed, attack, extract? (roundtrip.json)"),
     "embed": ("lit_meshwm.cli.meshwm", "embed_main", "watermark a mesh file with a text, integer or bits"),
     "extract": ("lit_meshwm.cli.meshwm", "extract_main", "read the message back from a mesh file"),
     "detect": ("lit_meshwm.cli.meshwm", "detect_main", "is a mesh watermarked? (p-value, exit 1 if not)"),

@@ -118,7 +118,8 @@ def format_report(info: dict, setup_seconds: float) -> str:
     ]
     if info.get("fem"):
         f = info["fem"]
-        lines.append(f"fem       {f['trajectories']} trajectories, {f['steps']} steps ({f['rejected_steps']} rejected), "
+        lines.append(f"fem       {f['trajectories']} trajectories, {f['steps']} steps "
+                     f"({f['rejected_steps']} rejected), "
                      f"generated in {f['seconds']:.1f} s; min signed volume {f['min_signed_volume']:.3g} "
                      f"(rest {f['rest_min_signed_volume']:.3g}), min volume ratio {f['min_volume_ratio']:.3f}")
     for row in info.get("families") or []:

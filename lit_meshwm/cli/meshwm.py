@@ -13,7 +13,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Any, Callable, Optional, Sequence
+from typing import Any, Callable, NoReturn, Optional, Sequence
 
 from lit_meshwm.errors import MeshWMError
 
@@ -29,7 +29,7 @@ _FORMATS = "OBJ, PLY, OFF, STL, GLB"
 class _Parser(argparse.ArgumentParser):
     """argparse with a one-line error (``meshwm embed: error: ... (see --help)``) and no sys.exit."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         raise _UsageError(f"{self.prog}: error: {message} (see --help)")
 
 
@@ -43,7 +43,8 @@ def _fail(prog: str, exc: BaseException) -> int:
     return EXIT_BAD_INPUT
 
 
-def _run(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str], body: Callable[[argparse.Namespace], int]) -> int:
+def _run(prog: str, parser: argparse.ArgumentParser, argv: Sequence[str],
+         body: Callable[[argparse.Namespace], int]) -> int:
     """Parse, run, and turn every expected failure into one stderr line and exit code 2."""
     from lit_meshwm.watermark.messages import MessageError
 
@@ -255,7 +256,7 @@ def _batch(kind: str, args: argparse.Namespace, message: Any = None) -> int:
     seconds = time.perf_counter() - t0
     report = args.report or (str(outdir / "meshwm_report.csv") if outdir is not None else None)
     if report:
-        batch.write_report(rows, report)
+        batch.write_report(rows, Path(report))
     counts: dict = {}
     for row in rows:
         counts[row["status"]] = counts.get(row["status"], 0) + 1
@@ -330,7 +331,8 @@ positions move. At the default budget (invisible) the surface moves by an RMS of
 bounding-box diagonal, no face normal turns by more than 5 degrees at the 99th percentile and none
 folds; the mark then survives any rotation, scaling, translation and reordering, moderate noise,
 quantisation and smoothing (keyed spectral channel), and cropping, simplification up to about half the
-faces and midpoint subdivision (keyed coordinate lattice); docs/invisible.md has the measurements. What it cost is printed (MRMS and Hausdorff over the diagonal, normal change).
+faces and midpoint subdivision (keyed coordinate lattice); docs/invisible.md has the measurements. \
+What it cost is printed (MRMS and Hausdorff over the diagonal, normal change).
 --strength, --refine and --spectral-step tune the robust budget only. Same-format output is a faithful
 rewrite of the input file; another suffix converts. The input is never overwritten unless --force.
 
@@ -345,7 +347,8 @@ examples:
 def embed_main(argv: list[str]) -> int:
     """``meshwm embed IN OUT --message TEXT | --int N | --bits B [--key K] [--model M] [--force]``."""
     p = _Parser(prog="meshwm embed", description=EMBED_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("input", metavar="IN", help=f"mesh file to watermark ({_FORMATS}), or many: a folder, a glob or @list.txt")
+    p.add_argument("input", metavar="IN",
+                   help=f"mesh file to watermark ({_FORMATS}), or many: a folder, a glob or @list.txt")
     p.add_argument("output", metavar="OUT", help="where to write the watermarked mesh (format from the suffix); "
                                                  "a folder when IN is many files (their layout is kept)")
     _add_message(p, required=True)
@@ -362,7 +365,8 @@ def embed_main(argv: list[str]) -> int:
                         "(default 1.0; 0: off, the network alone, a smaller displacement)")
     p.add_argument("--no-lattice", dest="lattice", action="store_false",
                    help="leave the coordinates off the third channel's lattice (it reads through cropping "
-                        "and simplification; it moves each coordinate by at most 3/4 of a step, below 1/4096 of the diagonal)")
+                        "and simplification; it moves each coordinate by at most 3/4 of a step, "
+                        "below 1/4096 of the diagonal)")
     p.add_argument("--force", action="store_true", help="allow OUT to be IN (overwrite the input)")
     p.add_argument("--json", action="store_true", help="print a JSON summary instead of a sentence")
     _add_common(p)

@@ -82,6 +82,7 @@ class MeshDataModule(pl.LightningDataModule):
 
     def _loader(self, split: str, shuffle: bool) -> DataLoader:
         self.setup()
+        assert self.splits is not None  # built by setup()
         return DataLoader(
             self.splits[split], batch_size=self.batch_size, shuffle=shuffle, num_workers=self.num_workers,
             persistent_workers=self.num_workers > 0, drop_last=shuffle and len(self.splits[split]) > self.batch_size,
@@ -247,6 +248,7 @@ class TemplateDataModule(MeshDataModule):
         return self._subsets(data, {"train": idx[:a], "val": idx[a:b], "test": idx[b:]})
 
     def _real_splits(self) -> dict:
+        assert self.root is not None  # build_splits reads real data only when root is set
         layout = scan_template_layout(self.root, self.template, self.split_file)
         params = {"kind": f"{self.name}_real", "version": READER_VERSION, **layout.signature()}
         key = cache_key(params)

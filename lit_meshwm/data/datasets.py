@@ -94,18 +94,26 @@ class MeshListDataset(Dataset):
     """Meshes with their own topologies (non-template sets such as the remeshed variants)."""
 
     def __init__(self, meshes: Sequence[Data], names: Optional[Sequence[str]] = None):
-        self.meshes = list(meshes)
-        self.names = list(names) if names is not None else None
+        self._meshes = list(meshes)
+        self._names = list(names) if names is not None else None
+
+    @property
+    def meshes(self) -> list:
+        return self._meshes
+
+    @property
+    def names(self) -> Optional[list]:
+        return self._names
 
     @property
     def template(self) -> bool:
         return False
 
     def __len__(self) -> int:
-        return len(self.meshes)
+        return len(self._meshes)
 
     def __getitem__(self, i: int) -> Data:
-        return self.meshes[i]
+        return self._meshes[i]
 
     def subset(self, index) -> "MeshListDataset":
         idx = [int(i) for i in index]

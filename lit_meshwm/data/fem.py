@@ -40,7 +40,7 @@ import functools
 import logging
 import time
 from pathlib import Path
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 import scipy.sparse as sp
@@ -190,13 +190,13 @@ class CorotationalFEM:
         self.num_free = n
         self._mass_free = np.repeat(mass, 3)[self.free_dof]
         self._diag_pos = np.searchsorted(ukey, np.arange(n) * n + np.arange(n))
-        self._factor = None
+        self._factor: Optional[Any] = None  # scipy SuperLU factor of the last system (CG preconditioner)
         self.stats = {"steps": 0, "factorisations": 0, "cg_iterations": 0}
         # adjacency for the force neighbourhoods
         e = self.tets[:, [[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]]].reshape(-1, 2)
         adj = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(nv, nv))
         self.adjacency = ((adj + adj.T) > 0).tocsr()
-        self._static = None
+        self._static: Optional[Any] = None  # scipy SuperLU factor of the rest stiffness
 
     # -- assembly ------------------------------------------------------------------------
     def rotations(self, x: np.ndarray) -> np.ndarray:
@@ -227,7 +227,8 @@ class CorotationalFEM:
 
     def assemble(self, ke: np.ndarray, alpha: float) -> sp.csr_matrix:
         """``M + alpha K`` on the free dofs from element stiffnesses ``(T, 12, 12)``."""
-        data = np.bincount(self._entry_pos, weights=ke.ravel()[self._entry_keep], minlength=len(self._indices))
+        data: np.ndarray = np.bincount(self._entry_pos, weights=ke.ravel()[self._entry_keep],
+                                       minlength=len(self._indices))
         data = data * alpha
         data[self._diag_pos] += self._mass_free
         return sp.csr_matrix((data, self._indices, self._indptr), shape=(self.num_free, self.num_free))
@@ -329,7 +330,7 @@ def _random_drag(model: CorotationalFEM, rng: np.random.Generator, length: float
         unit = model.neighbourhood_weights(vertex)[:, None] * direction
         u = model.static_displacement(unit)
         target = rng.uniform(*DRAG_RANGE) * length
-        f += unit * (target / max(np.linalg.norm(u[vertex]), 1e-12))
+        f += unit * (target / max(float(np.linalg.norm(u[vertex])), 1e-12))
     return f
 
 
@@ -382,7 +383,8 @@ def generate_dragon_frames(n: int, seed: int = 0, stream: int = 0,
         raise ValueError(f"n must be >= 0, got {n}")
     model = dragon_model()
     t0 = time.perf_counter()
-    out, stats = [], {"min_volume_ratio": np.inf, "rejected_steps": 0, "steps": 0, "trajectories": 0}
+    out: list[np.ndarray] = []
+    stats: dict[str, Any] = {"min_volume_ratio": np.inf, "rejected_steps": 0, "steps": 0, "trajectories": 0}
     done = 0
     while done < n:
         m = min(frames_per_trajectory, n - done)

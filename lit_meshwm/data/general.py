@@ -133,6 +133,7 @@ class GeneralMeshDataModule(MeshDataModule):
         """Per family: meshes per split, vertex counts (min / median / max), closed meshes, genera, boundary loops."""
         self.setup()
         p = self.packed
+        assert p is not None  # set by build_splits (through setup)
         rows = []
         for i, name in enumerate(p["family_names"]):
             sel = p["family"] == i

@@ -266,9 +266,9 @@ def apply_split_file(path: PathLike, names: list[str]) -> dict[str, np.ndarray]:
     """
     lists = read_split_file(path)
     lookup: dict[str, int] = {}
-    for i, name in enumerate(names):
+    for pos, name in enumerate(names):
         for key in {name, Path(name).stem, name.rsplit(":", 1)[-1] if ":" in name else name}:
-            lookup.setdefault(key, i)
+            lookup.setdefault(key, pos)
     seen: dict[int, str] = {}
     out = {}
     for split, entries in lists.items():
@@ -343,6 +343,7 @@ def scan_template_layout(
     split = Path(split_file) if split_file else None
     if split is not None and not split.is_file():
         raise DataError(f"{split}: no such split file")
+    meshes: dict
     if root.is_file():
         if root.suffix.lower() != ".npy":
             raise DataError(f"{root}: expected a folder or a .npy frame array")
@@ -351,7 +352,7 @@ def scan_template_layout(
     elif root.is_dir():
         tpl = tpl or find_template(root)
         arrays = {split_: root / name for name, split_ in SPLIT_ARRAYS if (root / name).is_file()}
-        meshes: dict = {}
+        meshes = {}
         if arrays:
             if "train" not in arrays or "test" not in arrays:
                 raise DataError(f"{root}: has {', '.join(p.name for p in arrays.values())} but needs both "
@@ -366,7 +367,8 @@ def scan_template_layout(
                 arrays, kind = {"all": npys[0]}, "npy"
             elif (root / "train").is_dir() and (root / "test").is_dir():
                 exclude = (tpl,) if tpl else ()
-                meshes = {"train": list_mesh_files(root / "train", exclude), "test": list_mesh_files(root / "test", exclude)}
+                meshes = {"train": list_mesh_files(root / "train", exclude),
+                          "test": list_mesh_files(root / "test", exclude)}
                 kind = "folder_splits"
             else:
                 meshes = {"all": list_mesh_files(root, exclude=(tpl,) if tpl else ())}
@@ -409,25 +411,29 @@ def load_template_layout(layout: TemplateLayout) -> TemplateSet:
     """
     tpl = read_template(layout.template) if layout.template else None
     nv = len(tpl.vertices) if tpl is not None else None
-    chunks, names, parts = [], [], {}
+    chunks: list[np.ndarray] = []
+    names: list[str] = []
+    parts: dict[str, np.ndarray] = {}
     if layout.arrays:
         for split, path in layout.arrays.items():
             frames = read_frames_npy(path, nv)
             parts[split] = np.arange(len(frames)) + sum(len(c) for c in chunks)
-            names += [f"{path.stem}:{i}" for i in range(len(frames))] if split != "all" else [str(i) for i in range(len(frames))]
+            names += ([f"{path.stem}:{i}" for i in range(len(frames))] if split != "all"
+                      else [str(i) for i in range(len(frames))])
             chunks.append(frames)
+        assert tpl is not None  # scan_template_layout requires a template for .npy frames
         faces = tpl.faces
     elif tpl is not None and tpl.tets is not None:  # a tet template with meshes as frames: their vertices
         for split, files in layout.meshes.items():
-            frames = []
+            verts = []
             for path in files:
                 v = read_vertices(path)
                 if len(v) != nv:
                     raise DataError(f"{path}: {len(v)} vertices but the tet template {layout.template} has {nv}")
-                frames.append(v.astype(np.float32))
-            parts[split] = np.arange(len(frames)) + sum(len(c) for c in chunks)
+                verts.append(v.astype(np.float32))
+            parts[split] = np.arange(len(verts)) + sum(len(c) for c in chunks)
             names += [p.name for p in files]
-            chunks.append(np.stack(frames))
+            chunks.append(np.stack(verts))
         faces = tpl.faces
     else:
         for split, files in layout.meshes.items():

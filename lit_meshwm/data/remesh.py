@@ -30,7 +30,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -55,7 +55,7 @@ class Subdivision:
     """
 
     faces: np.ndarray
-    weights: object
+    weights: Any  # scipy.sparse matrix
 
     @property
     def num_vertices(self) -> int:
@@ -169,6 +169,7 @@ def decimate_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int,
             best = (v, f)
         if len(v) == target:
             break
+    assert best is not None  # the loop above runs
     return best
 
 
@@ -206,10 +207,11 @@ def remesh_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int = 10
     for agg in _AGGRESSIVENESS:
         v, f = decimate_to_vertices(fine, subdiv.faces, target, agg=agg)
         score = (surface_defects(f), abs(len(v) - target))
-        if best is None or score < best_score:
+        if best_score is None or score < best_score:  # best and best_score are set together
             best, best_score = (v, f), score
         if score == (0, 0):
             break
+    assert best is not None  # _AGGRESSIVENESS is not empty
     return best
 
 

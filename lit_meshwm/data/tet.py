@@ -155,7 +155,8 @@ def _count(path: Path, lines, i: int, block: str) -> int:
     try:
         n = int(fields[0])
     except ValueError:
-        raise MeshFileError(lines[i][0], f"line {lines[i][1]}: expected the {block} count, got {lines[i][2]!r}") from None
+        raise MeshFileError(lines[i][0],
+                            f"line {lines[i][1]}: expected the {block} count, got {lines[i][2]!r}") from None
     if n <= 0:
         raise MeshFileError(lines[i][0], f"line {lines[i][1]}: {block} count must be positive, got {n}")
     return n
@@ -265,5 +266,6 @@ def write_veg(path: PathLike, vertices: np.ndarray, tets: np.ndarray) -> Path:
 
 
 __all__ = [
-    "TetMesh", "boundary_faces", "orient_tets", "read_veg", "signed_volumes", "tet_edge_index", "tet_faces", "write_veg",
+    "TetMesh", "boundary_faces", "orient_tets", "read_veg", "signed_volumes", "tet_edge_index", "tet_faces",
+    "write_veg",
 ]

@@ -1,6 +1,7 @@
 """``python -m lit_meshwm bench``: speed of the paper network on this machine, all figures from one run.
 
-    python -m lit_meshwm bench --out bench.json [--quick] [--baselines] [--sizes 10000,100000,1000000] [--api_sizes 100000,1000000]
+    python -m lit_meshwm bench --out bench.json [--quick] [--baselines] [--sizes 10000,100000,1000000]
+        [--api_sizes 100000,1000000]
 
 Measures: single-mesh embed / extract latency on the 778-vertex Hand stand-in (median over ``--repeats``
 runs after warm-up) for the sparse CSR fast path and for PyG's gather/scatter message passing (the
@@ -20,7 +21,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 
@@ -62,7 +63,7 @@ def bench_latency(repeats: int) -> dict:
     meshes, _ = _hand_batch(1)
     mesh = meshes[0]
     msg = torch.randint(0, 2, (1, 64)).float()
-    out = {"num_vertices": int(mesh.num_nodes)}
+    out: dict[str, float] = {"num_vertices": int(mesh.num_nodes)}
     for label, sparse in (("csr", True), ("gather_scatter", False)):
         emb, ext = (m.eval() for m in _nets(sparse))
         with torch.inference_mode():
@@ -81,7 +82,7 @@ def bench_training(batch_size: int, steps: int) -> dict:
     from lit_meshwm.models import Watermarker
 
     _, batch = _hand_batch(batch_size)
-    out = {"batch_size": batch_size}
+    out: dict[str, float] = {"batch_size": batch_size}
     for label, sparse in (("csr", True), ("gather_scatter", False)):
         emb, ext = _nets(sparse)
         wm = Watermarker(emb, ext, RandomAttack(paper_attacks()))
@@ -134,7 +135,8 @@ def irregular_ellipsoid(num_vertices: int, seed: int = 0, axes=(1.0, 0.62, 0.38)
     pose-invariant channel declines such meshes, see ``docs/invisible.md``.)"""
     from scipy.spatial import ConvexHull
 
-    rng, a, pts = np.random.default_rng(seed), np.asarray(axes, dtype=np.float64), []
+    rng, a = np.random.default_rng(seed), np.asarray(axes, dtype=np.float64)
+    pts: list[np.ndarray] = []
     while sum(map(len, pts)) < num_vertices:  # area-uniform: accept by the area scale of sphere -> ellipsoid
         d = rng.standard_normal((2 * num_vertices, 3))
         d /= np.linalg.norm(d, axis=1, keepdims=True)
@@ -155,7 +157,7 @@ def _default_child(num_vertices: int) -> dict:
     import lit_meshwm
 
     verts, faces = irregular_ellipsoid(num_vertices)
-    row = {"num_vertices": int(len(verts))}
+    row: dict[str, Any] = {"num_vertices": int(len(verts))}
     t0 = time.perf_counter()
     wm = lit_meshwm.load()
     row["load_s"] = time.perf_counter() - t0
@@ -233,7 +235,7 @@ def _api_child(num_vertices: int) -> dict:
     import lit_meshwm
 
     verts, faces = torus_grid(num_vertices)
-    row = {"num_vertices": int(len(verts))}
+    row: dict[str, Any] = {"num_vertices": int(len(verts))}
     wm = lit_meshwm.load()
     t0 = time.perf_counter()
     result = wm.watermark((verts, faces), "ACME-0042", key="k")
@@ -293,7 +295,8 @@ def procedural_folder(folder: Path, num: int, min_vertices: int = 500, max_verti
     from lit_meshwm.data.procedural.surface import mesh_problems
 
     folder.mkdir(parents=True, exist_ok=True)
-    rng, paths, i = np.random.default_rng(7), [], 0
+    rng, i = np.random.default_rng(7), 0
+    paths: list[Path] = []
     while len(paths) < num:
         family = FAMILIES[i % len(FAMILIES)]
         i += 1
@@ -311,8 +314,8 @@ def bench_cli(num_files: int) -> dict:
     import tempfile
 
     out: dict = {}
-    with tempfile.TemporaryDirectory(prefix="meshwm_bench_cli_") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="meshwm_bench_cli_") as tmp_name:
+        tmp = Path(tmp_name)
         out["help_s"], _ = _cli_wall(["embed", "--help"])
         import trimesh
 
@@ -323,7 +326,11 @@ def bench_cli(num_files: int) -> dict:
         out["embed_1k_exit"] = code
         if num_files:
             paths = procedural_folder(tmp / "in", num_files)
-            sizes = [len(trimesh.load(p, process=False).vertices) for p in paths]
+            sizes = []
+            for p in paths:
+                loaded = trimesh.load(p, process=False)
+                assert isinstance(loaded, trimesh.Trimesh)  # an OBJ of one mesh loads as that mesh
+                sizes.append(len(loaded.vertices))
             batch = {"files": len(paths), "vertices_min": min(sizes), "vertices_max": max(sizes),
                      "vertices_mean": float(np.mean(sizes))}
             for jobs in (1, 2):
@@ -405,8 +412,8 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--api_sizes", default="100000,1000000",
                    help="vertex counts for the user-API timings, embed with and without refinement ('' to skip)")
     p.add_argument("--default_sizes", default=None, metavar="N,N,...",
-                   help="only the default settings (invisible budget, a key) on irregular ellipsoids of these vertex counts, "
-                        "one process each: embed, extract, peak memory")
+                   help="only the default settings (invisible budget, a key) on irregular ellipsoids of these "
+                        "vertex counts, one process each: embed, extract, peak memory")
     p.add_argument("--_default", type=int, default=None, help=argparse.SUPPRESS)
     p.add_argument("--cli", type=int, default=None, metavar="N",
                    help="only the command line: --help, a cold 1k-vertex embed, and a folder of N procedural "
@@ -445,12 +452,13 @@ def main(argv: Optional[list[str]] = None) -> int:
     if args.cli is not None:
         from lit_meshwm.watermark.batch import default_jobs
 
-        res = {"machine": {"cores": default_jobs(), "python": platform.python_version()},
-               "cli": bench_cli(args.cli)}
+        res: dict[str, Any] = {"machine": {"cores": default_jobs(), "python": platform.python_version()},
+                               "cli": bench_cli(args.cli)}
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps(res, indent=2) + "\n")
         c = res["cli"]
-        print(f"meshwm embed --help: {c['help_s']:.2f} s; one 1k-vertex embed, whole command: {c['embed_1k_wall_s']:.2f} s")
+        print(f"meshwm embed --help: {c['help_s']:.2f} s; "
+              f"one 1k-vertex embed, whole command: {c['embed_1k_wall_s']:.2f} s")
         if "batch" in c:
             b = c["batch"]
             print(f"folder of {b['files']} procedural meshes ({b['vertices_min']}-{b['vertices_max']} vertices): "

@@ -55,7 +55,10 @@ def default_attacks() -> list[AttackSpec]:
     """Identity, the paper's training attacks at their training strengths, the benchmark's mild end."""
     from lit_meshwm.attacks import paper_grid
 
-    paper = [AttackSpec(e.family, float(e.training_strength), "paper: training strength") for e in paper_grid()]
+    paper = []
+    for e in paper_grid():
+        assert e.training_strength is not None  # every layer of the paper's grid has one
+        paper.append(AttackSpec(e.family, float(e.training_strength), "paper: training strength"))
     bench = [(f, s) for f, ss in (("uniform_noise", (0.0005, 0.001)), ("quantization", (11.0, 10.0)),
                                   ("similarity", (0.0,)), ("reordering", (1.0,)), ("iterated_smoothing", (5.0,)),
                                   ("simplification", (0.1, 0.3))) for s in ss]
@@ -119,6 +122,7 @@ def attack_arrays(vertices: np.ndarray, faces: np.ndarray, spec: AttackSpec, see
     import torch
 
     from lit_meshwm.attacks import build_grid
+    from lit_meshwm.attacks.files import default_strength
     from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
     from lit_meshwm.io import mesh_to_data, normalization_of
 
@@ -129,7 +133,8 @@ def attack_arrays(vertices: np.ndarray, faces: np.ndarray, spec: AttackSpec, see
     entry = build_grid([spec.family])[0]
     merged, inverse = merge_by_position(vertices)
     data = mesh_to_data(merged, drop_degenerate(inverse[faces]))
-    attacked = entry.attack(data, strength=float(spec.strength), generator=torch.Generator().manual_seed(int(seed)))
+    strength = default_strength(entry) if spec.strength is None else float(spec.strength)  # as apply_attack_file
+    attacked = entry.attack(data, strength=strength, generator=torch.Generator().manual_seed(int(seed)))
     pos = normalization_of(data).denormalize(attacked.pos.detach().double()).numpy()  # (N', 3) own units
     face = attacked.face.t().cpu().numpy()
     same_topology = (pos.shape[0] == merged.shape[0] and face.shape == data.face.t().shape
@@ -164,7 +169,8 @@ def load_mesh_files(paths: Sequence[str], limit: Optional[int] = None) -> list[M
             files.append(p)
         else:
             raise MeshWMError(f"{p}: no such file or folder")
-    seen, out = set(), []
+    seen: set[Path] = set()
+    out: list[MeshCase] = []
     for f in sorted(files, key=lambda q: (q.stat().st_size, q.name)):
         if f.resolve() in seen or (limit is not None and len(out) >= limit):
             continue

@@ -2,13 +2,15 @@
 
     python -m lit_meshwm evaluate --config conf/hand.yaml --ckpt_path CKPT --out results/hand
     python -m lit_meshwm evaluate --config conf/hand.yaml --methods model,bin,lm,laplacian --ckpt_path CKPT --out DIR
-    python -m lit_meshwm evaluate --config conf/asiadragon.yaml --ckpt_path meshwm_asiadragon_64_lcur --refine 100 --out DIR
+    python -m lit_meshwm evaluate --config conf/asiadragon.yaml --ckpt_path meshwm_asiadragon_64_lcur --refine 100
+        --out DIR
     python -m lit_meshwm evaluate --meshes ../shared/meshes --ckpt_path meshwm_general_64 --attacks paper --out DIR
 
 Every method sees the same test meshes, messages and attack randomness (seeded per mesh, attack and
 strength). As in the paper, attacks act on the normalised watermarked mesh and the extractor reads the
 result without re-normalising it (re-normalising by the bounding box, which the watermark itself
-moves, costs the demo model ~5 points: measured 60.6 % -> 55.8 % identity on 10 meshes). Meshes are evaluated one at a time (batch of one), in their unit-cube normalisation, so
+moves, costs the demo model ~5 points: measured 60.6 % -> 55.8 % identity on 10 meshes).
+Meshes are evaluated one at a time (batch of one), in their unit-cube normalisation, so
 distortion numbers are comparable with the paper's Table 1. Outputs: ``metrics.json`` (one method) or
 ``metrics.json`` with ``methods`` (several) plus ``<method>/metrics.json``, ``curves.csv``, one PNG per
 attack family and ``table.md``. Two runs give identical JSON except for the timing fields.
@@ -30,7 +32,7 @@ import math
 import statistics
 import time
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 import torch
@@ -38,7 +40,7 @@ from torch_geometric.data import Data
 
 from lit_meshwm.attacks import EvalAttack, build_grid, paper_attacks, replace
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.evaluation.methods import WatermarkMethod, build_method
+from lit_meshwm.evaluation.methods import ModelMethod, WatermarkMethod, build_method
 from lit_meshwm.losses import curvature_consistency
 from lit_meshwm.metrics import bit_accuracy
 
@@ -47,7 +49,8 @@ log = logging.getLogger(__name__)
 # The seed paper's Table 1 (bit accuracy under the attack layers, %), for table.md.
 PAPER_TABLE1 = {
     "hand": {"bin": (0.003, 0.0, 0.0, 71.84, 0.327, 0.013), "lm": (0.006, 0.0, 0.0, 70.09, 1040, 0.013),
-             "laplacian": (0.021, 0.006, 0.028, 91.22, 0.523, 0.347), "model": (0.113, 0.018, 0.003, 92.06, 0.022, 0.012)},
+             "laplacian": (0.021, 0.006, 0.028, 91.22, 0.523, 0.347),
+             "model": (0.113, 0.018, 0.003, 92.06, 0.022, 0.012)},
     "asiadragon": {"bin": (0.003, 0.0, 0.0, 74.47, 0.406, 0.015), "lm": (0.003, 0.0, 0.0, 76.62, 2547, 0.015),
                    "laplacian": (0.032, 0.012, 0.030, 94.34, 0.725, 0.566),
                    "model": (0.050, 0.014, 0.001, 95.22, 0.032, 0.016)},
@@ -186,7 +189,8 @@ def plot_curves(out: Path, results: list[dict], grid: Sequence[EvalAttack]) -> N
 def table_md(results: list[dict], common: dict) -> str:
     """A Markdown table laid out like the paper's Table 1, with the paper's rows for reference."""
     lines = [
-        f"# {common['dataset']} ({common['data_source']}, {common['num_meshes']} test meshes, L = {common['num_bits']})",
+        f"# {common['dataset']} ({common['data_source']}, {common['num_meshes']} test meshes, "
+        f"L = {common['num_bits']})",
         "",
         "HD: symmetric surface Hausdorff (METRO-style, sampled); MRMS: max one-sided RMS surface distance; both on",
         "unit-cube meshes. Accuracy: mean over the five attack layers at strengths drawn from their training ranges.",
@@ -206,7 +210,8 @@ def table_md(results: list[dict], common: dict) -> str:
     paper = PAPER_TABLE1.get(common["dataset"])
     if paper:
         lines += ["", f"Paper (Wang et al., Table 1, real {common['dataset']} data, Xeon Gold 5218):", "",
-                  "| method | HD | MRMS | l_cur | accuracy (%) | embed (s) | extract (s) |", "|---|---|---|---|---|---|---|"]
+                  "| method | HD | MRMS | l_cur | accuracy (%) | embed (s) | extract (s) |",
+                  "|---|---|---|---|---|---|---|"]
         for name, (hd, mrms, lc, acc, te, tx) in paper.items():
             lines.append(f"| {name} (paper) | {hd} | {mrms} | {lc} | {acc} | {te} | {tx} |")
     lines += ["", "Per attack at its training strength (bit accuracy, %):", "",
@@ -217,7 +222,7 @@ def table_md(results: list[dict], common: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def load_test_meshes(config: str, extra: Sequence[str] = ()) -> tuple[list[Data], object]:
+def load_test_meshes(config: str, extra: Sequence[str] = ()) -> tuple[list[Data], Any]:
     """The test split of the DataModule a config describes (and the DataModule)."""
     from lit_meshwm.training.config import lightning_main
 
@@ -267,7 +272,7 @@ def refine_config(steps: int, settings: Sequence[str] = ()):
             raise MeshWMError("--refine_set needs --refine STEPS (> 0)")
         return None
     fields = {f.name for f in dataclasses.fields(RefineConfig)}
-    kwargs = {}
+    kwargs: dict[str, Any] = {}  # seed: int, the other settings: float
     for item in settings:
         key, sep, value = item.partition("=")
         if not sep or key not in fields or key == "steps":
@@ -330,13 +335,20 @@ def main(argv: Optional[list[str]] = None) -> int:
     names = [n.strip() for n in names]
     refine = refine_config(args.refine, args.refine_set)
     model = build_method("model", ckpt_path=args.ckpt_path, system=system, refine=refine) if "model" in names else None
+    assert model is None or isinstance(model, ModelMethod)  # build_method("model") builds a ModelMethod
     if args.strength is not None:
         embedder = model.watermarker.embedder if model is not None else None
         if embedder is None or getattr(embedder, "displacement_rms", None) is None or not args.strength > 0:
             raise MeshWMError("--strength needs a positive value and a model trained with displacement_rms")
         embedder.displacement_rms = args.strength
     num_bits = model.num_bits if model is not None else 64  # baselines carry as many bits as the model
-    methods = [model if n == "model" else build_method(n, num_bits=num_bits) for n in names]
+    methods: list[WatermarkMethod] = []
+    for n in names:
+        if n == "model":
+            assert model is not None  # built above: "model" is in names
+            methods.append(model)
+        else:
+            methods.append(build_method(n, num_bits=num_bits))
     records = None
     if args.meshes is not None:
         meshes, records = load_mesh_files(args.meshes)

@@ -55,9 +55,9 @@ detected / detected blind / decodes a text / decodes the embedded text; all shou
 ``refine='{"w_curvature": 3}'``). **Distortion** per mesh: the vertex RMS displacement and the paper's
 ``l_cur``, both in the unit cube of the original (:func:`mesh_distortion`, mean over its texts).
 
-Extraction logits are memoised by mesh content for the run (the network does not depend on the
-key or the message), so detection and the wrong-key checks cost no extra network passes; decoding
-and detection are the API's own code. ``embed_s`` / ``extract_s`` are wall times of one
+The pipeline remembers its last readings by mesh content (the network does not depend on the key
+or the message), so detection and the wrong-key checks cost no extra network passes; decoding and
+detection are the API's own code. ``embed_s`` / ``extract_s`` are wall times of one
 ``wm.embed`` / ``wm.extract`` call (medians per mesh; extract on meshes not yet seen).
 """
 from __future__ import annotations
@@ -196,7 +196,10 @@ def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: in
     from lit_meshwm.attacks.files import apply_attack_file
 
     texts = make_messages(wm.codec(key), num_messages, seed, mesh.name)
-    cases, unmarked, wrong, embed_s, distortion, modes = [], [], [], [], [], set()
+    cases: list[dict] = []
+    unmarked: list[dict] = []
+    wrong: list[dict] = []
+    embed_s, distortion, modes = [], [], set()
     work = None
     if files_dir is not None:  # the user's file path end to end
         work = Path(files_dir) / mesh.name
@@ -240,9 +243,9 @@ def run_mesh(wm, mesh: MeshCase, attacks: Sequence[AttackSpec], num_messages: in
         # false positives: the unmarked original with the key, the marked mesh with other keys
         reads = [(unmarked, (mesh.vertices, mesh.faces) if work is None else original, key)]
         reads += [(wrong, marked, wk) for wk in wrong_keys]
-        for rows, target, read_key in reads:
+        for rows, subject, read_key in reads:
             try:
-                rows.append(_fp_row(wm, target, read_key, text, m, key))
+                rows.append(_fp_row(wm, subject, read_key, text, m, key))
             except (MeshWMError, ValueError, RuntimeError) as exc:
                 rows.append({"message": m, **{k: False for k in FP_METRICS}, "error": str(exc).split("\n")[0][:200]})
     by_attack = {spec.key: _rates([c for c in cases if c["attack"] == spec.key], METRICS) for spec in attacks}
@@ -460,7 +463,8 @@ def table_md(res: dict) -> str:
 
 def main(argv: Optional[list[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="python -m lit_meshwm roundtrip", description=__doc__.split("\n\n")[0],
-                                epilog="See the module docstring (lit_meshwm/evaluation/roundtrip.py) for what is measured.")
+                                epilog="See the module docstring (lit_meshwm/evaluation/roundtrip.py) "
+                                       "for what is measured.")
     p.add_argument("--model", default=None, help="card name, card .yaml or .ckpt (default: the package default)")
     p.add_argument("--meshes", nargs="*", default=None,
                    help=f"real mesh files and folders (default: {default_shared_meshes()} if it exists)")

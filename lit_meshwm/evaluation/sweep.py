@@ -82,7 +82,8 @@ MANAGED = ("trainer.max_time", "trainer.max_steps", "trainer.max_epochs", "train
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._+=-]*$")
 _TIME_RE = re.compile(r"^\d{2}:\d{2}:\d{2}:\d{2}$")
 LOSS_KEYS = ("train/loss_step", "train/loss_epoch", "train/loss")
-DEFAULT_EVALUATE = {"attacks": ["paper"], "limit": None, "num_samples": 20000, "seed": 0, "points": {}, "data": []}
+DEFAULT_EVALUATE: dict[str, Any] = {"attacks": ["paper"], "limit": None, "num_samples": 20000, "seed": 0,
+                                    "points": {}, "data": []}
 
 
 class SweepFileError(MeshWMError):
@@ -243,7 +244,8 @@ def apply_sets(spec: dict, sets: Sequence[str], path: Path = Path("<sweep>")) ->
         try:
             value = yaml.safe_load(text)
         except yaml.YAMLError as exc:
-            raise SweepFileError(path, f"--set {item!r}: value is not valid YAML ({str(exc).splitlines()[0]})") from None
+            raise SweepFileError(path,
+                                 f"--set {item!r}: value is not valid YAML ({str(exc).splitlines()[0]})") from None
         node = spec
         for i, part in enumerate(parts[:-1]):
             where = ".".join(parts[: i + 1])

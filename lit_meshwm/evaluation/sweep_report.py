@@ -12,7 +12,7 @@ import re
 import shlex
 import statistics
 from pathlib import Path
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 from lit_meshwm.evaluation.sweep import LOSS_KEYS, Sweep, Variant, _as_list
 
@@ -36,7 +36,7 @@ def run_metrics(sweep: Sweep, variant: Variant, seed: int) -> Optional[dict]:
         return None
     done = json.loads((run / "done.json").read_text())
     m = json.loads((run / "eval" / "metrics.json").read_text())
-    row = {f"bit_acc_{k}": float(v) for k, v in m["bit_acc"].items()}
+    row: dict[str, Any] = {f"bit_acc_{k}": float(v) for k, v in m["bit_acc"].items()}
     for family, strengths in (variant.evaluate.get("points") or {}).items():
         for s in _as_list(strengths, sweep.path, "points"):
             row[f"bit_acc_{family}@{s:g}"] = _point(m["curves"].get(family, []), s)
@@ -110,7 +110,7 @@ def table_md(sweep: Sweep, rows: list[dict], images: Sequence[str]) -> str:
     acc_keys: list[str] = []
     for r in rows:
         acc_keys += [k for k in r["metrics"] if k.startswith("bit_acc_") and k not in acc_keys]
-    ev = next((r["eval"] for r in rows if r["eval"]), {})
+    ev: dict = next((r["eval"] for r in rows if r["eval"]), {})
     budget = ", ".join(f"{k} {v}" for k, v in sweep.budget.items())
     lines = [f"# Sweep `{sweep.name}` ({sweep.path})", ""]
     if sweep.description:
@@ -133,7 +133,8 @@ def table_md(sweep: Sweep, rows: list[dict], images: Sequence[str]) -> str:
         (["paper's direction"] if with_expect else [])
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        v, m = r["variant"], r["metrics"]
+        v = r["variant"]
+        m: dict[str, tuple[float, float]] = r["metrics"]  # name -> (mean, std), see collect()
         nan2 = (math.nan, math.nan)
         cells = ([v.group] if with_group else []) + [v.label if v.label == v.name else f"{v.label} (`{v.name}`)"]
         cells += [_fmt(*m.get(k, nan2), pct=True, digits=2) for k in acc_keys]
@@ -305,7 +306,8 @@ def wandb_config(sweep: Sweep, out: Optional[Path] = None) -> dict:
                     "--out", str(out or sweep.out), "--wandb_log", "${args}"],
         "description": (f"lit_meshwm sweep {sweep.path}: " + "; ".join(
             f"{v.name} = {' + '.join(Path(c).name for c in v.base + v.overlays)}"
-            + (f" {' '.join(v.common + v.overrides)}" if v.common + v.overrides else "") for v in sweep.variants))[:2000],
+            + (f" {' '.join(v.common + v.overrides)}" if v.common + v.overrides else "")
+            for v in sweep.variants))[:2000],
     }
 
 
@@ -317,6 +319,7 @@ def _wandb_log(sweep: Sweep, variant: Variant, seed: int) -> None:
         return
     run = wandb.init(name=f"{sweep.name}-{variant.name}-seed{seed}", group=sweep.name,
                      config={"variant": variant.name, "seed": seed, "budget": sweep.budget,
-                             "configs": variant.base + variant.overlays, "overrides": variant.common + variant.overrides})
+                             "configs": variant.base + variant.overlays,
+                             "overrides": variant.common + variant.overrides})
     run.log({k: v for k, v in row.items() if not k.startswith("_")})
     run.finish()

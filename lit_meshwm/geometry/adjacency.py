@@ -84,5 +84,5 @@ def spmm(adj: Tensor, x: Tensor) -> Tensor:
     adj_t = getattr(adj, "_lit_transpose", None)
     if adj_t is None:
         adj_t = transpose_symmetric(adj)
-        adj._lit_transpose = adj_t  # built once per adjacency, reused by every layer
+        setattr(adj, "_lit_transpose", adj_t)  # built once per adjacency, reused by every layer
     return _SymmetricSpMM.apply(adj, adj_t, x)

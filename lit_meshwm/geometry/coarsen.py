@@ -113,7 +113,7 @@ def coarsen_labels(
     names = vertex_names(faces, n, edges=(u, v)) if names is None else np.asarray(names, dtype=np.int64)
     order = np.arange(n, dtype=np.int64) if order is None else np.asarray(order, dtype=np.int64)  # min per cluster
     labels = np.arange(n)
-    size = np.ones(n)
+    size: np.ndarray = np.ones(n)
     cur = n
     while cur > target and len(u):
         lo, hi = np.minimum(names[u], names[v]), np.maximum(names[u], names[v])

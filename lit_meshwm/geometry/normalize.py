@@ -30,5 +30,5 @@ def normalize_unit_cube(pos: Tensor) -> tuple[Tensor, Normalization]:
     scale = float((hi - lo).max())
     if not scale > 0:
         raise ValueError("cannot normalise a mesh whose bounding box has zero size")
-    norm = Normalization(tuple(float(c) for c in center), scale)
+    norm = Normalization((float(center[0]), float(center[1]), float(center[2])), scale)
     return norm.normalize(pos), norm

@@ -12,6 +12,7 @@ import os
 import secrets
 import socket
 from pathlib import Path
+from types import ModuleType
 from typing import Any, Callable, Optional, Union
 
 from lit_meshwm.io.load import MeshFileError, PathLike
@@ -109,6 +110,7 @@ def _commit(tmp: str, path: Path, expect: Any) -> None:
     if isinstance(expect, str):  # "any"
         os.replace(tmp, path)
         return
+    fcntl: Optional[ModuleType]
     try:
         import fcntl
     except ImportError:  # no advisory locks (Windows): the identity check alone

@@ -1,4 +1,5 @@
-"""Reading mesh files, and mesh files <-> PyG ``Data``: the only place where trimesh's ``(F, 3)`` faces become PyG's ``(3, F)``.
+"""Reading mesh files, and mesh files <-> PyG ``Data``: the only place where trimesh's ``(F, 3)`` faces
+become PyG's ``(3, F)``.
 
 A mesh inside lit_meshwm is ``Data(pos (N, 3) float32, face (3, F) long, edge_index (2, E) long)``,
 normalised to the unit cube, with ``center (1, 3)`` and ``scale (1,)`` to undo the normalisation.

@@ -72,6 +72,7 @@ class MeshFile:
 
         out = Path(out)
         same = out.suffix.lower() == self.suffix
+        data: Optional[bytes]
         try:
             if same and self.suffix == ".obj" and self.raw is not None:
                 data = rewrite_obj(self.raw, self.mesh.vertices, vertices_w)

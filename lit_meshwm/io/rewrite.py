@@ -189,7 +189,8 @@ def rewrite_off(raw: bytes, vertices_w: np.ndarray) -> Optional[bytes]:
         ending = line[len(line.rstrip(b"\r\n")):]
         comment = b"#" + line.split(b"#", 1)[1].rstrip(b"\r\n") if b"#" in line else b""
         p = vertices_w[j]
-        lines[i] = b" ".join([_fmt(p[0]), _fmt(p[1]), _fmt(p[2])] + toks[3:]) + (b" " + comment if comment else b"") + ending
+        lines[i] = (b" ".join([_fmt(p[0]), _fmt(p[1]), _fmt(p[2])] + toks[3:])
+                    + (b" " + comment if comment else b"") + ending)
     return b"".join(lines)
 
 
@@ -200,7 +201,8 @@ def ply_header(raw: bytes) -> Optional[dict]:
     nl = raw.find(b"\n", end)
     if nl < 0:
         return None
-    fmt, elements = None, []
+    fmt: Optional[str] = None
+    elements: list[tuple[str, int, list[list[str]]]] = []  # (name, count, properties)
     for line in raw[:end].splitlines():
         toks = line.split()
         if not toks:

@@ -53,4 +53,5 @@ class WatermarkLoss(nn.Module):
         return {"loss": total, "loss_msg": l_w, "loss_vertex": l_m, "loss_curvature": l_cur}
 
     def extra_repr(self) -> str:
-        return f"w_msg={self.w_msg}, w_curvature={self.w_curvature}, w_vertex={self.w_vertex}, msg_loss={self.msg_loss}, curvature_budget={self.curvature_budget}"
+        return (f"w_msg={self.w_msg}, w_curvature={self.w_curvature}, w_vertex={self.w_vertex}, "
+                f"msg_loss={self.msg_loss}, curvature_budget={self.curvature_budget}")

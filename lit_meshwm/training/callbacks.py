@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from typing import Optional
 
 import lightning.pytorch as pl
 from lightning.pytorch.callbacks import ModelCheckpoint as _ModelCheckpoint
@@ -56,12 +57,13 @@ class FitSummary(pl.Callback):
             if key in m:
                 lines.append(f"  {key.split('/')[-1]:<20s} {m[key]:.5f}")
         ckpt = trainer.checkpoint_callback
-        if ckpt is not None:
+        if isinstance(ckpt, _ModelCheckpoint):
             lines.append(f"Best checkpoint: {ckpt.best_model_path or '(none)'}")
             if getattr(ckpt, "last_model_path", ""):
                 lines.append(f"Last checkpoint: {ckpt.last_model_path}")
         for logger in trainer.loggers:
-            lines.append(f"Logs ({type(logger).__name__}): {logger.log_dir if hasattr(logger, 'log_dir') and logger.log_dir else logger.save_dir}")
+            log_dir = logger.log_dir if hasattr(logger, 'log_dir') and logger.log_dir else logger.save_dir
+            lines.append(f"Logs ({type(logger).__name__}): {log_dir}")
         print("\n".join(lines), flush=True)
 
 
@@ -109,7 +111,8 @@ class StepBudget(pl.Callback):
         if not (threads is None or threads == "auto" or (isinstance(threads, int) and threads >= 1)):
             raise ValueError(f"StepBudget: threads must be 'auto', a positive int or None, got {threads!r}")
         self.threads, self.every_n_steps = threads, int(every_n_steps)
-        self._t0 = self._s0 = None
+        self._t0: Optional[float] = None
+        self._s0: Optional[int] = None
 
     def on_fit_start(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
         import torch
@@ -129,7 +132,7 @@ class StepBudget(pl.Callback):
         import time
 
         step = trainer.global_step
-        if self._t0 is None or step == self._s0 or step % self.every_n_steps:
+        if self._t0 is None or self._s0 is None or step == self._s0 or step % self.every_n_steps:
             return
         rate = (step - self._s0) / max(time.perf_counter() - self._t0, 1e-9)
         left = (trainer.max_steps - step) / rate

@@ -139,11 +139,12 @@ class LitMeshWatermark(pl.LightningModule):
     def on_train_end(self) -> None:
         # Every rank reports (not only rank zero): under DDP this shows that each process trained.
         world = self.trainer.world_size
-        seen = self.trainer.num_training_batches * self.trainer.datamodule.batch_size if self.trainer.datamodule else 0
+        datamodule = getattr(self.trainer, "datamodule", None)  # set by Lightning at run time (not declared)
+        seen = self.trainer.num_training_batches * datamodule.batch_size if datamodule else 0
         log.info("rank %d/%d: trained %d optimizer steps (per-device batch %s, global batch %s, ~%d meshes per epoch "
                  "on this rank)", self.global_rank, world, self.global_step,
-                 getattr(self.trainer.datamodule, "batch_size", "?"),
-                 getattr(self.trainer.datamodule, "batch_size", 0) * world, seen)
+                 getattr(datamodule, "batch_size", "?"),
+                 getattr(datamodule, "batch_size", 0) * world, seen)
 
     # -- validation -------------------------------------------------------------------------------
     @torch.no_grad()

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import logging
 from pathlib import Path
-from typing import Optional
+from typing import Any, Optional
 
 import lightning.pytorch as pl
 import numpy as np
@@ -94,14 +94,15 @@ class DisplacementSnapshot(pl.Callback):
         from lit_meshwm.viz.displacement import displacement_figure
 
         gen = torch.Generator().manual_seed(self.seed)
-        num_bits = int(getattr(pl_module, "num_bits", pl_module.watermarker.num_bits))
+        watermarker: Any = pl_module.watermarker  # the system's Watermarker (nn.Module attributes type as Module)
+        num_bits = int(getattr(pl_module, "num_bits", watermarker.num_bits))
         images, captions = [], []
         was_training = pl_module.training
         pl_module.eval()
         try:
             for i, mesh in enumerate(meshes):
                 msg = torch.randint(0, 2, (1, num_bits), generator=gen).float().to(pl_module.device)  # (1, L)
-                pos_w = pl_module.watermarker.embed(mesh.clone().to(pl_module.device), msg).detach().cpu()  # (N, 3)
+                pos_w = watermarker.embed(mesh.clone().to(pl_module.device), msg).detach().cpu()  # (N, 3)
                 verts, faces = data_to_arrays(mesh)
                 if getattr(mesh, "scale", None) is not None and getattr(mesh, "center", None) is not None:
                     verts_w = normalization_of(mesh).denormalize(pos_w).double().numpy()
@@ -125,13 +126,14 @@ class DisplacementSnapshot(pl.Callback):
         step = trainer.global_step
         wrote_png = False
         for logger in trainer.loggers:
-            if callable(getattr(logger, "log_image", None)):  # WandbLogger
-                logger.log_image(key=self.key, images=images, step=step, caption=captions)
+            log_image = getattr(logger, "log_image", None)
+            if callable(log_image):  # WandbLogger
+                log_image(key=self.key, images=images, step=step, caption=captions)
                 continue
-            experiment = getattr(logger, "experiment", None)
-            if callable(getattr(experiment, "add_image", None)):  # TensorBoardLogger
+            add_image = getattr(getattr(logger, "experiment", None), "add_image", None)
+            if callable(add_image):  # TensorBoardLogger
                 for i, img in enumerate(images):
-                    experiment.add_image(f"{self.key}/{i}", img, step, dataformats="HWC")
+                    add_image(f"{self.key}/{i}", img, step, dataformats="HWC")
                 continue
             if not wrote_png:
                 self._write_pngs(Path(getattr(logger, "log_dir", None) or trainer.default_root_dir), trainer, images)
@@ -149,5 +151,9 @@ class DisplacementSnapshot(pl.Callback):
         folder = root / "displacement"
         for i, img in enumerate(images):
             path = folder / f"epoch={trainer.current_epoch:03d}-mesh={i}.png"
-            atomic_write(path, lambda tmp, img=img: matplotlib.image.imsave(tmp, img, format="png"), suffix=".png")
+
+            def write(tmp: str, img=img) -> None:
+                matplotlib.image.imsave(tmp, img, format="png")
+
+            atomic_write(path, write, suffix=".png")
             self.last_paths.append(path)

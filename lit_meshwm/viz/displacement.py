@@ -131,6 +131,7 @@ def write_displacement_ply(path: PathLike, verts: np.ndarray, faces: np.ndarray,
                            vertex_colors=rgba, process=False)
     mesh.vertex_attributes["quality"] = np.asarray(displacement, dtype=np.float32)
     data = mesh.export(file_type="ply", include_attributes=True)
+    assert isinstance(data, bytes)  # a binary PLY
     return atomic_write(path, lambda tmp: Path(tmp).write_bytes(data), suffix=".ply")
 
 
@@ -165,6 +166,7 @@ def compose_figure(
     """
     from matplotlib.cm import ScalarMappable
     from matplotlib.figure import Figure
+    from matplotlib.ticker import ScalarFormatter
 
     widths = [max(img.shape[1], 200) for img in images]  # narrow crops still leave room for the title
     height = max(max(img.shape[0] for img in images), 220)
@@ -179,6 +181,7 @@ def compose_figure(
     sm = ScalarMappable(norm=_norm(displacement, vmax), cmap=cmap)
     cbar = fig.colorbar(sm, cax=axes[-1])
     cbar.set_label(f"displacement ‖v_w − v‖₂ ({units})", fontsize=9)
+    assert isinstance(cbar.formatter, ScalarFormatter)  # a linear Normalize gets matplotlib's ScalarFormatter
     cbar.formatter.set_powerlimits((-2, 3))
     cbar.ax.tick_params(labelsize=8)
     cbar.update_ticks()

@@ -39,7 +39,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional, Sequence, Union
+from typing import Any, Optional, Sequence, Union
 
 import numpy as np
 
@@ -141,7 +141,7 @@ def camera_for(
     half = min(half, math.atan(math.tan(half) * aspect))  # the narrower of the two fields of view
     dist = margin * radius / math.sin(half)
     az, el = math.radians(azimuth), math.radians(elevation)
-    up = np.zeros(3)
+    up: np.ndarray = np.zeros(3)
     up[up_axis] = 1.0
     # (azimuth-0 direction, azimuth-90 direction) in the plane perpendicular to ``up``
     front, side = {0: ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0]), 1: ([0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
@@ -254,7 +254,7 @@ def _run_worker(renderer: str, views: Sequence[MeshView], cameras: Sequence[Came
     """Render in a subprocess; returns ``(images or None, frame_seconds, reason)``."""
     with tempfile.TemporaryDirectory(prefix="lit_meshwm_render_") as tmp:
         src, dst = Path(tmp) / "in.npz", Path(tmp) / "out.npz"
-        arrays = {"size": np.array([width, height])}
+        arrays: dict[str, Any] = {"size": np.array([width, height])}
         for i, (v, cam) in enumerate(zip(views, cameras)):
             arrays.update({f"v{i}": v.verts, f"f{i}": v.faces, f"c{i}": shaded_colors(v, cam),
                            f"cam{i}": cam.as_array()})
@@ -345,6 +345,7 @@ def render_meshes(
     timeout = timeout or _timeout()
     t0 = time.perf_counter()
     fallbacks: list[str] = []
+    images: Optional[list[np.ndarray]]
     for name in renderer_order(renderer):
         key = (name, _env_key())
         cached = _PROBES.get(key)
@@ -519,7 +520,7 @@ def show_interactive(views: Sequence[MeshView], width: int = 1280, height: int =
     returns whether it worked (a failure is logged)."""
     with tempfile.TemporaryDirectory(prefix="lit_meshwm_show_") as tmp:
         src, dst = Path(tmp) / "in.npz", Path(tmp) / "out.npz"
-        arrays = {"size": np.array([width, height])}
+        arrays: dict[str, Any] = {"size": np.array([width, height])}
         for i, v in enumerate(views):
             arrays.update({f"v{i}": v.verts, f"f{i}": v.faces, f"c{i}": v.colors,
                            f"cam{i}": camera_for(v.verts).as_array()})

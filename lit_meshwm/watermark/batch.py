@@ -145,7 +145,7 @@ def run_task(task: Task) -> dict:
 
 
 class _Notes(logging.Handler):
-    def __init__(self):
+    def __init__(self) -> None:
         super().__init__(logging.WARNING)
         self.messages: list[str] = []
 

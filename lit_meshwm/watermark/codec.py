@@ -58,8 +58,8 @@ import functools
 import logging
 import math
 import operator
-from dataclasses import dataclass
-from typing import Any, NamedTuple
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 import reedsolo
@@ -150,6 +150,7 @@ class _ExtendedReedSolomon:
         """The code word within ``ecc // 2`` symbol errors of ``received`` (length n), or ``None``."""
         if self.ecc == 0:
             return list(received)
+        assert self._wide is not None  # ecc >= 1
         main_r, parity = bytearray(received[:-1]), received[-1]
         candidates: list[list[int]] = []
         try:  # hypothesis 1: the overall parity symbol is right
@@ -293,6 +294,14 @@ class MessageCodec:
     key: Key = None
     chase_bits: int = 6
     soft_margin: float = 2.0
+
+    if TYPE_CHECKING:  # derived state, set by __post_init__ (not dataclass fields at run time)
+        _rs: _ExtendedReedSolomon = field(init=False, repr=False, compare=False)
+        _layout: tuple[int, int, int] = field(init=False, repr=False, compare=False)
+        _data_bits: int = field(init=False, repr=False, compare=False)
+        _char_index: dict[str, int] = field(init=False, repr=False, compare=False)
+        _text_capacity: int = field(init=False, repr=False, compare=False)
+        _weights: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         num_bits = _check_count(self.num_bits, "num_bits", 8, 8 * 256)
@@ -550,6 +559,7 @@ class MessageCodec:
         if not result.ok:
             return result
         size, value = len(self.alphabet), result.value
+        assert value is not None  # ok results carry the value
         length, offset = 0, 0
         while value >= offset + size**length:
             offset += size**length

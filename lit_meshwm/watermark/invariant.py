@@ -260,9 +260,11 @@ class InvariantChannel:
         if probe is None:
             return None
         est = measure_distortion(x, x + probe, faces, diag)["mrms_diag"]
+        assert budget.mrms is not None  # an invisible-channel budget
         j = hi if not est > 0 else min(hi, int(math.floor(4.0 * math.log2(float(budget.mrms) / est))) + SEARCH_ABOVE)
         for j in range(max(j, lo), lo - 1, -1):  # the QIM error is random: the distortion is not monotone in j
             disp = probe if j == 0 else self.displacement(lay, x, bits, key, j)
+            assert disp is not None  # the frame does not depend on the step: found for the probe
             m = measure_distortion(x, x + disp, faces, diag)
             if m["mrms_diag"] <= budget.mrms and m["ndev_p99"] <= budget.max_normal_deg and m["flipped"] == 0:
                 return disp, j

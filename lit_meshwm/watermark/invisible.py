@@ -61,6 +61,7 @@ class InvisiblePipeline:
             diag = float(np.linalg.norm(x.max(0) - x.min(0)))
             if len(x) < FEW_VERTICES:
                 notes.append(f"mesh has only {len(x)} distinct vertices: {self.num_bits} bits may not read back")
+            assert self.budget.mrms is not None  # the budgeted pipeline has an MRMS budget
             share = float(self.budget.mrms)
             k = None if self.lattice is None else self.lattice.exponent(x, faces)
             if k is not None:  # the lattice's RMS (a uniform error of one step at most) comes off the budget
@@ -106,6 +107,7 @@ class InvisiblePipeline:
     def read_invariant(self, mesh: PreparedMesh, v: np.ndarray, f: np.ndarray, key: Key) -> Optional[InvariantRead]:
         """The invariant channel's read of the merged mesh, and (when merging joined vertices and that read
         is not significant) of the unmerged one too: the better of the two, its p-value doubled."""
+        assert mesh.referenced is not None  # set by prepare_mesh
         x, faces = v[mesh.rep], mesh.merged_faces
         invariant = self.invariant.read(x, faces, key)
         if len(x) < int(mesh.referenced.sum()) and (invariant is None or invariant.pvalue > INVARIANT_FPR):

@@ -129,9 +129,10 @@ class LatticeChannel:
         """``(interval start, bit index, sign, pilot)``, each ``(N, 3)``, of coordinates ``t`` in steps.
 
         From one hash of the cell, the axis and ``salt`` (the key's, :func:`lit_meshwm.watermark.messages.key_seed`;
-        without the key the assignment of coordinates to bits and signs is unknown): the channel bit the coordinate carries, a sign
-        (``-1``: it carries the bit flipped, so that a bias of the votes cancels) and whether it is a
-        pilot (one in ``PILOT_EVERY``: it carries bit 0, which tells a lattice shifted by half a step)."""
+        without the key the assignment of coordinates to bits and signs is unknown): the channel bit the
+        coordinate carries, a sign (``-1``: it carries the bit flipped, so that a bias of the votes cancels)
+        and whether it is a pilot (one in ``PILOT_EVERY``: it carries bit 0, which tells a lattice shifted
+        by half a step)."""
         c = int(self.cell)
         cells = np.floor((t - 0.25) / c).astype(np.int64)  # (N, 3)
         with np.errstate(over="ignore"):

@@ -15,7 +15,6 @@ from typing import Any, Callable, Iterator, Optional
 import numpy as np
 
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.geometry.coarsen import cluster_mean
 from lit_meshwm.watermark.prepare import PreparedMesh, unit_frame
 from lit_meshwm.watermark.settings import FrameSettings
 
@@ -84,6 +83,7 @@ class Networks:
 
     def _pair(self) -> tuple:
         if self._nets is None:
+            assert self._build is not None  # given a builder, not the pair
             embedder, extractor = self._build()
             if int(embedder.num_bits) != self.num_bits or int(extractor.num_bits) != self.num_bits:
                 raise MeshWMError(f"{self.name}: the networks have {embedder.num_bits}/{extractor.num_bits} bits, "
@@ -141,6 +141,7 @@ class Networks:
 
         from lit_meshwm.geometry.edges import edges_from_faces
 
+        assert mesh.faces is not None  # the proxy is built
         pos = torch.as_tensor(mesh.pos, dtype=torch.float32, device=self.device)  # (n, 3)
         face = torch.as_tensor(mesh.faces.T.copy(), dtype=torch.long, device=self.device)  # (3, m)
         return pos, face, edges_from_faces(face, pos.size(0))  # (2, E)
@@ -149,6 +150,7 @@ class Networks:
         """Logits ``(K, L)`` of the prepared mesh (``K = 53`` with the rotation search, else 1)."""
         import torch
 
+        assert mesh.pos is not None  # the proxy is built
         with self.threads_for(len(mesh.pos)), torch.inference_mode():
             pos, _, edge_index = self.tensors(mesh)
             logits = self.rotation_scan(pos, edge_index) if search else self.extractor(pos, edge_index)
@@ -159,9 +161,10 @@ class Networks:
         (its own frame; the merge and the proxy clusters of ``mesh``, which it shares)."""
         import torch
 
+        assert mesh.referenced is not None and mesh.rep is not None  # set by prepare_mesh
         center, scale = unit_frame(out, mesh.referenced, self.frame)
         x = (out[mesh.rep] - center) / scale  # (P, 3) the network (merged) vertices
-        pos = x if mesh.mode == "direct" else cluster_mean(x, mesh.labels)
+        pos = mesh.on_network(x)
         with torch.inference_mode():
             return self.extractor(torch.as_tensor(pos, dtype=torch.float32, device=self.device),
                                   edge_index).reshape(-1).double().cpu().numpy()

@@ -17,7 +17,7 @@ from typing import Any, Optional
 import numpy as np
 
 from lit_meshwm.errors import MeshInputError
-from lit_meshwm.geometry.coarsen import coarsen_mesh
+from lit_meshwm.geometry.coarsen import cluster_mean, coarsen_mesh
 from lit_meshwm.geometry.mesh import compact, count_problems, drop_degenerate, merge_seams
 from lit_meshwm.watermark.settings import FrameSettings, ProxySettings
 
@@ -60,14 +60,27 @@ class PreparedMesh:
     @property
     def merged_faces(self) -> np.ndarray:
         """Faces ``(F, 3)`` of the merged vertices (``vertices[mesh.rep]``)."""
-        return self.faces if self.mode == "direct" else self.point_faces
+        faces = self.faces if self.mode == "direct" else self.point_faces
+        assert faces is not None  # prepare_mesh sets the merged faces of either mode
+        return faces
 
     @property
     def num_merged(self) -> int:
-        return len(self.pos) if self.mode == "direct" else len(self.points)
+        merged = self.pos if self.mode == "direct" else self.points
+        assert merged is not None  # prepare_mesh sets the merged vertices of either mode
+        return len(merged)
+
+    def on_network(self, field: np.ndarray) -> np.ndarray:
+        """A field on the merged vertices ``(P, ...)`` on the network mesh: itself when direct, else the
+        mean over each proxy cluster (the proxy must be built)."""
+        if self.mode == "direct":
+            return field
+        assert self.labels is not None  # the proxy is built
+        return cluster_mean(field, self.labels)
 
     def to_full(self, field: np.ndarray) -> np.ndarray:
         """A field on the merged vertices ``(P, 3)`` at every input vertex ``(V, 3)`` (0 where in no face)."""
+        assert self.inverse is not None and self.referenced is not None  # set by prepare_mesh
         full = np.where((self.inverse >= 0)[:, None], field[np.maximum(self.inverse, 0)], 0.0)  # (V, 3)
         full[~self.referenced] = 0.0
         return full
@@ -75,6 +88,7 @@ class PreparedMesh:
     def place(self, out: np.ndarray, merged: np.ndarray) -> None:
         """Write merged-vertex positions ``(P, 3)`` into ``out (V, 3)`` (in place): every seam copy of a
         vertex gets its one position; vertices in no face keep theirs."""
+        assert self.inverse is not None  # set by prepare_mesh
         inside = self.inverse >= 0
         out[inside] = merged[self.inverse[inside]]
 
@@ -195,6 +209,7 @@ def prepare_mesh(vertices: np.ndarray, faces: np.ndarray, frame: FrameSettings, 
 def with_proxy(mesh: PreparedMesh, proxy: ProxySettings, stages: Stages) -> PreparedMesh:
     """``mesh`` with its proxy built (:func:`lit_meshwm.geometry.coarsen.coarsen_mesh`), when it has none yet."""
     if mesh.mode == "proxy" and mesh.pos is None:
+        assert mesh.points is not None and mesh.point_faces is not None  # the proxy path's merged mesh
         mesh.pos, mesh.faces, mesh.labels = coarsen_mesh(mesh.points, mesh.point_faces, proxy.vertices,
                                                           order=mesh.rep)
         stages.step("proxy")

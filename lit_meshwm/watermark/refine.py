@@ -19,7 +19,7 @@ network sees.
 """
 from __future__ import annotations
 
-from typing import Callable, Optional, Sequence
+from typing import Any, Callable, Optional, Sequence
 
 import torch
 import torch.nn.functional as F
@@ -93,7 +93,7 @@ def refine_displacement(
     Returns:
         ``(N, 3)`` displacement with vertex RMS <= ``budget``, detached.
     """
-    readings = [*attacks, *views]
+    readings: list[Callable[..., Any]] = [*attacks, *views]  # attack layers, then views
     if config.steps == 0 or not readings:
         return displacement.detach()
     sign = (2.0 * bits.reshape(-1) - 1.0).to(pos)  # (L,)

@@ -16,7 +16,6 @@ from typing import Any, Optional
 import numpy as np
 
 from lit_meshwm.errors import MeshInputError
-from lit_meshwm.geometry.coarsen import cluster_mean
 from lit_meshwm.geometry.mesh import cluster_vertices, smooth_field, transfer_displacement
 from lit_meshwm.watermark.lattice import LatticeChannel
 from lit_meshwm.watermark.messages import Key
@@ -63,6 +62,7 @@ class RobustPipeline:
         stages = stages_for(len(v), progress, 8, f"embed {len(v)} vertices")
         try:
             mesh = self.prepare(v, f, stages, warn=warn)
+            assert mesh.pos is not None  # the proxy is built
             if warn and mesh.num_merged < FEW_VERTICES:
                 logger.warning("mesh has only %d distinct vertices: %d bits may not read back (the text came back "
                                "on a 162-vertex sphere, not on a 42-vertex one)", mesh.num_merged, self.num_bits)
@@ -76,15 +76,17 @@ class RobustPipeline:
                 views = self.attack_views(mesh) if refine.steps else []
                 spectral = self.spectral_basis(mesh)
                 mark, project, base = None, None, pos
-                if spectral is not None:  # the spectral channel first; the network's part is kept off its band
+                if spectral is not None:
                     points, basis = spectral
-                    mark = self.spectral.embed(points, basis, bits)  # (P, 3)
+                    assert self.spectral is not None  # a basis means the channel is on
+                    mark = self.spectral.embed(points, basis, bits)  # (P, 3); None: a degenerate frame
+                if mark is not None:  # the spectral channel first; the network's part is kept off its band
                     band = basis.vectors  # (P, K)
-                    net_band = band if mesh.mode == "direct" else np.linalg.qr(cluster_mean(band, mesh.labels))[0]
+                    net_band = band if mesh.mode == "direct" else np.linalg.qr(mesh.on_network(band))[0]
                     band_t = torch.as_tensor(net_band, dtype=pos.dtype, device=nets.device)  # (n, K) orthonormal
                     project = lambda d: d - band_t @ (band_t.T @ d)  # noqa: E731
                     disp_t = project(disp_t)
-                    net_mark = mark if mesh.mode == "direct" else cluster_mean(mark, mesh.labels)
+                    net_mark = mesh.on_network(mark)
                     base = pos + torch.as_tensor(net_mark, dtype=pos.dtype, device=nets.device)
                 stages.step("spectral")
                 rounds = 0
@@ -136,6 +138,7 @@ class RobustPipeline:
         device = self.networks.device
         proxy = mesh.mode == "proxy"
         x, fx = (mesh.points, mesh.point_faces) if proxy else (mesh.pos, mesh.faces)  # (P, 3), (F, 3)
+        assert x is not None and fx is not None and mesh.pos is not None  # the proxy is built
         x = np.round(x, 6)  # the same views in any frame: ties in the crop and the collapses break alike
         n_x, n = len(x), len(mesh.pos)
 
@@ -144,7 +147,9 @@ class RobustPipeline:
             counts = np.bincount(rows, minlength=shape[0]).clip(min=1)
             return sp.csr_matrix((1.0 / counts[rows], (rows, cols)), shape=shape)
 
-        to_net = averaging(np.arange(n_x), mesh.labels if proxy else np.arange(n_x), (n_x, n))  # (P, n)
+        net_of = mesh.labels if proxy else np.arange(n_x)  # (P,) network vertex of each merged vertex
+        assert net_of is not None  # the proxy is built
+        to_net = averaging(np.arange(n_x), net_of, (n_x, n))  # (P, n)
         pos = torch.as_tensor(mesh.pos, dtype=torch.float32, device=device)
         views = []
         for family, strength, side in ATTACK_VIEWS:
@@ -155,6 +160,7 @@ class RobustPipeline:
                 made_of = averaging(np.arange(len(xa)), np.flatnonzero(keep), (len(xa), n_x))
             else:
                 xa, fa, mapping = simplify_with_map(x, fx, strength)
+                assert mapping is not None  # with_map
                 if len(xa) < 4 or (mapping < 0).any():  # a mesh too small or too broken to simplify
                     continue
                 made_of = averaging(mapping, np.arange(n_x), (len(xa), n_x))
@@ -162,15 +168,17 @@ class RobustPipeline:
                 read = self.prepare(xa, fa, Stages(0, False, ""), warn=False)
             except MeshInputError:
                 continue
+            assert read.inverse is not None and read.pos is not None and read.faces is not None  # proxy built
             used = np.flatnonzero(read.inverse >= 0)  # attacked vertices in a face
             member = read.inverse[used]
             if read.mode == "proxy":
+                assert read.labels is not None  # the proxy is built
                 member = read.labels[member]
             jac = averaging(member, used, (len(read.pos), len(xa))) @ made_of @ to_net / read.scale  # (M, n)
             jac = jac.tocoo()
             views.append(LinearView(
                 pos, torch.as_tensor(read.pos, dtype=torch.float32, device=device),
-                torch.sparse_coo_tensor(np.vstack([jac.row, jac.col]), jac.data, jac.shape,
+                torch.sparse_coo_tensor(torch.as_tensor(np.vstack([jac.row, jac.col])), jac.data, jac.shape,
                                         dtype=torch.float32, device=device, check_invariants=False).coalesce(),
                 edges_from_faces(torch.as_tensor(read.faces.T.copy(), device=device), len(read.pos))))
         return views
@@ -183,6 +191,7 @@ class RobustPipeline:
         proxy = self.settings.proxy
         if mesh.mode == "direct":
             return disp
+        assert mesh.points is not None and mesh.point_faces is not None and mesh.pos is not None  # proxy built
         if not mesh.clustered:
             field = transfer_displacement(mesh.points, mesh.pos, disp)  # (P, 3) at the merged vertices
             if proxy.curvature_repair:
@@ -222,6 +231,7 @@ class RobustPipeline:
         if self.spectral is None:
             return None
         x, f = (mesh.pos, mesh.faces) if mesh.mode == "direct" else (mesh.points, mesh.point_faces)
+        assert x is not None and f is not None  # prepare_mesh sets the merged mesh of either mode
         return (x, f) if len(x) <= self.settings.spectral.max_vertices else None
 
     def laplacian_basis(self, faces: np.ndarray, num_vertices: int):
@@ -229,6 +239,7 @@ class RobustPipeline:
         mesh read after attacks that move vertices only, solve once)."""
         key = hashlib.sha1(np.ascontiguousarray(faces, dtype=np.int64).tobytes() + str(num_vertices).encode()).digest()
         if self._basis_cache is None or self._basis_cache[0] != key:
+            assert self.spectral is not None  # only called with the channel on
             self._basis_cache = (key, self.spectral.basis(faces, num_vertices))
         return self._basis_cache[1]
 
@@ -239,6 +250,7 @@ class RobustPipeline:
         if sm is None:
             return None
         basis = self.laplacian_basis(sm[1], len(sm[0]))
+        assert self.spectral is not None  # spectral_mesh is None with the channel off
         return (sm[0], basis) if self.spectral.layout(basis) is not None else None
 
     def spectral_read(self, mesh: PreparedMesh) -> Optional[tuple[np.ndarray, float]]:
@@ -246,6 +258,7 @@ class RobustPipeline:
         sm = self.spectral_mesh(mesh)
         if sm is None:
             return None
+        assert self.spectral is not None  # spectral_mesh is None with the channel off
         return self.spectral.read(sm[0], self.laplacian_basis(sm[1], len(sm[0])))
 
     # ---- reading --------------------------------------------------------------------------------
@@ -264,7 +277,7 @@ class RobustPipeline:
                 stages.step("spectral")
             if lattice is not None:
                 arr, channel = lattice.logits[None, :], "lattice"
-            elif coherence is not None and coherence >= self.settings.spectral.min_coherence:
+            elif spectral is not None and coherence is not None and coherence >= self.settings.spectral.min_coherence:
                 arr, channel = spectral[0][None, :], "spectral"
             else:
                 with_proxy(mesh, self.settings.proxy, stages)

@@ -33,13 +33,14 @@ recomputed); GLB keeps the scene, materials and UVs. Other formats or format cha
 ``trimesh`` export.
 
 **UV seams.** Files load with ``process=False``, so a vertex split along a UV seam appears several
-times. The network sees the surface merged by position (seams closed; :func:`lit_meshwm.geometry.mesh.merge_seams`, which keeps
-apart coincident vertices that share an edge, as quantisation makes them) and every copy of a vertex
-gets the same displacement, so seams never open.
+times. The network sees the surface merged by position (seams closed;
+:func:`lit_meshwm.geometry.mesh.merge_seams`, which keeps apart coincident vertices that share an edge,
+as quantisation makes them) and every copy of a vertex gets the same displacement, so seams never open.
 
-**Any size** (linear cost). Up to ``proxy_threshold`` (default 5000; :class:`~lit_meshwm.watermark.settings.ProxySettings`) distinct vertices the network
-runs on the mesh itself. Above it, it runs on a proxy of ``proxy_vertices`` (default 5000) vertices
-made by :func:`lit_meshwm.geometry.coarsen.coarsen_mesh`: clusters of vertices chosen from the connectivity
+**Any size** (linear cost). Up to ``proxy_threshold`` (default 5000;
+:class:`~lit_meshwm.watermark.settings.ProxySettings`) distinct vertices the network runs on the mesh
+itself. Above it, it runs on a proxy of ``proxy_vertices`` (default 5000) vertices made by
+:func:`lit_meshwm.geometry.coarsen.coarsen_mesh`: clusters of vertices chosen from the connectivity
 alone (never the positions), each proxy vertex its cluster's mean. Extraction builds the proxy of the
 (attacked) mesh the same way, so for every attack that moves vertices without re-meshing it reads the
 very clusters the message was embedded on (a quadric decimation, used before, re-decimated the
@@ -53,8 +54,9 @@ Shepard interpolation over its ``k`` nearest proxy vertices (``scipy.spatial.cKD
 **Informed embedding and the rotation search.** ``embed`` refines the embedder's displacement against
 the extractor for ``refine`` steps (:mod:`lit_meshwm.watermark.refine`; ``refine=0``: one network pass, the
 paper's), reads the watermarked mesh back as extraction will, and refines again while a bit reads wrong
-(``refine_retries`` more rounds at most). ``extract`` and ``detect`` with a message also read the mesh in 52 slightly turned poses
-(``rotation_search``; :func:`lit_meshwm.watermark.network.most_confident` picks the pose). ``docs/embedding.md`` has the measurements.
+(``refine_retries`` more rounds at most). ``extract`` and ``detect`` with a message also read the mesh
+in 52 slightly turned poses (``rotation_search``; :func:`lit_meshwm.watermark.network.most_confident`
+picks the pose). ``docs/embedding.md`` has the measurements.
 
 **Three channels.** Up to ``SpectralSettings.max_vertices`` merged vertices, the same channel bits are also
 quantised into the mesh's smooth Laplacian spectral coefficients (:mod:`lit_meshwm.watermark.spectral`,
@@ -166,6 +168,7 @@ def _like(src: Any, vertices_w: np.ndarray):
         return vertices_w.astype(dtype if np.issubdtype(dtype, np.floating) else np.float64), src[1]
     from lit_meshwm.attacks import replace
 
+    assert torch is not None  # a PyG Data input: torch is loaded
     return replace(src, pos=torch.as_tensor(vertices_w, dtype=src.pos.dtype, device=src.pos.device))
 
 
@@ -233,7 +236,7 @@ class MeshWatermarker:
 
     def codec(self, key: Key = None) -> MessageCodec:
         """The :class:`MessageCodec` for this model's payload and ``key``."""
-        kwargs = {} if self.alphabet is None else {"alphabet": self.alphabet}
+        kwargs: dict[str, Any] = {} if self.alphabet is None else {"alphabet": self.alphabet}
         return MessageCodec(num_bits=self.num_bits, ecc_symbols=self.ecc_symbols, key=key, **kwargs)
 
     def encode_message(self, message: Message, key: Key = None) -> np.ndarray:
@@ -362,6 +365,7 @@ class MeshWatermarker:
             return Extraction(None, False, hard, confidence, payload, channel=None, report=report)
         if kind == "bits":
             res = codec.decode_bits(logits)
+            assert res.bits is not None  # decoding always gives the hard decisions
             return Extraction(res.bits.copy(), True, res.bits, confidence, payload, channel=channel, report=report)
         res = codec.decode_text(logits) if kind == "text" else codec.decode_int(logits)
         if res.ok and self.budget.invisible_channels and res.num_bit_errors > MAX_CORRECTED_BITS:
@@ -369,6 +373,7 @@ class MeshWatermarker:
             # the nearest code word may be another message (measured after a second key's mark: 3-4 bits)
             res = dataclasses.replace(res, ok=False)
         message = (res.text if kind == "text" else res.value) if res.ok else None
+        assert res.bits is not None  # decoding always gives the hard decisions
         return Extraction(message, bool(res.ok), res.bits, confidence, payload,
                           num_bit_errors=res.num_bit_errors if res.ok else 0, value=res.value if res.ok else None,
                           chance=codec.blind_pvalue(res.num_bit_errors) if res.ok else None, channel=channel,

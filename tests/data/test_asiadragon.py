@@ -165,5 +165,6 @@ def test_fit_fast_dev_run_on_the_asiadragon_config(tmp_path):
         "--trainer.devices=1", f"--data.init_args.cache_dir={tmp_path / 'cache'}", "--data.init_args.num_train=4",
         "--data.init_args.num_val=2", "--data.init_args.num_test=2", f"--trainer.default_root_dir={tmp_path}",
     ])
-    assert cli.trainer.state.finished and cli.datamodule.data_source == "fem"  # the default: FEM frames of the real mesh
+    # the default data source: FEM frames of the real mesh
+    assert cli.trainer.state.finished and cli.datamodule.data_source == "fem"
     assert cli.datamodule.batch_size == 4 and cli.model.num_bits == 64

@@ -16,7 +16,8 @@ def _cloud(seed):
 def test_canonical_coordinates_are_similarity_and_order_invariant_per_mesh(seed):
     p = _cloud(seed)
     rot = torch.tensor(Rotation.random(random_state=seed).as_matrix(), dtype=torch.float32)
-    q = (2.5 * p @ rot.T + torch.tensor([1.0, 2.0, 3.0]))[torch.randperm(400, generator=torch.Generator().manual_seed(seed))]
+    order = torch.randperm(400, generator=torch.Generator().manual_seed(seed))
+    q = (2.5 * p @ rot.T + torch.tensor([1.0, 2.0, 3.0]))[order]
     batch = torch.cat([torch.zeros(400, dtype=torch.long), torch.ones(400, dtype=torch.long)])
     pos = torch.cat([p, q])
     frame = principal_frame(pos, batch, 2)
@@ -52,7 +53,8 @@ def test_unit_cube_frame_puts_each_mesh_of_a_batch_in_its_own_box_without_gradie
         part = out[batch == g].detach()
         assert_close(part, bbox_frame(cloud), atol=1e-5)
         side = part.max(0).values - part.min(0).values
-        assert float(side.max()) == pytest.approx(1.0) and torch.allclose(part.max(0).values, -part.min(0).values, atol=1e-5)
+        assert float(side.max()) == pytest.approx(1.0)
+        assert torch.allclose(part.max(0).values, -part.min(0).values, atol=1e-5)
     out.sum().backward()  # the frame is a constant: d out / d pos = 1 / scale per mesh
     scale_a = float((a.max(0).values - a.min(0).values).max())
     assert_close(pos.grad[:400], torch.full((400, 3), 1.0 / scale_a), atol=1e-6)

@@ -186,4 +186,5 @@ def test_principal_frame_makes_embedding_and_extraction_pose_invariant(icosphere
             assert_close(ext(moved.pos + d_moved, moved.edge_index), logits, atol=1e-3)
     _, ext_world = _nets(message_mode="carrier")
     with torch.no_grad():
-        assert not torch.allclose(ext_world(moved.pos, moved.edge_index), ext_world(mesh.pos, mesh.edge_index), atol=1e-3)
+        assert not torch.allclose(ext_world(moved.pos, moved.edge_index), ext_world(mesh.pos, mesh.edge_index),
+                                  atol=1e-3)

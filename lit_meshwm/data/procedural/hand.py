@@ -299,8 +299,8 @@ def hand_template() -> HandTemplate:
     # neighbours share the crotch columns), fading out towards the wrist through the weights
     palm_ids = info["palm"]
     col_of = np.full(n2, np.nan)
-    for r in range(palm_ids.shape[0]):
-        col_of[palm_ids[r]] = np.arange(17)
+    for row in range(palm_ids.shape[0]):
+        col_of[palm_ids[row]] = np.arange(17)
     vcol = col_of[src]
     member = np.zeros((4, len(verts)))
     for k in range(4):

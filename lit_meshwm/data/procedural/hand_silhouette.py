@@ -7,6 +7,8 @@ triangulate the grid without joining two outline vertices and measure distances 
 """
 from __future__ import annotations
 
+from typing import Any, overload
+
 import numpy as np
 
 # --- silhouette layout (millimetres) -------------------------------------------------------
@@ -35,7 +37,11 @@ _HEEL_RISE = 8.0  # the palm's proximal corners sit this much above the wrist cr
 # =====================================================================================
 
 
-def _smoothstep(x: np.ndarray) -> np.ndarray:
+@overload
+def _smoothstep(x: float) -> float: ...
+@overload
+def _smoothstep(x: np.ndarray) -> np.ndarray: ...
+def _smoothstep(x: Any) -> Any:
     x = np.clip(x, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
 
@@ -107,7 +113,7 @@ def _cap_rows(
     return mid, tip
 
 
-def _build_silhouette() -> tuple[_Grid2D, dict[str, object]]:
+def _build_silhouette() -> tuple[_Grid2D, dict[str, Any]]:
     """The 2D hand grid (millimetres) and the vertex ids/frames the skeleton needs."""
     g = _Grid2D()
     H = _PALM_ROWS
@@ -233,19 +239,19 @@ def _build_silhouette() -> tuple[_Grid2D, dict[str, object]]:
 
 def _triangulate(g: _Grid2D, glued: np.ndarray, pts: np.ndarray) -> np.ndarray:
     """Split quads along a diagonal that does not join two glued (outline) vertices."""
-    tris = []
+    tri_list = []
     for f in g.faces:
         if len(f) == 3:
-            tris.append(f)
+            tri_list.append(f)
             continue
         a, b, c, d = f
         ok_ac = not (glued[a] and glued[c])
         ok_bd = not (glued[b] and glued[d])
         if ok_ac and (not ok_bd or np.linalg.norm(pts[a] - pts[c]) <= np.linalg.norm(pts[b] - pts[d])):
-            tris += [(a, b, c), (a, c, d)]
+            tri_list += [(a, b, c), (a, c, d)]
         else:
-            tris += [(a, b, d), (b, c, d)]
-    tris = np.asarray(tris, dtype=np.int64)
+            tri_list += [(a, b, d), (b, c, d)]
+    tris = np.asarray(tri_list, dtype=np.int64)
     e1, e2 = pts[tris[:, 1]] - pts[tris[:, 0]], pts[tris[:, 2]] - pts[tris[:, 0]]
     area = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     flip = area < 0

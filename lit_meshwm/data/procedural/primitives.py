@@ -41,25 +41,24 @@ ICO_COUNTS = {level: 10 * 4 ** level + 2 for level in range(7)}  # 12, 42, 162, 
 def _cube_sphere(n: int, rng, flip_p: float) -> Mesh:
     """Unit directions of a cube surface gridded ``n x n`` per side (``6 n^2 + 2`` vertices)."""
     n = max(1, int(n))
-    a, b = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
-    a, b = a.ravel(), b.ravel()
-    pts, quads = [], []
-    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
-    i, j = i.ravel(), j.ravel()
+    a, b = (x.ravel() for x in np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij"))
+    side_pts, quads = [], []
+    i, j = (x.ravel() for x in np.meshgrid(np.arange(n), np.arange(n), indexing="ij"))
     offset = 0
     for axis in range(3):
         for side in (0, n):
             p = np.zeros((len(a), 3), dtype=np.int64)
             p[:, axis] = side
             p[:, (axis + 1) % 3], p[:, (axis + 2) % 3] = a, b
-            pts.append(p)
+            side_pts.append(p)
             q = offset + i * (n + 1) + j
             quads.append((q, q + n + 1, q + n + 2, q + 1))
             offset += len(a)
-    pts = np.concatenate(pts)
+    pts = np.concatenate(side_pts)
     key = (pts[:, 0] * (n + 1) + pts[:, 1]) * (n + 1) + pts[:, 2]
     _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    faces = np.concatenate([_quads(*[inverse[c] for c in q], rng, flip_p) for q in quads])
+    faces = np.concatenate([_quads(inverse[q00], inverse[q10], inverse[q11], inverse[q01], rng, flip_p)
+                            for q00, q10, q11, q01 in quads])
     v = pts[first].astype(np.float64) - n / 2
     v /= np.linalg.norm(v, axis=1, keepdims=True)
     return v, _orient(v, faces, v[faces].mean(1))
@@ -73,15 +72,14 @@ def _uv_sphere(n_lat: int, n_lon: int, rng, flip_p: float) -> Mesh:
     t, p = np.meshgrid(theta, phi, indexing="ij")
     ring = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1).reshape(-1, 3)
     v = np.concatenate([[[0, 0, 1.0]], ring, [[0, 0, -1.0]]])
-    k, j = np.meshgrid(np.arange(n_lat - 2), np.arange(n_lon), indexing="ij")
-    k, j = k.ravel(), j.ravel()
+    k, j = (x.ravel() for x in np.meshgrid(np.arange(n_lat - 2), np.arange(n_lon), indexing="ij"))
     idx = lambda kk, jj: 1 + kk * n_lon + jj % n_lon  # noqa: E731
-    faces = [_quads(idx(k, j), idx(k, j + 1), idx(k + 1, j + 1), idx(k + 1, j), rng, flip_p)]
+    parts = [_quads(idx(k, j), idx(k, j + 1), idx(k + 1, j + 1), idx(k + 1, j), rng, flip_p)]
     jj = np.arange(n_lon)
-    faces.append(np.stack([np.zeros(n_lon, dtype=np.int64), idx(0, jj), idx(0, jj + 1)], 1))
+    parts.append(np.stack([np.zeros(n_lon, dtype=np.int64), idx(0, jj), idx(0, jj + 1)], 1))
     south = len(v) - 1
-    faces.append(np.stack([np.full(n_lon, south), idx(n_lat - 2, jj + 1), idx(n_lat - 2, jj)], 1))
-    faces = np.concatenate(faces).astype(np.int64)
+    parts.append(np.stack([np.full(n_lon, south), idx(n_lat - 2, jj + 1), idx(n_lat - 2, jj)], 1))
+    faces = np.concatenate(parts).astype(np.int64)
     return v, _orient(v, faces, v[faces].mean(1))
 
 
@@ -118,8 +116,7 @@ def _sphere_base(rng, count: int, kinds=("ico", "cube", "uv"), native: Optional[
 
 def _torus_grid(nu: int, nv: int, rng, flip_p: float) -> tuple[np.ndarray, np.ndarray]:
     """Periodic ``nu x nv`` (major x minor) grid: angles ``(V, 2)`` and triangles."""
-    i, j = np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij")
-    i, j = i.ravel(), j.ravel()
+    i, j = (x.ravel() for x in np.meshgrid(np.arange(nu), np.arange(nv), indexing="ij"))
     idx = lambda a, b: (a % nu) * nv + b % nv  # noqa: E731
     faces = _quads(idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1), rng, flip_p)
     ang = np.stack([2 * np.pi * i / nu, 2 * np.pi * j / nv], 1)

@@ -70,18 +70,18 @@ def marching_tets(field: np.ndarray, lo: np.ndarray, h: float) -> Mesh:
     cpos = np.array(corners, dtype=np.float64)[_KUHN] * h  # (6, 4, 3)
     inv = np.linalg.inv(cpos[:, 1:] - cpos[:, :1])  # (6, 3, 3)
     grad = np.einsum("tij,tj->ti", inv[kind], val[:, 1:] - val[:, :1])
-    ends, grads = [], []
+    end_parts, grad_parts = [], []
     for m, tris in _MT.items():
         sel = np.nonzero(mask == m)[0]
         if not len(sel):
             continue
         e = tet[sel][:, tris]  # (S, T, 3, 2) grid ids
-        ends.append(e.reshape(-1, 3, 2))
-        grads.append(np.repeat(grad[sel], len(tris), axis=0))
-    if not ends:
+        end_parts.append(e.reshape(-1, 3, 2))
+        grad_parts.append(np.repeat(grad[sel], len(tris), axis=0))
+    if not end_parts:
         return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    ends = np.concatenate(ends)  # (F, 3, 2)
-    grads = np.concatenate(grads)
+    ends = np.concatenate(end_parts)  # (F, 3, 2)
+    grads = np.concatenate(grad_parts)
     p, q = ends[..., 0].ravel(), ends[..., 1].ravel()
     npts = n0 * n1 * n2
     key = np.minimum(p, q) * npts + np.maximum(p, q)
@@ -165,6 +165,7 @@ class _SDF:
                 d = _smin(d, x, self.k)
             else:  # subtraction: max(d, -x), smoothed
                 d = -_smin(-d, x, self.k)
+        assert d is not None, "an _SDF needs at least one primitive"
         return d
 
 

@@ -407,7 +407,7 @@ def _resize(v: np.ndarray, f: np.ndarray, target: int) -> Mesh:
         except DataError:  # a stalled decimation: try another aggressiveness
             continue
         s = (len(mesh_problems(*out)), abs(len(out[0]) - target))
-        if best is None or s < score:
+        if score is None or s < score:  # best and score are set together
             best, score = out, s
         if s[0] == 0 and s[1] <= 0.02 * target:  # open meshes land within a few vertices of the target
             break
