@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any, Mapping, Optional, Union
 
 from lit_meshwm.errors import MeshWMError
+from lit_meshwm.io import atomic_write
 from lit_meshwm.io.atomic import default_permissions
 
 logger = logging.getLogger(__name__)
@@ -446,8 +447,6 @@ def export_card(
     """
     import torch
     import yaml
-
-    from lit_meshwm.io import atomic_write
 
     if not isinstance(name, str) or not _NAME_RE.match(name):
         raise ModelLoadError(f"export_card: bad card name {name!r} (letters, digits, '_', '.', '-')")

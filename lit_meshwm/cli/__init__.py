@@ -17,6 +17,8 @@ import os
 import sys
 from typing import Optional
 
+from lit_meshwm.errors import MeshWMError
+
 LIGHTNING_COMMANDS = ("fit", "validate", "test", "predict")
 # subcommand -> (module, function(argv) -> exit code, one-line help)
 COMMANDS: dict[str, tuple[str, str, str]] = {
@@ -76,7 +78,6 @@ def main(argv: Optional[list[str]] = None) -> int:
     if not argv or argv[0] in ("-h", "--help"):
         print(usage())
         return 0 if argv else 2
-    from lit_meshwm.errors import MeshWMError
 
     cmd = argv[0]
     try:

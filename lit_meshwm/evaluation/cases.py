@@ -14,7 +14,10 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from lit_meshwm.data.procedural import hand
 from lit_meshwm.errors import MeshWMError
+from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
+from lit_meshwm.io import MESH_SUFFIXES, mesh_to_data, normalization_of, read_mesh_file
 
 __all__ = ["AttackSpec", "MeshCase", "attack_arrays", "default_attacks", "hand_meshes", "load_mesh_files",
            "parse_attacks", "procedural_meshes"]
@@ -123,8 +126,6 @@ def attack_arrays(vertices: np.ndarray, faces: np.ndarray, spec: AttackSpec, see
 
     from lit_meshwm.attacks import build_grid
     from lit_meshwm.attacks.files import default_strength
-    from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
-    from lit_meshwm.io import mesh_to_data, normalization_of
 
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64)
@@ -159,8 +160,6 @@ class MeshCase:
 def load_mesh_files(paths: Sequence[str], limit: Optional[int] = None) -> list[MeshCase]:
     """Files and folders (every mesh file directly inside) -> real :class:`MeshCase`, smallest file
     first (at most ``limit``)."""
-    from lit_meshwm.io import MESH_SUFFIXES, read_mesh_file
-
     files: list[Path] = []
     for p in map(Path, paths):
         if p.is_dir():
@@ -198,7 +197,6 @@ def hand_meshes(num: int, seed: int = 0) -> list[MeshCase]:
     """The first ``num`` meshes of the Hand stand-in's test split (``conf/hand.yaml``), in metres."""
     if num <= 0:
         return []
-    from lit_meshwm.data.procedural import hand
 
     total, start = sum(HAND_SPLIT), HAND_SPLIT[0] + HAND_SPLIT[1]
     num = min(num, HAND_SPLIT[2])

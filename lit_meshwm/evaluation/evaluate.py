@@ -41,8 +41,14 @@ from torch_geometric.data import Data
 from lit_meshwm.attacks import EvalAttack, build_grid, paper_attacks, replace
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.evaluation.methods import ModelMethod, WatermarkMethod, build_method
+from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
+from lit_meshwm.io import load_trimesh, mesh_to_data
 from lit_meshwm.losses import curvature_consistency
 from lit_meshwm.metrics import bit_accuracy
+from lit_meshwm.metrics.distance import distortion
+from lit_meshwm.training.config import lightning_main
+from lit_meshwm.watermark.batch import collect_inputs
+from lit_meshwm.watermark.refine import RefineConfig
 
 log = logging.getLogger(__name__)
 
@@ -82,8 +88,6 @@ def evaluate_method(
     ``embed_s``, ``extract_s`` (medians, batch of one).
     """
     from tqdm.auto import tqdm
-
-    from lit_meshwm.metrics.distance import distortion
 
     layers = paper_attacks()
     dist, l_cur, t_embed, t_extract, acc_layers, acc_id = [], [], [], [], [], []
@@ -224,8 +228,6 @@ def table_md(results: list[dict], common: dict) -> str:
 
 def load_test_meshes(config: str, extra: Sequence[str] = ()) -> tuple[list[Data], Any]:
     """The test split of the DataModule a config describes (and the DataModule)."""
-    from lit_meshwm.training.config import lightning_main
-
     cli = lightning_main(["--config", config, "--trainer.logger=false", *extra], run=False)
     dm = cli.datamodule
     dm.setup("test")
@@ -240,10 +242,6 @@ def load_mesh_files(spec: str) -> tuple[list[Data], list[dict]]:
     Raises:
         MeshWMError: no readable mesh.
     """
-    from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
-    from lit_meshwm.io import load_trimesh, mesh_to_data
-    from lit_meshwm.watermark.batch import collect_inputs
-
     meshes, records = [], []
     for path, _ in collect_inputs(spec):
         try:
@@ -263,8 +261,6 @@ def load_mesh_files(spec: str) -> tuple[list[Data], list[dict]]:
 def refine_config(steps: int, settings: Sequence[str] = ()):
     """The :class:`~lit_meshwm.watermark.refine.RefineConfig` of ``--refine STEPS --refine_set KEY=VALUE ...``
     (``None`` for 0 steps: one network pass)."""
-    from lit_meshwm.watermark.refine import RefineConfig
-
     if steps < 0:
         raise MeshWMError(f"--refine: expected a number of steps >= 0, got {steps}")
     if steps == 0:
@@ -328,8 +324,6 @@ def main(argv: Optional[list[str]] = None) -> int:
     args.data = [d if d.startswith("--") else f"--{d}" for d in args.data]
     system = None
     if "model" in names and args.random_init:
-        from lit_meshwm.training.config import lightning_main
-
         torch.manual_seed(args.seed)
         system = lightning_main(["--config", args.config, "--trainer.logger=false", *args.data], run=False).model
     names = [n.strip() for n in names]

@@ -12,7 +12,13 @@ import torch
 from torch import Tensor
 from torch_geometric.data import Data
 
+from lit_meshwm.baselines import BASELINES, build_baseline
+from lit_meshwm.baselines.base import BaselineInputError
+from lit_meshwm.cards.hub import load_card
 from lit_meshwm.errors import MeshWMError
+from lit_meshwm.models import Watermarker
+from lit_meshwm.watermark.settings import Settings
+from lit_meshwm.watermark.watermarker import MeshWatermarker
 
 
 class WatermarkMethod:
@@ -45,9 +51,6 @@ class ModelMethod(WatermarkMethod):
     """
 
     def __init__(self, watermarker, name: str = "model", refine=None):
-        from lit_meshwm.watermark.settings import Settings
-        from lit_meshwm.watermark.watermarker import MeshWatermarker
-
         self.watermarker = watermarker.eval()
         self.name, self.num_bits = name, watermarker.num_bits
         self.refine = refine if refine is not None and refine.steps else None
@@ -80,8 +83,6 @@ class BaselineMethod(WatermarkMethod):
     def extract(self, mesh: Data) -> Tensor:
         """Scores ``(1, L)``; a mesh the method cannot read (e.g. too few vertices left after a crop)
         gives zeros, i.e. no information (chance-level accuracy)."""
-        from lit_meshwm.baselines.base import BaselineInputError
-
         verts, faces = mesh.pos.double().numpy(), mesh.face.t().numpy()
         try:
             scores = self.baseline.extract(verts, faces)
@@ -112,14 +113,10 @@ def build_method(name: str, ckpt_path: Optional[str] = None, system=None, num_bi
             if not ckpt_path:
                 raise MeshWMError("method 'model' needs --ckpt_path (or --random_init for an untrained model)")
             if not str(ckpt_path).endswith(".ckpt"):  # a shipped model card: name, .yaml or .pt
-                from lit_meshwm.cards.hub import load_card
-                from lit_meshwm.models import Watermarker
-
                 embedder, extractor = load_card(ckpt_path).build()
                 return ModelMethod(Watermarker(embedder, extractor), name="model", refine=refine)
             system = load_system(ckpt_path)
         return ModelMethod(system.watermarker, refine=refine)
-    from lit_meshwm.baselines import BASELINES, build_baseline
 
     if name not in BASELINES:
         raise MeshWMError(f"unknown method {name!r} (choose from model, {', '.join(BASELINES)})")

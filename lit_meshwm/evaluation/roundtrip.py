@@ -76,6 +76,7 @@ from typing import Any, Optional, Sequence
 
 import numpy as np
 
+import lit_meshwm
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.evaluation.cases import (
     GROUPS,
@@ -89,6 +90,10 @@ from lit_meshwm.evaluation.cases import (
     parse_attacks,
     procedural_meshes,
 )
+from lit_meshwm.geometry import edges_from_faces
+from lit_meshwm.io import export_mesh
+from lit_meshwm.watermark import measure_distortion
+from lit_meshwm.watermark.messages import remove_key
 
 __all__ = ["main", "make_messages", "run_roundtrip", "table_md"]
 
@@ -128,8 +133,6 @@ def make_messages(codec, num: int, seed: int, name: str) -> list[str]:
 
 def _read(wm, mesh, key, text: str) -> dict:
     """One read of a (possibly attacked) mesh: extract, detect with the text, detect blind."""
-    from lit_meshwm.watermark.messages import remove_key
-
     t0 = time.perf_counter()
     ext = wm.extract(mesh, key=key)
     t_extract = time.perf_counter() - t0
@@ -183,8 +186,6 @@ def _rates(rows: list[dict], metrics: Sequence[str]) -> dict:
 
 def _write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> Path:
     import trimesh
-
-    from lit_meshwm.io import export_mesh
 
     return export_mesh(trimesh.Trimesh(vertices, faces, process=False), path)
 
@@ -275,9 +276,7 @@ def mesh_distortion(vertices: np.ndarray, marked: np.ndarray, faces: np.ndarray)
     ``ndev_p99``, ``flipped``."""
     import torch
 
-    from lit_meshwm.geometry import edges_from_faces
     from lit_meshwm.losses.curvature import curvature_consistency
-    from lit_meshwm.watermark import measure_distortion
 
     v = np.asarray(vertices, dtype=np.float64)
     scale = float(np.ptp(v, axis=0).max())
@@ -492,8 +491,6 @@ def main(argv: Optional[list[str]] = None) -> int:
     if args.messages < 1 or args.procedural < 0 or args.hands < 0 or args.wrong_keys < 0:
         p.error("--messages must be >= 1 and --procedural, --hands, --wrong_keys >= 0")
     import torch
-
-    import lit_meshwm
 
     if args.threads:
         torch.set_num_threads(args.threads)

@@ -6,6 +6,7 @@ from typing import Optional
 import torch
 from torch import Tensor, nn
 
+from lit_meshwm.geometry import mean_adjacency
 from lit_meshwm.geometry.adjacency import neighbour_mean
 from lit_meshwm.geometry.frame import principal_frame, to_frame
 from lit_meshwm.nn import GraphResBlock
@@ -88,8 +89,6 @@ class MeshNetwork(nn.Module):
     def adjacency(self, edge_index: Tensor, num_nodes: int, dtype: torch.dtype):
         """The operand every GraphConv receives: CSR (fast path) or the edge index itself."""
         if self.sparse:
-            from lit_meshwm.geometry import mean_adjacency
-
             return mean_adjacency(edge_index, num_nodes, normalize=self.degree_norm, dtype=dtype)
         return edge_index
 

@@ -9,6 +9,8 @@ import lightning.pytorch as pl
 from lightning.pytorch.callbacks import ModelCheckpoint as _ModelCheckpoint
 from lightning.pytorch.utilities import rank_zero_only
 
+from lit_meshwm.watermark.batch import default_jobs
+
 log = logging.getLogger("lit_meshwm")
 
 
@@ -72,8 +74,6 @@ def idle_cores(sample_s: float = 0.5) -> int:
     seconds (``/proc/stat``; elsewhere the 1-minute load average, which lags)."""
     import os
     import time
-
-    from lit_meshwm.watermark.batch import default_jobs
 
     n = default_jobs()
 

@@ -16,6 +16,8 @@ from torch import Tensor
 from torchmetrics import MaxMetric
 
 from lit_meshwm.attacks import Attack, RandomAttack, paper_attacks
+from lit_meshwm.cards.hub import load_card
+from lit_meshwm.errors import MeshWMError
 from lit_meshwm.losses import WatermarkLoss, vertex_curvature
 from lit_meshwm.metrics import bit_accuracy
 from lit_meshwm.models import MeshEmbedder, MeshExtractor, Watermarker
@@ -87,9 +89,6 @@ class LitMeshWatermark(pl.LightningModule):
             self._init_from(init_from)
 
     def _init_from(self, source: str) -> None:
-        from lit_meshwm.cards.hub import load_card
-        from lit_meshwm.errors import MeshWMError
-
         embedder, extractor = load_card(source).build()
         try:
             self.embedder.load_state_dict(embedder.state_dict())

@@ -10,6 +10,9 @@ import numpy as np
 import torch
 from lightning.pytorch.utilities import rank_zero_only
 
+from lit_meshwm.io import atomic_write, data_to_arrays, normalization_of
+from lit_meshwm.viz.displacement import displacement_figure
+
 log = logging.getLogger(__name__)
 
 
@@ -90,9 +93,6 @@ class DisplacementSnapshot(pl.Callback):
     @torch.no_grad()
     def render(self, pl_module: pl.LightningModule, meshes: list, epoch: int) -> tuple[list, list]:
         """Embed, then draw each mesh: ``(images (H, W, 3) uint8, captions)``."""
-        from lit_meshwm.io import data_to_arrays, normalization_of
-        from lit_meshwm.viz.displacement import displacement_figure
-
         gen = torch.Generator().manual_seed(self.seed)
         watermarker: Any = pl_module.watermarker  # the system's Watermarker (nn.Module attributes type as Module)
         num_bits = int(getattr(pl_module, "num_bits", watermarker.num_bits))
@@ -145,8 +145,6 @@ class DisplacementSnapshot(pl.Callback):
 
     def _write_pngs(self, root: Path, trainer: pl.Trainer, images: list) -> None:
         import matplotlib.image
-
-        from lit_meshwm.io import atomic_write
 
         folder = root / "displacement"
         for i, img in enumerate(images):

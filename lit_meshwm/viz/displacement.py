@@ -20,7 +20,9 @@ from typing import Optional, Sequence, Union
 import numpy as np
 
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.viz.render import RENDERER_LABELS, MeshView, camera_for, render_meshes
+from lit_meshwm.geometry.mesh import merge_by_position
+from lit_meshwm.io import atomic_write, load_trimesh
+from lit_meshwm.viz.render import RENDERER_LABELS, MeshView, camera_for, render_meshes, show_interactive
 
 log = logging.getLogger(__name__)
 
@@ -122,8 +124,6 @@ def write_displacement_ply(path: PathLike, verts: np.ndarray, faces: np.ndarray,
     and the raw displacement is the float vertex property ``quality``.
     """
     import trimesh
-
-    from lit_meshwm.io import atomic_write
 
     rgb = displacement_colors(displacement, vmax, cmap)
     rgba = np.concatenate([np.round(rgb * 255), np.full((len(rgb), 1), 255)], 1).astype(np.uint8)
@@ -282,8 +282,6 @@ def displacement_figure(
     result = DisplacementResult(disp, image, rendered.renderer, rendered.frame_seconds, rendered.total_seconds,
                                 rendered.fallbacks, vmax=float(_norm(disp, vmax).vmax))
     if out is not None:
-        from lit_meshwm.io import atomic_write
-
         result.png = atomic_write(out, lambda tmp: fig.savefig(tmp, format="png", dpi=fig.dpi), suffix=".png")
         log.info("wrote %s (%s)", result.png, footer)
     if ply is not None:
@@ -341,15 +339,12 @@ def show_meshes(views: Sequence[MeshView], width: int = 1280, height: int = 720)
     if not has_display():
         log.warning("--show: no reachable display ($DISPLAY / $WAYLAND_DISPLAY); skipping the interactive window")
         return False
-    from lit_meshwm.viz.render import show_interactive
 
     return show_interactive(views, width, height)
 
 
 def load_vertices_faces(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
     """``(V, 3)`` vertices (file units, file order) and ``(F, 3)`` faces of a mesh file (validated)."""
-    from lit_meshwm.io import load_trimesh
-
     mesh = load_trimesh(path)
     return np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64)
 
@@ -359,8 +354,6 @@ def _close_seams(verts: np.ndarray, verts_w: np.ndarray, faces: np.ndarray):
 
     A file vertex then counts once in the statistics and the title, as in the file.
     """
-    from lit_meshwm.geometry.mesh import merge_by_position
-
     merged, inverse = merge_by_position(verts)
     if len(merged) == len(verts):
         return verts, verts_w, faces

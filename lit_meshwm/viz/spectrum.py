@@ -26,6 +26,8 @@ from typing import Optional, Sequence, Union
 import numpy as np
 
 from lit_meshwm.errors import MeshWMError
+from lit_meshwm.io import atomic_write
+from lit_meshwm.viz.displacement import load_vertices_faces
 
 log = logging.getLogger(__name__)
 
@@ -276,8 +278,6 @@ def plot_spectra(result: SpectrumResult, out: Optional[PathLike] = None, title: 
     fig.suptitle(title or default, fontsize=10.5)
     fig.tight_layout()
     if out is not None:
-        from lit_meshwm.io import atomic_write
-
         path = atomic_write(out, lambda tmp: fig.savefig(tmp, format="png"), suffix=".png")
         log.info("wrote %s", path)
     return fig
@@ -291,8 +291,6 @@ def spectrum_from_files(
     title: Optional[str] = None,
 ) -> SpectrumResult:
     """:func:`compute_spectra` + :func:`plot_spectra` on mesh files (watermarked paired by position)."""
-    from lit_meshwm.viz.displacement import load_vertices_faces
-
     meshes = [load_vertices_faces(p) for p in originals]
     wm = None
     if watermarked:

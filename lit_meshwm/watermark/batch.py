@@ -23,7 +23,9 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Optional, Sequence
 
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.io import MESH_SUFFIXES, MeshFileError
+from lit_meshwm.io import MESH_SUFFIXES, MeshFileError, atomic_write
+from lit_meshwm.watermark.loading import load
+from lit_meshwm.watermark.messages import MessageError
 
 __all__ = ["Task", "collect_inputs", "default_jobs", "is_batch_input", "run_batch", "run_task", "write_report"]
 
@@ -98,16 +100,12 @@ _WATERMARKERS: dict = {}
 def _watermarker(model: Optional[str], settings: tuple):
     """One watermarker per worker process and settings (the model loads once, not once per file)."""
     if (model, settings) not in _WATERMARKERS:
-        from lit_meshwm.watermark.loading import load
-
         _WATERMARKERS[(model, settings)] = load(model, **dict(settings))
     return _WATERMARKERS[(model, settings)]
 
 
 def run_task(task: Task) -> dict:
     """Do one task; every outcome, failures included, is a report row (never raises for a bad file)."""
-    from lit_meshwm.watermark.messages import MessageError
-
     row: dict = {"input": task.input, "output": task.output or ""}
     t0 = time.perf_counter()
     notes = _Notes()
@@ -235,8 +233,6 @@ def _run_dask(tasks: Sequence[Task], scheduler: Any, done: Callable[[int, dict],
 
 def write_report(rows: Iterable[dict], path: os.PathLike) -> Path:
     """The rows as CSV (``.csv``) or JSON (any other suffix), written atomically."""
-    from lit_meshwm.io import atomic_write
-
     rows = list(rows)
     path = Path(path)
     if path.suffix.lower() == ".csv":
