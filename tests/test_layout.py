@@ -4,8 +4,8 @@ from collections import defaultdict
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "lit_meshwm"
-ROOT_MODULES = {"__init__.py", "__main__.py", "errors.py", "typing.py"}  # the front door and its types
-MAX_LINES = 650  # "about 600"
+ROOT_MODULES = {"__init__.py", "__main__.py", "errors.py"}  # the front door and the errors it raises
+MAX_LINES = 630  # "about 600"
 
 
 def _modules():

@@ -10,7 +10,7 @@ from lit_meshwm.geometry import mean_adjacency
 from lit_meshwm.geometry.adjacency import neighbour_mean
 from lit_meshwm.geometry.frame import principal_frame, to_frame
 from lit_meshwm.nn import GraphResBlock
-from lit_meshwm.typing import Adj
+from lit_meshwm.nn.typing import Adj
 
 FRAMES = ("world", "principal")
 # name -> number of input channels of the first residual block

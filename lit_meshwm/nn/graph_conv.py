@@ -6,7 +6,7 @@ from torch_geometric.nn import MessagePassing
 from torch_geometric.nn.dense.linear import Linear
 
 from lit_meshwm.geometry.adjacency import spmm
-from lit_meshwm.typing import Adj
+from lit_meshwm.nn.typing import Adj
 
 
 class GraphConv(MessagePassing):

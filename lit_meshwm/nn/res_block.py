@@ -4,7 +4,7 @@ from __future__ import annotations
 from torch import Tensor, nn
 
 from lit_meshwm.nn.graph_conv import GraphConv
-from lit_meshwm.typing import Adj
+from lit_meshwm.nn.typing import Adj
 
 
 class GraphResBlock(nn.Module):

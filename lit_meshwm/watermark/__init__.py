@@ -23,7 +23,9 @@ Front door (what ``lit_meshwm`` exports)::
   (Laplacian spectral QIM), :mod:`~lit_meshwm.watermark.network` (the trained networks, rotation search)
   with :mod:`~lit_meshwm.watermark.refine` (informed embedding).
 - :mod:`~lit_meshwm.watermark.budget`: distortion budgets and the distortion a mark costs.
-- :mod:`~lit_meshwm.watermark.messages`: the message code (Reed-Solomon, keys, detection statistics).
+- the message: :mod:`~lit_meshwm.watermark.codec` (text and integers in a code word, soft decoding) on
+  :mod:`~lit_meshwm.watermark.reedsolomon` (the extended Reed-Solomon code), and
+  :mod:`~lit_meshwm.watermark.messages` (keys, detection statistics).
 - :mod:`~lit_meshwm.watermark.batch`: many files, worker processes or a Dask cluster.
 
 The default (invisible) pipeline is numpy and scipy only; torch is imported when the networks run.
