@@ -16,14 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_meshwm.evaluation.cases import (
-    AttackSpec,
-    attack_arrays,
-    default_shared_meshes,
-    hand_meshes,
-    load_mesh_files,
-    procedural_meshes,
-)
+from lit_meshwm.evaluation.cases import AttackSpec, attack_arrays, mixed_cases
 from lit_meshwm.evaluation.roundtrip import mesh_distortion
 from lit_meshwm.watermark.lattice import LatticeChannel
 
@@ -37,10 +30,7 @@ def main() -> None:
     p.add_argument("--out", default=None)
     p.add_argument("--similar", type=int, default=20, help="random similarity transforms of each unmarked mesh")
     args = p.parse_args()
-    meshes = procedural_meshes(11) + hand_meshes(2)
-    shared = default_shared_meshes()
-    if shared.is_dir():
-        meshes += load_mesh_files([str(shared)])
+    meshes = mixed_cases()
     ch = LatticeChannel()
     rng = np.random.default_rng(0)
     rows = {a: [] for a in ATTACKS}

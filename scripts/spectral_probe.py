@@ -15,14 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from lit_meshwm.evaluation.cases import (
-    AttackSpec,
-    attack_arrays,
-    default_shared_meshes,
-    hand_meshes,
-    load_mesh_files,
-    procedural_meshes,
-)
+from lit_meshwm.evaluation.cases import AttackSpec, attack_arrays, mixed_cases
 from lit_meshwm.geometry.mesh import compact, drop_degenerate, merge_seams
 from lit_meshwm.watermark.settings import SpectralSettings
 from lit_meshwm.watermark.spectral import SpectralChannel
@@ -47,10 +40,7 @@ def main() -> None:
     p.add_argument("--max-vertices", type=int, default=20000, help="skip larger real meshes (eigensolve cost)")
     p.add_argument("--out", default=None)
     args = p.parse_args()
-    meshes = procedural_meshes(11) + hand_meshes(2)
-    shared = default_shared_meshes()
-    if shared.is_dir():
-        meshes += [m for m in load_mesh_files([str(shared)]) if len(m.vertices) <= args.max_vertices]
+    meshes = mixed_cases(max_vertices=args.max_vertices)
     rng = np.random.default_rng(0)
     report = {}
     for step in args.steps:

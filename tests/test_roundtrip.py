@@ -17,6 +17,7 @@ from lit_meshwm.attacks.files import apply_attack_file
 from lit_meshwm.cli import main as cli_main
 from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.evaluation import roundtrip as rt
+from lit_meshwm.evaluation.cases import mixed_cases
 from lit_meshwm.watermark.watermarker import MeshWatermarker
 
 KEY = "test-key"
@@ -100,6 +101,18 @@ def test_attack_arrays_is_meshwm_attack(tmp_path, mesh, spec):
     v, f = rt.attack_arrays(np.asarray(loaded.vertices), np.asarray(loaded.faces), attack, seed=7)
     assert v.shape == ref.vertices.shape and np.array_equal(f, ref.faces)
     np.testing.assert_allclose(v, ref.vertices, atol=1e-5)
+
+
+def test_mixed_cases_labels_every_mesh_and_caps_the_real_ones(monkeypatch, tmp_path):
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    for name, subdivisions in (("small", 1), ("large", 3)):  # 42 and 642 vertices
+        trimesh.Trimesh(*synthetic.icosphere(subdivisions), process=False).export(folder / f"{name}.obj")
+    monkeypatch.setattr("lit_meshwm.evaluation.cases.default_shared_meshes", lambda: folder)
+    cases = mixed_cases(procedural=2, hands=1, max_vertices=100)
+    assert [c.group for c in cases] == ["procedural", "procedural", "procedural", "real"]
+    assert cases[2].name.startswith("hand_standin") and cases[3].name == "small"
+    assert len(mixed_cases(procedural=0, hands=0)) == 2  # no cap: both real meshes
 
 
 def test_cli_end_to_end(tmp_path, mesh):

@@ -20,7 +20,7 @@ from lit_meshwm.geometry.mesh import drop_degenerate, merge_by_position
 from lit_meshwm.io import MESH_SUFFIXES, mesh_to_data, normalization_of, read_mesh_file
 
 __all__ = ["AttackSpec", "MeshCase", "attack_arrays", "default_attacks", "hand_meshes", "load_mesh_files",
-           "parse_attacks", "procedural_meshes"]
+           "mixed_cases", "parse_attacks", "procedural_meshes"]
 
 GROUPS = ("real", "procedural")
 HAND_SPLIT = (1554, 50, 50)
@@ -197,7 +197,6 @@ def hand_meshes(num: int, seed: int = 0) -> list[MeshCase]:
     """The first ``num`` meshes of the Hand stand-in's test split (``conf/hand.yaml``), in metres."""
     if num <= 0:
         return []
-
     total, start = sum(HAND_SPLIT), HAND_SPLIT[0] + HAND_SPLIT[1]
     num = min(num, HAND_SPLIT[2])
     params = hand.sample_hand_params(total, seed)[start:start + num]
@@ -205,3 +204,14 @@ def hand_meshes(num: int, seed: int = 0) -> list[MeshCase]:
     return [MeshCase(f"hand_standin-test{i}", "procedural", f"Hand stand-in test split, seed {seed}, frame {start + i}",
                      np.asarray(v, dtype=np.float64), faces)
             for i, v in enumerate(hand.pose_hands(params))]
+
+
+def mixed_cases(procedural: int = 11, hands: int = 2, max_vertices: Optional[int] = None) -> list[MeshCase]:
+    """``procedural`` procedural meshes, ``hands`` Hand stand-in meshes, then the real meshes of
+    :func:`default_shared_meshes` when that folder exists (those of at most ``max_vertices``)."""
+    cases = procedural_meshes(procedural) + hand_meshes(hands)
+    shared = default_shared_meshes()
+    if shared.is_dir():
+        cases += [m for m in load_mesh_files([str(shared)])
+                  if max_vertices is None or len(m.vertices) <= max_vertices]
+    return cases
