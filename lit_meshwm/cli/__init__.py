@@ -18,6 +18,7 @@ import sys
 from typing import Optional
 
 from lit_meshwm.errors import MeshWMError
+from lit_meshwm.training.config import lightning_main
 
 LIGHTNING_COMMANDS = ("fit", "validate", "test", "predict")
 # subcommand -> (module, function(argv) -> exit code, one-line help)
@@ -82,8 +83,6 @@ def main(argv: Optional[list[str]] = None) -> int:
     cmd = argv[0]
     try:
         if cmd in LIGHTNING_COMMANDS:
-            from lit_meshwm.training.config import lightning_main
-
             lightning_main(argv)
             return 0
         if cmd in COMMANDS:

@@ -18,6 +18,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from lit_meshwm.training.config import lightning_main
+
 log = logging.getLogger(__name__)
 
 SPLITS = ("train", "val", "test")
@@ -212,8 +214,6 @@ def render_samples(dm, path: Path, per_split: Sequence[tuple[str, int]] = (("tra
 
 
 def _datamodule(config: list[str], overrides: list[str]):
-    from lit_meshwm.training.config import lightning_main
-
     args = [a for c in config for a in ("--config", c)] + ["--trainer.logger=false", *overrides]
     return lightning_main(args, run=False).datamodule
 

@@ -68,7 +68,6 @@ from pathlib import Path
 from typing import Any, Optional, Sequence
 
 from lit_meshwm.errors import MeshWMError
-from lit_meshwm.evaluation import evaluate
 
 log = logging.getLogger(__name__)
 
@@ -573,6 +572,7 @@ def _evaluate_run(sweep: Sweep, variant: Variant, seed: int, tag: str, reused: O
         extra = {"fit_wall_s": fit_wall, "segments": len(segments),
                  "fit_command": shlex.join(fit_command(sweep, variant, seed))}
     log.info("%s %s seed %d: %d steps; evaluating %s", tag, variant.name, seed, info["steps"], info["best"])
+    from lit_meshwm.evaluation import evaluate  # torch: planning and parsing a sweep do not need it
 
     argv = evaluate_argv(variant, info["best"], run / "eval")
     try:
