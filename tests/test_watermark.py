@@ -203,7 +203,7 @@ def test_a_second_mark_under_another_key_leaves_the_first_detectable(wm):
     assert owner.message is None or owner.num_bit_errors <= MAX_CORRECTED_BITS
 
 
-def test_rotation_by_5_deg_and_loop_subdivision_never_give_a_wrong_text(wm):
+def test_rotation_by_5_deg_and_loop_subdivision_read_back(wm):
     from lit_meshwm.evaluation.cases import AttackSpec, attack_arrays
 
     mesh = procedural_meshes(5)[4]
@@ -211,4 +211,10 @@ def test_rotation_by_5_deg_and_loop_subdivision_never_give_a_wrong_text(wm):
     turned = attack_arrays(w, mesh.faces, AttackSpec("rotation", 5.0), 0)
     assert wm.extract(turned, key="k").message == "ACME-0042"  # the invariant channel reads any pose
     loop = attack_arrays(w, mesh.faces, AttackSpec("subdivision_loop", 1.0), 0)
-    assert wm.extract(loop, key="k").message in (None, "ACME-0042")  # no channel reads it: nothing claimed
+    read = wm.extract(loop, key="k")  # read on the mesh the subdivision came from
+    assert read.message == "ACME-0042" and read.report["subdivided"] == "loop"
+    assert read.channel == "lattice+invariant"
+    unmarked = attack_arrays(mesh.vertices, mesh.faces, AttackSpec("subdivision_loop", 1.0), 0)
+    miss = wm.extract(unmarked, key="k")
+    assert miss.message is None and miss.channel is None and miss.report["subdivided"] == "loop"
+    assert wm.extract(loop, key="other").message is None

@@ -4,7 +4,10 @@ Embedding, in order: prepare the mesh (merge seams; no proxy) -> the keyed pose-
 channel within the budget less the lattice's share -> the keyed coordinate lattice -> the distortion of
 both measured against the budget (smaller shares while it is exceeded) -> the mark read back as
 extraction will read it (refused, nothing written, if a bit reads wrong). Reading: both keyed
-channels; the logits of those present are summed. numpy and scipy only.
+channels; the logits of those present are summed. When neither is there and the mesh is one step of
+midpoint or Loop subdivision of another (:func:`lit_meshwm.geometry.subdivision.unsubdivide`), both are
+read again on that coarser mesh (a second try: the invariant channel's p-value doubles). numpy and
+scipy only.
 """
 from __future__ import annotations
 
@@ -18,9 +21,10 @@ import numpy as np
 
 from lit_meshwm.errors import MeshInputError
 from lit_meshwm.geometry.mesh import compact, drop_degenerate
+from lit_meshwm.geometry.subdivision import unsubdivide
 from lit_meshwm.watermark.budget import measure_distortion
 from lit_meshwm.watermark.invariant import InvariantChannel, InvariantRead
-from lit_meshwm.watermark.lattice import LatticeChannel
+from lit_meshwm.watermark.lattice import LatticeChannel, LatticeRead
 from lit_meshwm.watermark.messages import Key
 from lit_meshwm.watermark.prepare import FEW_VERTICES, PreparedMesh, Stages, prepare_mesh, stages_for
 from lit_meshwm.watermark.results import Reading
@@ -32,10 +36,20 @@ __all__ = ["INVARIANT_FPR", "InvisiblePipeline"]
 
 BUDGET_TRIES = 4  # rounds of 10 % smaller MRMS and normal-change shares for the invariant channel when both exceed
 # Budgeted extraction claims a mark when either keyed channel is present: the lattice at coherence >= 6 (a
-# ~N(0, 1) statistic over 7 step exponents: <= 7e-9) or the invariant channel at a family-wise p-value <=
-# INVARIANT_FPR, so that together they stay within the detector's 1e-6 per read.
-INVARIANT_FPR = 0.99e-6
+# ~N(0, 1) statistic over 7 step exponents: <= 7e-9 a try, at most two tries: the mesh and the one it was
+# subdivided from) or the invariant channel at a family-wise p-value <= INVARIANT_FPR (over every try), so
+# that together they stay within the detector's 1e-6 per read.
+INVARIANT_FPR = 0.98e-6
 FUSED_RMS = 4.0  # each budgeted channel's logits are scaled to this RMS before they are summed
+
+
+def best_of_two(a: Optional[InvariantRead], b: Optional[InvariantRead]) -> Optional[InvariantRead]:
+    """The more significant of two invariant reads, its p-value doubled (two tries, Bonferroni)."""
+    found = [r for r in (a, b) if r is not None]
+    if not found:
+        return None
+    best = min(found, key=lambda r: r.pvalue)
+    return dataclasses.replace(best, pvalue=min(1.0, 2.0 * best.pvalue))
 
 
 class InvisiblePipeline:
@@ -114,10 +128,7 @@ class InvisiblePipeline:
             # merging joined vertices: seam copies, or vertices an attack snapped together (quantisation);
             # the embedding's connectivity may be the unmerged one: read that too (two tries: p x 2)
             raw_x, raw_faces, _ = compact(v, drop_degenerate(f))
-            unmerged = self.invariant.read(raw_x, raw_faces, key)
-            found = [r for r in (invariant, unmerged) if r is not None]
-            invariant = None if not found else dataclasses.replace(
-                min(found, key=lambda r: r.pvalue), pvalue=min(1.0, 2.0 * min(r.pvalue for r in found)))
+            invariant = best_of_two(invariant, self.invariant.read(raw_x, raw_faces, key))
         return invariant
 
     def read(self, v: np.ndarray, f: np.ndarray, key: Key, progress: Optional[bool], gated: bool = True,
@@ -125,13 +136,20 @@ class InvisiblePipeline:
         """Fused logits of the keyed channels present (``channel`` names them; ``None`` and zero logits:
         neither is there). ``gated=False`` (detection with a message, whose binomial test bounds the false
         positives itself): when neither is present, the invariant channel's logits all the same."""
-        stages = stages_for(len(v), progress, 3, f"extract {len(v)} vertices")
+        stages = stages_for(len(v), progress, 4, f"extract {len(v)} vertices")
+        subdivided = None
         try:
             mesh = self.prepare(v, f, stages, doing="reading", warn=warn)
             lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, v, key)
             stages.step("lattice")
             invariant = self.read_invariant(mesh, v, f, key)
             stages.step("invariant")
+            if lattice is None and (invariant is None or invariant.pvalue > INVARIANT_FPR):
+                coarse = unsubdivide(v[mesh.rep], mesh.merged_faces)
+                if coarse is not None:  # a subdivided mesh: read the mesh it came from too
+                    subdivided = coarse.scheme
+                    lattice, invariant = self.read_coarse(coarse.vertices, coarse.faces, key, invariant)
+                stages.step("subdivision")
         finally:
             stages.close()
         found = []
@@ -150,5 +168,14 @@ class InvisiblePipeline:
                   "lattice_coherence": None if lattice is None else lattice.coherence,
                   "coherence": None if invariant is None else invariant.coherence,
                   "invariant_pvalue": None if invariant is None else invariant.pvalue,
-                  "invariant_smoothing": None if invariant is None else invariant.smoothing}
+                  "invariant_smoothing": None if invariant is None else invariant.smoothing,
+                  "subdivided": subdivided}
         return Reading(logits[None, :], logits, channel, report)
+
+    def read_coarse(self, x: np.ndarray, faces: np.ndarray, key: Key, fine: Optional[InvariantRead]
+                    ) -> tuple[Optional[LatticeRead], Optional[InvariantRead]]:
+        """Both channels' reads of the mesh a subdivided mesh came from, ``x (V0, 3)``, ``faces (F0, 3)``;
+        the invariant channel's p-value is the better of this read and the fine one's, doubled (two tries)."""
+        mesh = self.prepare(x, faces, Stages(0, False, ""), doing="reading", warn=False)
+        lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, x, key)
+        return lattice, best_of_two(fine, self.read_invariant(mesh, x, faces, key))
