@@ -6,7 +6,8 @@
   :mod:`~lit_meshwm.geometry.normalize`, :mod:`~lit_meshwm.geometry.normals`.
 - Mesh preparation in numpy on ``(vertices (V, 3), faces (F, 3))``, the layout of mesh files:
   :mod:`~lit_meshwm.geometry.mesh` (seams, compaction, clustering, field transfer) and
-  :mod:`~lit_meshwm.geometry.coarsen` (connectivity-only coarsening, the proxy of large meshes).
+  :mod:`~lit_meshwm.geometry.coarsen` (connectivity-only coarsening, the proxy of large meshes) and
+  :mod:`~lit_meshwm.geometry.subdivision` (undoing one step of midpoint or Loop subdivision).
 
 The tensor functions are exported here lazily, so that the numpy modules import without torch (the
 default, invisible embedding never loads it).
