@@ -161,7 +161,8 @@ def test_default_is_invisible_and_reports_its_distortion(wm):
     d = result.distortion
     assert d == measure_distortion(v, w, f) and d["mrms_diag"] <= 2.7e-4 and d["flipped"] == 0
     res = wm.extract((w, f), key="k")
-    assert res.ok and res.message == "ACME-0042" and res.channel == "lattice+invariant"
+    assert res.ok and res.message == "ACME-0042" and res.channel == "lattice"  # intact: the invariant is not read
+    assert res.report["invariant_pvalue"] is None and res.report["lattice_coherence"] >= 50
 
 
 def test_default_reads_after_a_similarity_and_never_invents(wm):
@@ -213,7 +214,7 @@ def test_rotation_by_5_deg_and_loop_subdivision_read_back(wm):
     loop = attack_arrays(w, mesh.faces, AttackSpec("subdivision_loop", 1.0), 0)
     read = wm.extract(loop, key="k")  # read on the mesh the subdivision came from
     assert read.message == "ACME-0042" and read.report["subdivided"] == "loop"
-    assert read.channel == "lattice+invariant"
+    assert read.channel == "lattice"  # the coarse coordinates are the marked ones: the lattice reads intact
     unmarked = attack_arrays(mesh.vertices, mesh.faces, AttackSpec("subdivision_loop", 1.0), 0)
     miss = wm.extract(unmarked, key="k")
     assert miss.message is None and miss.channel is None and miss.report["subdivided"] == "loop"

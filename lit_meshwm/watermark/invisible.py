@@ -4,7 +4,8 @@ Embedding, in order: prepare the mesh (merge seams; no proxy) -> the keyed pose-
 channel within the budget less the lattice's share -> the keyed coordinate lattice -> the distortion of
 both measured against the budget (smaller shares while it is exceeded) -> the mark read back as
 extraction will read it (refused, nothing written, if a bit reads wrong). Reading: both keyed
-channels; the logits of those present are summed. When neither is there and the mesh is one step of
+channels (the invariant one unless the lattice reads nearly intact, ``LATTICE_ALONE``); the logits of
+those present are summed. When neither is there and the mesh is one step of
 midpoint or Loop subdivision of another (:func:`lit_meshwm.geometry.subdivision.unsubdivide`), both are
 read again on that coarser mesh (a second try: the invariant channel's p-value doubles). numpy and
 scipy only.
@@ -41,6 +42,10 @@ BUDGET_TRIES = 4  # rounds of 10 % smaller MRMS and normal-change shares for the
 # that together they stay within the detector's 1e-6 per read.
 INVARIANT_FPR = 0.98e-6
 FUSED_RMS = 4.0  # each budgeted channel's logits are scaled to this RMS before they are summed
+# A lattice read at this coherence or more is the mark's coordinates nearly as written (measured: every read at
+# >= 50, after cropping 30 % or midpoint subdivision down to z = 54, gave the exact text on its own; 50 %
+# simplification leaves z = 6-40): the invariant channel, whose eigensolve is most of a read, is not read then.
+LATTICE_ALONE = 50.0
 
 
 def best_of_two(a: Optional[InvariantRead], b: Optional[InvariantRead]) -> Optional[InvariantRead]:
@@ -142,7 +147,8 @@ class InvisiblePipeline:
             mesh = self.prepare(v, f, stages, doing="reading", warn=warn)
             lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, v, key)
             stages.step("lattice")
-            invariant = self.read_invariant(mesh, v, f, key)
+            sure = lattice is not None and lattice.coherence >= LATTICE_ALONE
+            invariant = None if sure else self.read_invariant(mesh, v, f, key)
             stages.step("invariant")
             if lattice is None and (invariant is None or invariant.pvalue > INVARIANT_FPR):
                 coarse = unsubdivide(v[mesh.rep], mesh.merged_faces)
@@ -178,4 +184,6 @@ class InvisiblePipeline:
         the invariant channel's p-value is the better of this read and the fine one's, doubled (two tries)."""
         mesh = self.prepare(x, faces, Stages(0, False, ""), doing="reading", warn=False)
         lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, x, key)
+        if lattice is not None and lattice.coherence >= LATTICE_ALONE:
+            return lattice, fine
         return lattice, best_of_two(fine, self.read_invariant(mesh, x, faces, key))
