@@ -21,3 +21,12 @@ def test_bench_quick_writes_every_field(tmp_path):
     assert api["embed_s_refine"] > api["embed_s_refine0"] > 0 and api["refine_steps"] > 0 and api["extract_s"] > 0
     assert api["extract_s_no_lattice"] > 0 and api["extract_channel"] == "lattice"
     assert api["extract_channel_no_lattice"] in ("spectral", "network")
+
+
+def test_default_child_reads_the_mark_and_a_turned_copy_cold():
+    from lit_meshwm.evaluation.bench import _default_child
+
+    row = _default_child(1000)
+    assert row["read_back"] and row["extract_channel"] == "lattice"  # intact: the lattice alone
+    assert row["read_turned"] and row["extract_turned_s"] > 0  # turned, nothing cached: the invariant channel
+    assert row["mrms_diag"] <= 2.7e-4

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import resource
@@ -173,6 +174,16 @@ def _default_child(num_vertices: int) -> dict:
     row["extract_s"] = time.perf_counter() - t0
     row["read_back"] = res.message == "ACME-0042"
     row["extract_channel"] = res.channel
+    # a turned copy read as a new process would (nothing cached): the pose-invariant channel's eigensolve
+    from lit_meshwm.watermark.invariant import _LAYOUTS
+
+    _LAYOUTS.clear()
+    c, s = math.cos(0.8), math.sin(0.8)
+    turned = marked[0] @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T, marked[1]
+    t0 = time.perf_counter()
+    res = wm.extract(turned, key="k")
+    row["extract_turned_s"] = time.perf_counter() - t0
+    row["read_turned"] = res.message == "ACME-0042"
     row["torch_imported"] = "torch" in sys.modules
     row["peak_rss_mb"] = _peak_rss_mb()
     return row
@@ -438,14 +449,15 @@ def main(argv: Optional[list[str]] = None) -> int:
         rows = [bench_large(int(n), args.threads, "--_default") for n in args.default_sizes.split(",") if n]
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(json.dumps({"default": rows}, indent=2) + "\n")
-        print(f"{'vertices':>9s} {'load s':>7s} {'embed s':>8s} {'extract s':>9s} {'read':>5s} {'MRMS/diag':>10s} "
-              f"{'peak MB':>8s}  torch")
+        print(f"{'vertices':>9s} {'load s':>7s} {'embed s':>8s} {'extract s':>9s} {'read':>5s} {'turned s':>9s} "
+              f"{'read':>5s} {'MRMS/diag':>10s} {'peak MB':>8s}  torch")
         for r in rows:
             if "error" in r:
                 print(f"{r['num_vertices']:9d} error: {r['error']}")
                 continue
             print(f"{r['num_vertices']:9d} {r['load_s']:7.2f} {r['embed_s']:8.2f} {r['extract_s']:9.3f} "
-                  f"{'yes' if r['read_back'] else 'no':>5s} {r['mrms_diag']:10.2e} {r['peak_rss_mb']:8.0f}  "
+                  f"{'yes' if r['read_back'] else 'no':>5s} {r['extract_turned_s']:9.3f} "
+                  f"{'yes' if r['read_turned'] else 'no':>5s} {r['mrms_diag']:10.2e} {r['peak_rss_mb']:8.0f}  "
                   f"{'imported' if r['torch_imported'] else 'not imported'}")
         print(f"wrote {args.out}")
         return 0

@@ -65,6 +65,10 @@ class ConnectivityCache:
             self._items.popitem(last=False)
         return value
 
+    def clear(self) -> None:
+        """Forget every value (the next read solves again, as a new process would)."""
+        self._items.clear()
+
 
 @dataclass
 class SpectralBasis:
