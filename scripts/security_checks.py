@@ -10,9 +10,9 @@ corpus; Hand stand-ins), a text is embedded with the owner's key, then:
   still detected (``--reembeds`` texts on each real mesh, one on the others)?
 - **false positives**: ``extract``, ``detect`` with the text and blind ``detect`` on each unmarked mesh
   and its variants (noise 0.1 %, coordinates rounded to 1e-4 of the diagonal, float16 and float32 copies,
-  10-bit quantisation, a random similarity) read with the owner's key and ``--keys`` others, on each
-  marked mesh (as is and noisy) read with other keys, and on large unmarked torus grids (``--large``, as
-  is and rounded, five keys). A false positive is any detection, and any text
+  10-bit quantisation, a random similarity, Loop and midpoint subdivision) read with the owner's key and
+  ``--keys`` others, on each marked mesh (as is and noisy) read with other keys, and on large unmarked
+  torus grids (``--large``, as is and rounded, five keys). A false positive is any detection, and any text
   ``extract`` reports.
 
 Usage::
@@ -57,6 +57,9 @@ def variants(mesh: MeshCase, seed: int) -> dict:
         "float32": (v.astype(np.float32).astype(np.float64), f),
         "quantised 10 bits": attack_arrays(v, f, AttackSpec("quantization", 10.0), seed),
         "similarity": attack_arrays(v, f, AttackSpec("similarity", 90.0), seed),
+        # a subdivided mesh is read again on the mesh it came from: a second try, which must stay quiet too
+        "Loop subdivision": attack_arrays(v, f, AttackSpec("subdivision_loop", 1.0), seed),
+        "midpoint subdivision": attack_arrays(v, f, AttackSpec("subdivision_midpoint", 1.0), seed),
     }
 
 

@@ -19,7 +19,7 @@ import scipy.sparse.csgraph
 import scipy.sparse.linalg
 
 from lit_meshwm.baselines.base import BaselineInputError, ClassicalWatermarker, _adjacency
-from lit_meshwm.watermark.spectral import ConnectivityCache
+from lit_meshwm.geometry.cache import ConnectivityCache
 
 logger = logging.getLogger(__name__)
 

@@ -7,7 +7,8 @@
 - Mesh preparation in numpy on ``(vertices (V, 3), faces (F, 3))``, the layout of mesh files:
   :mod:`~lit_meshwm.geometry.mesh` (seams, compaction, clustering, field transfer) and
   :mod:`~lit_meshwm.geometry.coarsen` (connectivity-only coarsening, the proxy of large meshes) and
-  :mod:`~lit_meshwm.geometry.subdivision` (undoing one step of midpoint or Loop subdivision).
+  :mod:`~lit_meshwm.geometry.subdivision` (undoing one step of midpoint or Loop subdivision), with
+  :mod:`~lit_meshwm.geometry.cache` (values of a connectivity kept for the next read).
 
 The tensor functions are exported here lazily, so that the numpy modules import without torch (the
 default, invisible embedding never loads it).

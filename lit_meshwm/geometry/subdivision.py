@@ -21,11 +21,14 @@ from typing import NamedTuple, Optional
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
-from scipy.sparse.linalg import spsolve
+from scipy.sparse.linalg import cg, spsolve
+
+from lit_meshwm.geometry.cache import ConnectivityCache
 
 __all__ = ["CoarseMesh", "coarse_connectivity", "unsubdivide"]
 
 MAX_SEEDS = 8  # candidate components of the even vertices tried
+_STRUCTURES = ConnectivityCache(4)  # the last few connectivities' structures (a read under several keys)
 
 
 class CoarseMesh(NamedTuple):
@@ -61,6 +64,10 @@ def coarse_connectivity(faces: np.ndarray, num_vertices: int
     n = int(num_vertices)
     if len(f) == 0 or len(f) % 4 or n < 6:
         return None
+    return _STRUCTURES.get(f, n, "1-to-4", lambda: _structure(f, n))
+
+
+def _structure(f: np.ndarray, n: int) -> Optional[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     adj = _adjacency(f, n)
     valence = np.diff(adj.indptr)
     # the odd vertices, one per coarse edge (at least 3/2 of the F / 4 coarse faces), have valence 6
@@ -184,9 +191,13 @@ def unsubdivide(vertices: np.ndarray, faces: np.ndarray) -> Optional[CoarseMesh]
     w = np.where(inner[:, None], [0.375, 0.375, 0.125, 0.125], [0.25, 0.25, 0.25, 0.25]).ravel()
     rule = sp.csr_matrix((w, (rows, cols)), shape=(len(odd), m))
     lam = 1e-9
-    normal = (rule.T @ rule + lam * sp.identity(m)).tocsc()
-    loop = np.asarray(spsolve(normal, rule.T @ v[odd] + lam * mid)).reshape(m, 3)
+    normal = (rule.T @ rule + lam * sp.identity(m)).tocsr()
+    rhs = rule.T @ v[odd] + lam * mid
+    loop = np.empty((m, 3))
+    for axis in range(3):  # conjugate gradients from the even vertices (Loop moved them little); exact LU if stuck
+        x, info = cg(normal, rhs[:, axis], x0=mid[:, axis], rtol=1e-13, atol=0.0, maxiter=2000)
+        loop[:, axis] = x if info == 0 else spsolve(normal.tocsc(), rhs[:, axis])
     r_loop = misfit(loop, True)
     if r_mid <= r_loop:
-        return CoarseMesh(mid, coarse_faces, even, "midpoint", r_mid)
-    return CoarseMesh(loop, coarse_faces, even, "loop", r_loop)
+        return CoarseMesh(mid, coarse_faces.copy(), even.copy(), "midpoint", r_mid)
+    return CoarseMesh(loop, coarse_faces.copy(), even.copy(), "loop", r_loop)

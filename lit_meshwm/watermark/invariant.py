@@ -48,9 +48,10 @@ from typing import Optional
 
 import numpy as np
 
+from lit_meshwm.geometry.cache import ConnectivityCache
 from lit_meshwm.watermark.budget import Budget, measure_distortion
 from lit_meshwm.watermark.messages import Key, key_seed
-from lit_meshwm.watermark.spectral import ConnectivityCache, laplacian_basis
+from lit_meshwm.watermark.spectral import laplacian_basis
 
 __all__ = ["InvariantChannel", "InvariantRead"]
 
