@@ -5,7 +5,7 @@ channel within the budget less the lattice's share -> the keyed coordinate latti
 both measured against the budget (smaller shares while it is exceeded) -> the mark read back as
 extraction will read it (refused, nothing written, if a bit reads wrong). Reading: both keyed
 channels (the invariant one unless the lattice reads nearly intact, ``LATTICE_ALONE``); the logits of
-those present are summed. When neither is there and the mesh is one step of
+those present are summed. When neither is there and the mesh (up to 400k vertices) is one step of
 midpoint or Loop subdivision of another (:func:`lit_meshwm.geometry.subdivision.unsubdivide`), both are
 read again on that coarser mesh (a second try: the invariant channel's p-value doubles). numpy and
 scipy only.
@@ -46,6 +46,9 @@ FUSED_RMS = 4.0  # each budgeted channel's logits are scaled to this RMS before 
 # >= 50, after cropping 30 % or midpoint subdivision down to z = 54, gave the exact text on its own; 50 %
 # simplification leaves z = 6-40): the invariant channel, whose eigensolve is most of a read, is not read then.
 LATTICE_ALONE = 50.0
+# Meshes of more merged vertices are not checked for a subdivision: the mesh it came from would have more
+# than the invariant channel's 100k vertices, and the check and its least squares grow with the mesh.
+SUBDIVISION_MAX_VERTICES = 400_000
 
 
 def best_of_two(a: Optional[InvariantRead], b: Optional[InvariantRead]) -> Optional[InvariantRead]:
@@ -150,7 +153,8 @@ class InvisiblePipeline:
             sure = lattice is not None and lattice.coherence >= LATTICE_ALONE
             invariant = None if sure else self.read_invariant(mesh, v, f, key)
             stages.step("invariant")
-            if lattice is None and (invariant is None or invariant.pvalue > INVARIANT_FPR):
+            if (lattice is None and (invariant is None or invariant.pvalue > INVARIANT_FPR)
+                    and mesh.num_merged <= SUBDIVISION_MAX_VERTICES):
                 coarse = unsubdivide(v[mesh.rep], mesh.merged_faces)
                 if coarse is not None:  # a subdivided mesh: read the mesh it came from too
                     subdivided = coarse.scheme
