@@ -148,11 +148,7 @@ class InvisiblePipeline:
         subdivided = None
         try:
             mesh = self.prepare(v, f, stages, doing="reading", warn=warn)
-            lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, v, key)
-            stages.step("lattice")
-            sure = lattice is not None and lattice.coherence >= LATTICE_ALONE
-            invariant = None if sure else self.read_invariant(mesh, v, f, key)
-            stages.step("invariant")
+            lattice, invariant = self.read_channels(mesh, v, f, key, stages)
             if (lattice is None and (invariant is None or invariant.pvalue > INVARIANT_FPR)
                     and mesh.num_merged <= SUBDIVISION_MAX_VERTICES):
                 coarse = unsubdivide(v[mesh.rep], mesh.merged_faces)
@@ -182,12 +178,24 @@ class InvisiblePipeline:
                   "subdivided": subdivided}
         return Reading(logits[None, :], logits, channel, report)
 
+    def read_channels(self, mesh: PreparedMesh, v: np.ndarray, f: np.ndarray, key: Key, stages: Stages
+                      ) -> tuple[Optional[LatticeRead], Optional[InvariantRead]]:
+        """The lattice's read, then the invariant channel's unless the lattice reads nearly intact."""
+        lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, v, key)
+        stages.step("lattice")
+        if lattice is not None and lattice.coherence >= LATTICE_ALONE:
+            return lattice, None
+        invariant = self.read_invariant(mesh, v, f, key)
+        stages.step("invariant")
+        return lattice, invariant
+
     def read_coarse(self, x: np.ndarray, faces: np.ndarray, key: Key, fine: Optional[InvariantRead]
                     ) -> tuple[Optional[LatticeRead], Optional[InvariantRead]]:
         """Both channels' reads of the mesh a subdivided mesh came from, ``x (V0, 3)``, ``faces (F0, 3)``;
         the invariant channel's p-value is the better of this read and the fine one's, doubled (two tries)."""
-        mesh = self.prepare(x, faces, Stages(0, False, ""), doing="reading", warn=False)
-        lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, x, key)
+        quiet = Stages(0, False, "")
+        lattice, invariant = self.read_channels(self.prepare(x, faces, quiet, doing="reading", warn=False),
+                                                x, faces, key, quiet)
         if lattice is not None and lattice.coherence >= LATTICE_ALONE:
             return lattice, fine
-        return lattice, best_of_two(fine, self.read_invariant(mesh, x, faces, key))
+        return lattice, best_of_two(fine, invariant)
