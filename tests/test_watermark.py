@@ -11,7 +11,7 @@ from lit_meshwm import watermark as api
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.evaluation.cases import procedural_meshes
 from lit_meshwm.watermark import BUDGETS, measure_distortion, resolve_budget
-from lit_meshwm.watermark.invariant import InvariantChannel, bernstein_pvalue
+from lit_meshwm.watermark.invariant import InvariantChannel, bernstein_pvalue, surface_placement
 from lit_meshwm.watermark.lattice import LatticeChannel
 from lit_meshwm.watermark.watermarker import MAX_CORRECTED_BITS
 
@@ -86,12 +86,41 @@ def marked():
     return ch, v, f, v + disp, j
 
 
+def test_budget_admits_only_what_fits_every_limit():
+    ok = {"mrms_diag": 2e-4, "ndev_p99": 4.0, "ndev_mean": 0.9, "flipped": 0}
+    budget = BUDGETS["invisible"]
+    assert budget.admits(ok)
+    for name, value in (("mrms_diag", 3e-4), ("ndev_p99", 5.5), ("ndev_mean", 1.1), ("flipped", 1)):
+        assert not budget.admits({**ok, name: value}), name
+    assert resolve_budget(1e-3).max_mean_normal_deg == 2.0 and resolve_budget(2e-4).max_mean_normal_deg == 1.0
+
+
 def test_invariant_embedding_fits_its_budget(marked):
     ch, v, f, w, j = marked
     d = measure_distortion(v, w, f)
-    assert 0 < d["mrms_diag"] <= 2.7e-4 and d["ndev_p99"] <= 5.0 and d["flipped"] == 0
+    assert 0 < d["mrms_diag"] <= 2.7e-4 and d["ndev_p99"] <= 5.0 and d["ndev_mean"] <= 1.0 and d["flipped"] == 0
     louder = ch.embed(v, f, BITS, "owner", resolve_budget(1e-3))
     assert louder[1] > j and measure_distortion(v, v + louder[0], f)["mrms_diag"] > d["mrms_diag"]
+
+
+def test_surface_placement_writes_the_same_coefficients_with_less_normal_motion(marked):
+    ch, v, f, _, _ = marked
+    lay = ch.layout(f, len(v))
+    own = ch.displacement(lay, v, BITS, "owner", 0)  # the carriers' own displacement
+    place = surface_placement(lay.vectors, v, f, 0.02, 2.0)
+    placed = ch.displacement(lay, v, BITS, "owner", 0, place)
+    u = lay.vectors
+    np.testing.assert_allclose(u.T @ placed, u.T @ own, atol=1e-9 * np.abs(u.T @ own).max())  # the reader's view
+    assert not np.allclose(placed, own)
+    assert measure_distortion(v, v + placed, f)["mrms_diag"] < 0.8 * measure_distortion(v, v + own, f)["mrms_diag"]
+
+
+def test_invariant_embedding_takes_the_placement_of_the_largest_step(marked):
+    ch, v, f, w, j = marked
+    alone = InvariantChannel(placements=()).embed(v, f, BITS, "owner", BUDGETS["invisible"])
+    assert alone is not None and j >= alone[1]
+    read = ch.read(w, f, "owner")
+    assert read.pvalue < 1e-6 and read.step == j and np.array_equal(read.logits > 0, BITS.astype(bool))
 
 
 @pytest.mark.parametrize("degrees", [0, 5, 45, 90, 180])

@@ -13,7 +13,8 @@ diagonal (the mesh watermarking benchmark's convention, METRO's MRMS)::
 A numeric budget (``0 < mrms <= 0.01``) runs the invisible channels at that MRMS. Every channel of a
 numeric or preset budget fits inside it, and an embedding that would turn face normals by more than
 ``max_normal_deg`` at the 99th percentile (5 deg for ``invisible`` and numbers up to 3e-4, 10 deg above
-and for ``balanced``), or fold a face (over 90 deg), is made weaker until it does not.
+and for ``balanced``) or by more than ``max_mean_normal_deg`` on average (1 deg and 2 deg), or fold a
+face (over 90 deg), is made weaker until it does not.
 
 :func:`measure_distortion` is what ``meshwm embed`` reports: in the mesh's own units, relative to the
 diagonal, computed from the vertex displacement (no surface sampling, milliseconds):
@@ -40,12 +41,20 @@ MAX_NUMERIC_BUDGET = 0.01
 @dataclass(frozen=True)
 class Budget:
     """A distortion budget: ``name`` (a preset or ``"custom"``) and ``mrms`` (fraction of the diagonal;
-    ``None`` for ``robust``, which has none), ``max_normal_deg`` (99th percentile of the face-normal
-    change the invisible channels may reach)."""
+    ``None`` for ``robust``, which has none), ``max_normal_deg`` and ``max_mean_normal_deg`` (99th
+    percentile and mean of the face-normal change the invisible channels may reach)."""
 
     name: str
     mrms: Optional[float]
     max_normal_deg: float = 5.0
+    max_mean_normal_deg: float = 1.0
+
+    def admits(self, distortion: dict) -> bool:
+        """Whether a :func:`measure_distortion` fits: MRMS, the normal change's 99th percentile and mean,
+        and no face folded."""
+        assert self.mrms is not None  # only the invisible channels are budgeted
+        return (distortion["mrms_diag"] <= self.mrms and distortion["ndev_p99"] <= self.max_normal_deg
+                and distortion["ndev_mean"] <= self.max_mean_normal_deg and distortion["flipped"] == 0)
 
     @property
     def invisible_channels(self) -> bool:
@@ -55,7 +64,7 @@ class Budget:
 
 BUDGETS = {
     "invisible": Budget("invisible", 2.7e-4),
-    "balanced": Budget("balanced", 1e-3, max_normal_deg=10.0),
+    "balanced": Budget("balanced", 1e-3, max_normal_deg=10.0, max_mean_normal_deg=2.0),
     "robust": Budget("robust", None),
 }
 
@@ -81,7 +90,8 @@ def resolve_budget(budget: Union[str, float, Budget, None]) -> Budget:
     if not 0.0 < value <= MAX_NUMERIC_BUDGET:
         raise ValueError(f"budget: an MRMS fraction of the diagonal must be in (0, {MAX_NUMERIC_BUDGET:g}], "
                          f"got {budget!r}")
-    return Budget("custom", value, max_normal_deg=5.0 if value <= 3e-4 else 10.0)
+    low = value <= 3e-4
+    return Budget("custom", value, max_normal_deg=5.0 if low else 10.0, max_mean_normal_deg=1.0 if low else 2.0)
 
 
 def face_normals_np(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

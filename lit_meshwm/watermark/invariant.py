@@ -24,7 +24,24 @@ same kind of coefficients are expressed in a frame the mesh's own spectrum defin
   presence statistic is ``N(0, 1)``;
 - **amplitude**: the QIM error is uniform, so the vertex RMS of the mark is ``beta S / sqrt(N)``;
   ``beta = base 2^(j / 4)`` is chosen per mesh at embedding, the largest that fits the distortion
-  budget, and the reader tries every ``j`` of the grid.
+  budget, and the reader tries every ``j`` of the grid;
+- **placement along the surface**: the reader sees only ``U^T D`` of a displacement ``D (N, 3)``, so
+  every ``D`` with the same ``K x 3`` coefficients writes the same mark. The embedder can write the one
+  that costs least, ``sum_i t_i^T Q_i t_i`` for vertex ``i`` moving by ``t_i``, subject to ``U^T D = G``:
+  ``D_i = M_i (U lambda)_i`` with ``M_i = Q_i^-1`` and the ``3K x 3K`` system ``U^T M U lambda = G``.
+  Summed over the faces ``f`` at ``i``, with ``s_if = A_f |grad phi_i|^2`` (``phi_i`` the hat function
+  of ``i`` on ``f``; ``|opposite edge|^2 / 4 A_f``, large on slivers)::
+
+      Q_i = sum_f  (A_f / 3 a + turn s_if) n_f n_f^T  +  along s_if I          (a: the mean vertex area)
+
+  The first term is ``i``'s share of the squared normal motion (the MRMS the benchmark measures), the
+  second the turning of ``f``'s normal (only ``t``'s component along ``n_f`` turns it), the third
+  keeps the motion within the surface smaller than the faces (a face folds when a vertex crosses its
+  opposite edge). So flat faces stay flat, a sharp edge's vertices slide along it, and the surface
+  moves by less: on the real meshes of ``../shared/meshes`` the same coefficients cost 1.3x (the 810-v
+  SMPL hand) to 4x (spot) less MRMS. A mesh of thin limbs full of small faces (the SMPL body) turns
+  more normals that way: the embedder tries the carriers' own displacement and each placement and
+  keeps the one that fits the largest step.
 
 Reading is blind but keyed: ``u_m = v_m / d - dither_m``, coefficient logit ``-amplitude cos(2 pi u_m)``
 summed per bit, presence ``z = sum_m cos(4 pi u_m) / sqrt(M / 2)`` (the bits do not change it). The
@@ -44,12 +61,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
 from lit_meshwm.geometry.cache import ConnectivityCache
-from lit_meshwm.watermark.budget import Budget, measure_distortion
+from lit_meshwm.watermark.budget import Budget, face_normals_np, measure_distortion
 from lit_meshwm.watermark.messages import Key, key_seed
 from lit_meshwm.watermark.spectral import laplacian_basis
 
@@ -83,6 +100,44 @@ class _Layout:
     smoothing: np.ndarray  # (K, K): one smoothing iteration in this basis, U^T (I - lambda L_rw) U
 
 
+def surface_placement(vectors: np.ndarray, x: np.ndarray, faces: np.ndarray, along: float, turn: float
+                      ) -> Callable[[np.ndarray], np.ndarray]:
+    """``G (K, 3) -> D (N, 3)``: the displacement of least cost whose coefficients on ``vectors (N, K)``
+    (orthonormal columns) are ``G`` (module docstring: the cost of vertex ``i`` moving by ``t`` is
+    ``t^T Q_i t``, with weights ``along`` and ``turn``). One ``3K x 3K`` factorisation; each call is a
+    solve and two products."""
+    import scipy.linalg as sla
+
+    normals, area = face_normals_np(x, faces)
+    n, k = vectors.shape
+    mean_area = max(float(area.sum()) / max(n, 1), 1e-300)
+    across = normals[:, :, None] * normals[:, None, :]  # (F, 3, 3)
+    q = np.zeros((n, 3, 3))
+    for corner in range(3):
+        opposite = x[faces[:, (corner + 1) % 3]] - x[faces[:, (corner + 2) % 3]]
+        # A_f |grad phi_i|^2 = |opposite edge|^2 / (4 A_f): 0.58 on an equilateral face, large on a sliver
+        stiff = np.minimum((opposite**2).sum(1) / np.maximum(4.0 * area, 1e-300), 1e6)  # (F,)
+        share = across * (area / (3.0 * mean_area) + turn * stiff)[:, None, None]
+        share += along * stiff[:, None, None] * np.eye(3)
+        np.add.at(q, faces[:, corner], share)
+    lone = np.trace(q, axis1=1, axis2=2) == 0  # a vertex in no face: cost |t|^2
+    q[lone] = np.eye(3)
+    m = np.linalg.inv(q)  # (N, 3, 3), symmetric positive definite
+    system = np.empty((k, 3, k, 3))
+    for a in range(3):
+        for b in range(a, 3):
+            block = vectors.T @ (m[:, a, b, None] * vectors)  # (K, K)
+            system[:, a, :, b] = block
+            system[:, b, :, a] = block
+    factor = sla.cho_factor(system.reshape(3 * k, 3 * k))
+
+    def place(coefficients: np.ndarray) -> np.ndarray:
+        lam = sla.cho_solve(factor, np.asarray(coefficients, dtype=np.float64).reshape(-1)).reshape(k, 3)
+        return np.einsum("iab,ib->ia", m, vectors @ lam)
+
+    return place
+
+
 def bernstein_pvalue(z: float, m: int) -> float:
     """Upper bound of ``P(sum of m i.i.d. terms in [-1, 1], mean 0, variance 1/2 >= z sqrt(m / 2))``."""
     t = float(z) * math.sqrt(m / 2.0)
@@ -109,6 +164,9 @@ class InvariantChannel:
         pool: The key picks its ``M`` coefficients from the first ``pool`` (at most ``M``: all of them):
             two keys share only ``M / pool`` of their carriers, so a second mark re-quantises only that
             part of the first (measured: the first mark is still detected with its key and message).
+        placements: ``(along, turn)`` weights of the placements along the surface the embedder tries
+            besides the carriers' own displacement (module docstring; ``()``: none); it keeps the one
+            that fits the largest step.
     """
 
     num_bits: int = 64
@@ -122,6 +180,7 @@ class InvariantChannel:
     min_frame_gap: float = 0.02
     amplitude: float = 3.0
     pool: int = 256
+    placements: tuple = ((0.1, 0.3), (0.02, 2.0))
 
     @property
     def num_coefficients(self) -> int:
@@ -232,8 +291,10 @@ class InvariantChannel:
 
     # ---- embed and read ------------------------------------------------------------------------
 
-    def displacement(self, lay: _Layout, x: np.ndarray, bits: np.ndarray, key: Key, j: int) -> Optional[np.ndarray]:
-        """The displacement ``(N, 3)`` that writes ``bits (L,)`` into ``x (N, 3)`` at step ``j``."""
+    def displacement(self, lay: _Layout, x: np.ndarray, bits: np.ndarray, key: Key, j: int,
+                     place: Optional[Callable[[np.ndarray], np.ndarray]] = None) -> Optional[np.ndarray]:
+        """The displacement ``(N, 3)`` that writes ``bits (L,)`` into ``x (N, 3)`` at step ``j``: the
+        carriers' own, or ``place`` of its coefficients ``(K, 3)`` (:func:`surface_placement`)."""
         parts = self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True)
         if parts is None:
             return None
@@ -245,29 +306,50 @@ class InvariantChannel:
         q = d * (np.round(v / d - offset) + offset)
         delta = np.zeros(len(lay.carriers) * 3)
         delta[which] = (q - v) * s
-        return lay.vectors[:, lay.carriers] @ (delta.reshape(-1, 3) @ w.T)  # back to the mesh's axes
+        if place is None:
+            return lay.vectors[:, lay.carriers] @ (delta.reshape(-1, 3) @ w.T)  # back to the mesh's axes
+        coefficients = np.zeros((lay.vectors.shape[1], 3))
+        coefficients[lay.carriers] = delta.reshape(-1, 3) @ w.T
+        return place(coefficients)
 
     def embed(self, x: np.ndarray, faces: np.ndarray, bits: np.ndarray, key: Key, budget: Budget,
               diag: Optional[float] = None) -> Optional[tuple[np.ndarray, int]]:
-        """``(displacement (N, 3), j)``: the largest step of the grid whose mark fits ``budget`` (its MRMS
-        and its normal-change limit, no face folded), or ``None`` when the mesh has no layout or frame,
-        or even the smallest step does not fit."""
+        """``(displacement (N, 3), j)``: the largest step of the grid whose mark fits ``budget``
+        (:meth:`~lit_meshwm.watermark.budget.Budget.admits`: its MRMS, its normal-change limits, no face
+        folded), over the carriers' own displacement and each of ``placements``; ``None`` when the mesh
+        has no layout or frame, or even the smallest step does not fit."""
         x = np.asarray(x, dtype=np.float64)
         lay = self.layout(faces, len(x))
         if lay is None:
             return None
+        if self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True) is None:
+            return None  # no stable frame
+        best: Optional[tuple[np.ndarray, int]] = None
+        places = [None] + [surface_placement(lay.vectors, x, faces, along, turn) for along, turn in self.placements]
+        for place in places:
+            found = self._largest_step(lay, x, faces, bits, key, budget, diag, place,
+                                       None if best is None else best[1] + 1)
+            best = found or best
+        return best
+
+    def _largest_step(self, lay: _Layout, x: np.ndarray, faces: np.ndarray, bits: np.ndarray, key: Key,
+                      budget: Budget, diag: Optional[float], place: Optional[Callable[[np.ndarray], np.ndarray]],
+                      floor: Optional[int]) -> Optional[tuple[np.ndarray, int]]:
+        """The largest ``j >= floor`` (default: the grid's lowest) whose mark, placed by ``place``, fits."""
         lo, hi = int(self.steps[0]), int(self.steps[1])
-        probe = self.displacement(lay, x, bits, key, 0)
-        if probe is None:
-            return None
-        est = measure_distortion(x, x + probe, faces, diag)["mrms_diag"]
+        lo = lo if floor is None else max(lo, int(floor))
+        probe = self.displacement(lay, x, bits, key, 0, place)
+        assert probe is not None  # the frame was found
+        m = measure_distortion(x, x + probe, faces, diag)
         assert budget.mrms is not None  # an invisible-channel budget
-        j = hi if not est > 0 else min(hi, int(math.floor(4.0 * math.log2(float(budget.mrms) / est))) + SEARCH_ABOVE)
-        for j in range(max(j, lo), lo - 1, -1):  # the QIM error is random: the distortion is not monotone in j
-            disp = probe if j == 0 else self.displacement(lay, x, bits, key, j)
+        room = min(float(budget.mrms) / max(m["mrms_diag"], 1e-300),
+                   float(budget.max_normal_deg) / max(m["ndev_p99"], 1e-300),
+                   float(budget.max_mean_normal_deg) / max(m["ndev_mean"], 1e-300))
+        start = min(hi, int(math.floor(4.0 * math.log2(room))) + SEARCH_ABOVE)
+        for j in range(start, lo - 1, -1):  # the QIM error is random: the distortion is not monotone in j
+            disp = probe if j == 0 else self.displacement(lay, x, bits, key, j, place)
             assert disp is not None  # the frame does not depend on the step: found for the probe
-            m = measure_distortion(x, x + disp, faces, diag)
-            if m["mrms_diag"] <= budget.mrms and m["ndev_p99"] <= budget.max_normal_deg and m["flipped"] == 0:
+            if budget.admits(measure_distortion(x, x + disp, faces, diag)):
                 return disp, j
         return None
 

@@ -88,19 +88,18 @@ class InvisiblePipeline:
             k = None if self.lattice is None else self.lattice.exponent(x, faces)
             if k is not None:  # the lattice's RMS (a uniform error of one step at most) comes off the budget
                 share = math.sqrt(max(share**2 - (2.0**k / math.sqrt(12.0) / diag) ** 2, (share / 2) ** 2))
-            cap = float(self.budget.max_normal_deg)
+            cap, mean_cap = float(self.budget.max_normal_deg), float(self.budget.max_mean_normal_deg)
             for _ in range(BUDGET_TRIES):  # both channels together must fit: smaller shares if they do not
-                part = dataclasses.replace(self.budget, mrms=share, max_normal_deg=cap)
+                part = dataclasses.replace(self.budget, mrms=share, max_normal_deg=cap, max_mean_normal_deg=mean_cap)
                 found = self.invariant.embed(x, faces, bits, key, part, diag)
                 out = v.copy()
                 if found is not None:
                     mesh.place(out, x + found[0])
                 on_lattice = self.lattice is not None and self.lattice.write(mesh, out, bits, key)
                 total = measure_distortion(x, out[mesh.rep], faces, diag)
-                if found is None or (total["mrms_diag"] <= self.budget.mrms and total["flipped"] == 0
-                                     and total["ndev_p99"] <= self.budget.max_normal_deg):
+                if found is None or self.budget.admits(total):
                     break
-                share, cap = 0.9 * share, 0.9 * cap
+                share, cap, mean_cap = 0.9 * share, 0.9 * cap, 0.9 * mean_cap
             stages.step("channels")
             if found is None:
                 notes.append("mesh: the pose-invariant channel could not be written (too few vertices or more than "
