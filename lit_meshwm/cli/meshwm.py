@@ -328,10 +328,11 @@ Watermark a mesh file ({_FORMATS}) with a short text, an integer ID or raw bits.
 
 The output keeps the input's vertex order, faces, scale and position, UVs and colours; only vertex
 positions move. At the default budget (invisible) the surface moves by an RMS of at most 2.7e-4 of the
-bounding-box diagonal, no face normal turns by more than 5 degrees at the 99th percentile and none
-folds; the mark then survives any rotation, scaling, translation and reordering, moderate noise,
-quantisation and smoothing (keyed spectral channel), and cropping, simplification up to about half the
-faces and midpoint subdivision (keyed coordinate lattice); docs/invisible.md has the measurements. \
+bounding-box diagonal, face normals turn by at most 5 degrees at the 99th percentile and 1 degree on
+average, and no face folds; the mark then survives any rotation, scaling, translation and reordering,
+moderate noise, quantisation and smoothing, Loop and midpoint subdivision (keyed spectral channel), and
+cropping and simplification up to about half the faces (keyed coordinate lattice); docs/invisible.md
+has the measurements. \
 What it cost is printed (MRMS and Hausdorff over the diagonal, normal change).
 --strength, --refine and --spectral-step tune the robust budget only. Same-format output is a faithful
 rewrite of the input file; another suffix converts. The input is never overwritten unless --force.

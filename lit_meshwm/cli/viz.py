@@ -95,6 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--renderer", choices=("auto", "offscreen", "legacy", "matplotlib"),
                    help="renderer to try first (default: $LIT_MESHWM_RENDERER or auto)")
     d.add_argument("--title", help="figure title (default: the displacement statistics)")
+    d.add_argument("--before", action="store_true", help="also draw the original in grey, before the watermarked")
+    d.add_argument("--flat", action="store_true", help="flat shading: each face lit by its own normal, so "
+                   "dents, creases and folded faces show")
 
     s = sub.add_parser(
         "spectrum",
@@ -133,7 +136,8 @@ def _displacement(args) -> int:
         args.original, args.watermarked, out=out, attacked=args.attacked, ply=args.ply, show=args.show,
         show_watermarked=not args.no_watermarked, cmap=args.cmap, vmax=args.vmax, units=args.units, width=w,
         height=h, renderer=args.renderer, azimuth=args.view[0], elevation=args.view[1],
-        up_axis="xyz".index(args.up), title=args.title,
+        up_axis="xyz".index(args.up), title=args.title, flat=args.flat,
+        show_original=args.before,
     )
     st = res.stats
     fb = f" after {', '.join(f.split(':')[0] for f in res.fallbacks)} failed" if res.fallbacks else ""

@@ -401,8 +401,9 @@ def table_md(res: dict) -> str:
     refine, budget = model.get("refine"), model.get("budget")
     if budget is not None and budget.get("mrms") is not None:
         lines.append(f"Embedding: budget {budget['name']} (MRMS {budget['mrms']:g} of the diagonal, normal change "
-                     f"<= {budget['max_normal_deg']:g} deg at the 99th percentile): keyed pose-invariant spectral "
-                     "channel and keyed coordinate lattice, no network.")
+                     f"<= {budget['max_normal_deg']:g} deg at the 99th percentile and "
+                     f"<= {budget.get('max_mean_normal_deg', float('nan')):g} deg on average): keyed "
+                     "pose-invariant spectral channel and keyed coordinate lattice, no network.")
     elif refine is not None:
         lines.append("Embedding: " + (f"informed, {refine['steps']} steps (lr {refine['lr']:g}, margin "
                                       f"{refine['margin']:g}, w_curvature {refine['w_curvature']:g})"

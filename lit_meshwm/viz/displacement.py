@@ -212,6 +212,7 @@ def displacement_figure(
     ply: Optional[PathLike] = None,
     *,
     show_watermarked: bool = True,
+    show_original: bool = False,
     title: Optional[str] = None,
     attacked_title: str = "attacked",
     cmap: str = DEFAULT_CMAP,
@@ -224,6 +225,7 @@ def displacement_figure(
     elevation: float = 20.0,
     up_axis: int = 1,
     names: tuple[str, str] = ("original", "watermarked"),
+    flat: bool = False,
 ) -> DisplacementResult:
     """The displacement colormap of a watermarked mesh, rendered headless.
 
@@ -236,6 +238,7 @@ def displacement_figure(
         out: PNG path to write (atomic); ``None`` = only return the image.
         ply: vertex-coloured PLY path to write (see :func:`write_displacement_ply`).
         show_watermarked: draw the watermarked mesh (grey) next to the coloured original.
+        show_original: also draw the original in grey before it (a before / after pair).
         title: figure title (default: the displacement statistics).
         cmap: a matplotlib colormap name.
         vmax: top of the colour scale (default: the largest displacement).
@@ -245,6 +248,7 @@ def displacement_figure(
             or auto; see :mod:`lit_meshwm.viz.render`).
         azimuth, elevation, up_axis: the view (same camera for every panel).
         names: the two meshes' names for error messages.
+        flat: shade every face by its own normal (:meth:`MeshView.flat`) instead of smoothly.
 
     Returns:
         DisplacementResult: the displacement, the image, which renderer drew it and timings.
@@ -259,6 +263,9 @@ def displacement_figure(
     views = [MeshView(verts, faces, displacement_colors(disp, vmax, cmap))]
     titles = ["original: displacement"]
     frame = [verts]
+    if show_original:
+        views.append(MeshView(verts, faces, np.array(GREY)))
+        titles.append("original")
     if show_watermarked:
         views.append(MeshView(verts_w, faces, np.array(GREY)))
         titles.append("watermarked")
@@ -269,7 +276,7 @@ def displacement_figure(
         titles.append(attacked_title)
         frame.append(va)
     cam = camera_for(frame, azimuth=azimuth, elevation=elevation, up_axis=up_axis, aspect=width / height)
-    rendered = render_meshes(views, cam, width, height, renderer=renderer)
+    rendered = render_meshes([v.flat() for v in views] if flat else views, cam, width, height, renderer=renderer)
     stats = {"max": disp.max(), "mean": disp.mean(), "rms": np.sqrt((disp ** 2).mean())}
     if title is None:
         title = (f"Per-vertex displacement ({units}): max {stats['max']:.3g}, mean {stats['mean']:.3g}, "

@@ -169,6 +169,12 @@ class MeshView:
         if len(self.colors) != len(self.verts):
             raise RendererError(f"colors has {len(self.colors)} rows, verts {len(self.verts)}")
 
+    def flat(self) -> "MeshView":
+        """The same mesh with three vertices of its own per face, so every face is shaded by its own
+        normal (flat shading: dents and folds show; colours stay per original vertex)."""
+        corners = self.faces.reshape(-1)
+        return MeshView(self.verts[corners], np.arange(len(corners)).reshape(-1, 3), self.colors[corners])
+
 
 @dataclass
 class ProbeResult:

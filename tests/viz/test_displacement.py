@@ -94,6 +94,19 @@ def test_attacked_copy_with_another_topology_gets_its_own_panel(bumped, mpl):
     assert three.image.shape[1] > two.image.shape[1] * 1.3
 
 
+def test_flat_view_gives_each_face_its_own_vertices_and_a_before_panel_is_drawn(sphere, bumped, mpl):
+    verts, faces = sphere
+    colours = np.random.default_rng(0).random((len(verts), 3))
+    flat = MeshView(verts, faces, colours).flat()
+    assert flat.faces.shape == faces.shape and len(flat.verts) == 3 * len(faces)
+    np.testing.assert_array_equal(flat.verts[flat.faces], verts[faces])  # the same triangles
+    np.testing.assert_array_equal(flat.colors[flat.faces], colours[faces])  # each corner keeps its colour
+    v, f, verts_w, _ = bumped
+    two = displacement_figure(v, f, verts_w, width=160, height=120, flat=True)
+    three = displacement_figure(v, f, verts_w, width=160, height=120, flat=True, show_original=True)
+    assert three.image.shape[1] > two.image.shape[1] * 1.3
+
+
 def test_ply_keeps_the_vertices_and_stores_colours_and_the_displacement(tmp_path, bumped):
     verts, faces, verts_w, amount = bumped
     path = write_displacement_ply(tmp_path / "d.ply", verts, faces, amount)
