@@ -1,4 +1,4 @@
-"""Robustness at equal distortion: the API's budgeted channels against Bin, L-M and Laplacian.
+"""Robustness at equal distortion: the API's budgeted channels and the network against Bin, L-M and Laplacian.
 
 Every method embeds the same random 64 bits into the same meshes at several strengths; each
 watermarked mesh goes through the same attacks (the mesh watermarking benchmark's grid at the strengths
@@ -8,6 +8,8 @@ measured in each mesh's own units (:func:`lit_meshwm.watermark.measure_distortio
 component's area-weighted RMS over the bounding-box diagonal, the first-order METRO MRMS).
 
 - ``ours``: ``lit_meshwm.load(budget=B)``, ``embed_bits`` / ``extract_logits`` with a key, for budgets B;
+- ``network``: the shipped network alone, ``load(budget="robust", spectral_step=0, lattice=False,
+  refine=0, strength=S)`` (the networks' pose handling kept), at vertex RMS S in the unit cube;
 - ``bin`` (Cho 2007) and ``lm`` (Bors & Luo 2013) at several ``alpha``; ``laplacian`` (Cayre 2003, PCA
   aligned so rotation can be read) at several ``strength`` (``lit_meshwm.baselines``).
 
@@ -25,6 +27,7 @@ import csv
 import json
 import time
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 
@@ -39,6 +42,7 @@ ATTACKS = [("identity", None), ("similarity", 45.0), ("similarity", 90.0), ("sim
            ("simplification", 0.5), ("benchmark_crop", 0.7), ("subdivision_loop", 1.0), ("subdivision_midpoint", 1.0)]
 SETTINGS = {
     "ours": [("budget", b) for b in (1e-4, 2.7e-4, 5e-4, 1e-3, 2e-3)],
+    "network": [("strength", s) for s in (0.004, 0.01, 0.03)],
     "bin": [("alpha", a) for a in (0.02, 0.05, 0.1, 0.2)],
     "lm": [("alpha", a) for a in (0.05, 0.1, 0.2)],
     "laplacian": [("strength", s) for s in (0.1, 0.3, 1.0)],
@@ -47,10 +51,15 @@ KEY = "rate-distortion"
 
 
 class _Ours:
-    """The API's budgeted channels behind the baselines' ``embed`` / ``extract_bits``."""
+    """The API's budgeted channels behind the baselines' ``embed`` / ``extract_bits``; ``network``: the
+    shipped network alone (the robust pipeline without its spectral channel, lattice and informed
+    embedding), its vertex RMS in the unit cube set to ``strength`` (0.03: the card's own)."""
 
-    def __init__(self, budget: float):
-        self.wm = lit_meshwm.load(budget=budget)
+    def __init__(self, budget: float = 2.7e-4, strength: Optional[float] = None):
+        if strength is None:
+            self.wm = lit_meshwm.load(budget=budget)
+        else:
+            self.wm = lit_meshwm.load(budget="robust", spectral_step=0, lattice=False, refine=0, strength=strength)
 
     def embed(self, v, f, bits):
         return self.wm.embed_bits(v, f, bits, key=KEY)
@@ -62,6 +71,8 @@ class _Ours:
 def build(method: str, name: str, value: float):
     if method == "ours":
         return _Ours(value)
+    if method == "network":
+        return _Ours(strength=value)
     extra = {"pca_align": True} if method == "laplacian" else {}
     return build_baseline(method, 64, **{name: value}, **extra)
 
