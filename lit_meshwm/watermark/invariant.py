@@ -38,10 +38,10 @@ same kind of coefficients are expressed in a frame the mesh's own spectrum defin
   second the turning of ``f``'s normal (only ``t``'s component along ``n_f`` turns it), the third
   keeps the motion within the surface smaller than the faces (a face folds when a vertex crosses its
   opposite edge). So flat faces stay flat, a sharp edge's vertices slide along it, and the surface
-  moves by less: on the real meshes of ``../shared/meshes`` the same coefficients cost 1.3x (the 810-v
-  SMPL hand) to 4x (spot) less MRMS. A mesh of thin limbs full of small faces (the SMPL body) turns
-  more normals that way: the embedder tries the carriers' own displacement and each placement and
-  keeps the one that fits the largest step.
+  moves by less: on the real meshes of ``../shared/meshes`` the same coefficients cost 1.3-1.7x (the
+  810-v SMPL hand) to 2.0-4.6x (the armadillo) less MRMS, for the two ``placements``. A mesh of thin
+  limbs full of small faces (the SMPL body) turns more normals that way: the embedder tries the
+  carriers' own displacement and each placement and keeps the one that fits the largest step.
 
 Reading is blind but keyed: ``u_m = v_m / d - dither_m``, coefficient logit ``-amplitude cos(2 pi u_m)``
 summed per bit, presence ``z = sum_m cos(4 pi u_m) / sqrt(M / 2)`` (the bits do not change it). The
