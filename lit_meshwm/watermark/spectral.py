@@ -27,8 +27,10 @@ one). It needs the embedding's connectivity and orientation: cropping, simplific
 rotation give ``z`` near 0, and the API then reads the coordinate lattice (:mod:`lit_meshwm.watermark.lattice`)
 or the trained extractor instead (:meth:`lit_meshwm.watermark.watermarker.MeshWatermarker.extract_logits`).
 
-Cost: one sparse shift-invert eigensolve (``scipy.sparse.linalg.eigsh``) of the 48 eigenpairs, measured
-on one thread: 0.04 s at 810 vertices, 0.16 s at 2930, 0.27 s at 6890, 0.88 s at 14587, 5.1 s at 49999.
+Cost: one sparse shift-invert eigensolve (``scipy.sparse.linalg.eigsh`` on a minimum-degree factorisation)
+of the 48 eigenpairs, measured on one thread on the real meshes of ``../shared/meshes``, the other core
+busy: 0.02 s at 810 vertices, 0.08 s at 3225, 0.16 s at 6890, 0.70 s at 14587, 2.4 s at 49999 (eigsh's
+own factorisation: 4.7 s at 49999, the same below 15k).
 """
 from __future__ import annotations
 
@@ -40,6 +42,7 @@ import numpy as np
 __all__ = ["SpectralBasis", "SpectralChannel", "laplacian_basis"]
 
 DENSE_BELOW = 400  # vertices: dense eigh (exact, deterministic) below, sparse shift-invert above
+SHIFT = 1e-3  # shift-invert about -SHIFT: L + SHIFT I is positive definite (L's smallest eigenvalue is 0)
 
 
 @dataclass
@@ -67,8 +70,14 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int) -> SpectralBas
         return SpectralBasis(w[:k], u[:, :k])
     import scipy.sparse.linalg as sla
 
+    # Shift-invert with our own factorisation of the SPD ``L + shift I``: a symmetric (minimum-degree
+    # on A^T + A) ordering without pivoting fills about half of what eigsh's default (COLAMD, partial
+    # pivoting) does, so both the factorisation and each of the ~2.5 k solves cost about half.
+    lu = sla.splu((lap + SHIFT * sp.eye(n, format="csc")).tocsc(), permc_spec="MMD_AT_PLUS_A",
+                  diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    op = sla.LinearOperator((n, n), matvec=lu.solve, dtype=np.float64)
     v0 = 1.0 + np.sin(np.arange(n, dtype=np.float64))  # deterministic start (not the constant vector)
-    w, u = sla.eigsh(lap.tocsc(), k=k, sigma=-1e-3, which="LM", v0=v0)
+    w, u = sla.eigsh(lap.tocsc(), k=k, sigma=-SHIFT, which="LM", v0=v0, OPinv=op)
     order = np.argsort(w)
     return SpectralBasis(w[order], u[:, order])
 
