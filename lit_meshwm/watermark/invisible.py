@@ -146,7 +146,7 @@ class InvisiblePipeline:
         stages = stages_for(len(v), progress, 4, f"extract {len(v)} vertices")
         subdivided = None
         try:
-            mesh = self.prepare(v, f, stages, doing="reading", warn=warn)
+            mesh = self.prepare(v, f, stages, doing="reading", warn=warn, inspect=False)
             lattice, invariant = self.read_channels(mesh, v, f, key, stages)
             if (lattice is None and (invariant is None or invariant.pvalue > INVARIANT_FPR)
                     and mesh.num_merged <= SUBDIVISION_MAX_VERTICES):
@@ -193,7 +193,7 @@ class InvisiblePipeline:
         """Both channels' reads of the mesh a subdivided mesh came from, ``x (V0, 3)``, ``faces (F0, 3)``;
         the invariant channel's p-value is the better of this read and the fine one's, doubled (two tries)."""
         quiet = Stages(0, False, "")
-        lattice, invariant = self.read_channels(self.prepare(x, faces, quiet, doing="reading", warn=False),
+        lattice, invariant = self.read_channels(self.prepare(x, faces, quiet, doing="reading", warn=False, inspect=False),
                                                 x, faces, key, quiet)
         if lattice is not None and lattice.coherence >= LATTICE_ALONE:
             return lattice, fine

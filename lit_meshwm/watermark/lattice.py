@@ -64,6 +64,7 @@ __all__ = ["LatticeChannel", "LatticeRead"]
 _MAX_STEPS_FROM_ORIGIN = 2.0**21  # float32 has 24 bits: keep 3 of them below the half step
 PILOT_EVERY = 8  # one coordinate (cell and axis) in 8 carries bit 0
 SEARCH_SAMPLE = 50_000  # vertices the step search reads (every n-th); the chosen step then reads all
+EDGE_SAMPLE = 20_000  # faces (every n-th) whose edges give the step's 10th-percentile edge length
 
 
 @dataclass(frozen=True)
@@ -118,7 +119,7 @@ class LatticeChannel:
         """The step exponent ``k`` (``delta = 2^k``) for the mesh ``x (N, 3)``, ``faces (F, 3)``."""
         diag = float(np.linalg.norm(x.max(0) - x.min(0)))
         faces = np.asarray(faces)
-        edges = _edge_lengths(x, faces[:: max(1, len(faces) // (2 * SEARCH_SAMPLE))])  # a sample: the percentile
+        edges = _edge_lengths(x, faces[:: max(1, len(faces) // EDGE_SAMPLE)])  # a sample: the percentile
         edges = edges[edges > 0]
         if not diag > 0 or not len(edges):
             return None

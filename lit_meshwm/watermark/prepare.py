@@ -168,10 +168,12 @@ def unit_frame(vertices: np.ndarray, referenced: np.ndarray, frame: FrameSetting
 
 def prepare_mesh(vertices: np.ndarray, faces: np.ndarray, frame: FrameSettings, proxy: ProxySettings,
                  stages: Stages, warn: bool = True, build_proxy: bool = True, doing: str = "watermarking",
-                 notes: Optional[list] = None) -> PreparedMesh:
+                 notes: Optional[list] = None, inspect: bool = True) -> PreparedMesh:
     """What the channels read of a mesh (see :class:`PreparedMesh`). ``build_proxy=False``: above the
     proxy threshold, leave ``pos`` / ``faces`` / ``labels`` unset until :func:`with_proxy` (the other
-    channels read the merged mesh only). Mesh problems are logged (or appended to ``notes``)."""
+    channels read the merged mesh only). Mesh problems are logged (or appended to ``notes``);
+    ``inspect=False`` (reading) leaves out the zero-area faces and non-manifold edges, which cost a
+    sort of every edge (0.1 s at 100k vertices) and matter to an embedding only."""
     referenced = np.zeros(len(vertices), dtype=bool)
     referenced[faces.ravel()] = True
     center, scale = unit_frame(vertices, referenced, frame)
@@ -182,7 +184,7 @@ def prepare_mesh(vertices: np.ndarray, faces: np.ndarray, frame: FrameSettings, 
     if len(good) == 0:
         raise MeshInputError("mesh: every face is degenerate (repeated vertices)")
     clustered = len(merged) > proxy.cluster_threshold
-    zero_area, non_manifold = (0, 0) if clustered else count_problems(merged, good)  # (cost above it)
+    zero_area, non_manifold = count_problems(merged, good) if inspect and not clustered else (0, 0)
     num_bad = len(mfaces) - len(good) + zero_area
     if warn and (num_bad or non_manifold):
         note = (f"mesh has {num_bad} degenerate faces and {non_manifold} non-manifold edges: {doing} anyway "
