@@ -33,7 +33,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-__all__ = ["BUDGETS", "Budget", "face_normals_np", "measure_distortion", "resolve_budget"]
+__all__ = ["BUDGETS", "Budget", "DistortionMeter", "face_normals_np", "measure_distortion", "resolve_budget"]
 
 MAX_NUMERIC_BUDGET = 0.01
 
@@ -102,6 +102,43 @@ def face_normals_np(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.nd
     return n / np.maximum(norm, 1e-300)[:, None], norm / 2.0
 
 
+class DistortionMeter:
+    """:func:`measure_distortion` against one ``original (V, 3)`` on ``faces (F, 3)``, for many marked
+    versions: the original's normals, areas and diagonal are computed once (the embedder measures every
+    step it tries)."""
+
+    def __init__(self, original: np.ndarray, faces: np.ndarray, diag: Optional[float] = None):
+        self.x = np.asarray(original, dtype=np.float64)
+        self.faces = np.asarray(faces, dtype=np.int64)
+        self.used = np.zeros(len(self.x), dtype=bool)  # the vertices in faces (a mask: no sort)
+        self.used[self.faces.ravel()] = True
+        if diag is None:
+            used = self.x[self.used]
+            diag = float(np.linalg.norm(used.max(0) - used.min(0))) if len(used) else 0.0
+        self.diag = max(float(diag), 1e-300)
+        self.n0, self.area = face_normals_np(self.x, self.faces)
+        self.total = float(self.area.sum())
+        self.ok0 = np.linalg.norm(self.n0, axis=1) > 0.5
+
+    def __call__(self, marked: np.ndarray) -> dict:
+        faces, n0 = self.faces, self.n0
+        y = np.asarray(marked, dtype=np.float64)
+        d = y - self.x  # (V, 3)
+        n1, _ = face_normals_np(y, faces)
+        e = np.einsum("fkc,fc->fk", d[faces], n0)  # (F, 3) normal component at each corner
+        mean_sq = ((e**2).sum(1) + e[:, 0] * e[:, 1] + e[:, 1] * e[:, 2] + e[:, 2] * e[:, 0]) / 6.0  # (F,)
+        mrms = float(np.sqrt((mean_sq * self.area).sum() / self.total)) if self.total > 0 else 0.0
+        ok = self.ok0 & (np.linalg.norm(n1, axis=1) > 0.5)
+        angle = np.degrees(np.arccos(np.clip((n0[ok] * n1[ok]).sum(1), -1.0, 1.0)))
+        return {
+            "mrms_diag": mrms / self.diag,
+            "hd_diag": float(np.linalg.norm(d[self.used], axis=1).max()) / self.diag if self.used.any() else 0.0,
+            "ndev_mean": float(angle.mean()) if len(angle) else 0.0,
+            "ndev_p99": float(np.percentile(angle, 99)) if len(angle) else 0.0,
+            "flipped": int((angle > 90.0).sum()),
+        }
+
+
 def measure_distortion(original: np.ndarray, marked: np.ndarray, faces: np.ndarray,
                        diag: Optional[float] = None) -> dict:
     """Distortion of ``marked (V, 3)`` against ``original (V, 3)`` on ``faces (F, 3)`` (see the module
@@ -110,27 +147,4 @@ def measure_distortion(original: np.ndarray, marked: np.ndarray, faces: np.ndarr
     Args:
         diag: The bounding-box diagonal to divide by (default: of the vertices in ``faces``).
     """
-    x = np.asarray(original, dtype=np.float64)
-    y = np.asarray(marked, dtype=np.float64)
-    faces = np.asarray(faces, dtype=np.int64)
-    if diag is None:
-        used = x[np.unique(faces)]
-        diag = float(np.linalg.norm(used.max(0) - used.min(0)))
-    diag = max(float(diag), 1e-300)
-    d = y - x  # (V, 3)
-    n0, area = face_normals_np(x, faces)
-    n1, _ = face_normals_np(y, faces)
-    e = np.einsum("fkc,fc->fk", d[faces], n0)  # (F, 3) normal component at each corner
-    mean_sq = ((e**2).sum(1) + e[:, 0] * e[:, 1] + e[:, 1] * e[:, 2] + e[:, 2] * e[:, 0]) / 6.0  # (F,)
-    total = float(area.sum())
-    mrms = float(np.sqrt((mean_sq * area).sum() / total)) if total > 0 else 0.0
-    ok = (np.linalg.norm(n0, axis=1) > 0.5) & (np.linalg.norm(n1, axis=1) > 0.5)
-    angle = np.degrees(np.arccos(np.clip((n0[ok] * n1[ok]).sum(1), -1.0, 1.0)))
-    used = np.unique(faces)
-    return {
-        "mrms_diag": mrms / diag,
-        "hd_diag": float(np.linalg.norm(d[used], axis=1).max()) / diag if len(used) else 0.0,
-        "ndev_mean": float(angle.mean()) if len(angle) else 0.0,
-        "ndev_p99": float(np.percentile(angle, 99)) if len(angle) else 0.0,
-        "flipped": int((angle > 90.0).sum()),
-    }
+    return DistortionMeter(original, faces, diag)(marked)

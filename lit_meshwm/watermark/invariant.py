@@ -66,7 +66,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from lit_meshwm.geometry.cache import ConnectivityCache
-from lit_meshwm.watermark.budget import Budget, face_normals_np, measure_distortion
+from lit_meshwm.watermark.budget import Budget, DistortionMeter, face_normals_np
 from lit_meshwm.watermark.messages import Key, key_seed
 from lit_meshwm.watermark.spectral import laplacian_basis
 
@@ -325,22 +325,22 @@ class InvariantChannel:
         if self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True) is None:
             return None  # no stable frame
         best: Optional[tuple[np.ndarray, int]] = None
+        meter = DistortionMeter(x, faces, diag)
         places = [None] + [surface_placement(lay.vectors, x, faces, along, turn) for along, turn in self.placements]
         for place in places:
-            found = self._largest_step(lay, x, faces, bits, key, budget, diag, place,
-                                       None if best is None else best[1] + 1)
+            found = self._largest_step(lay, x, bits, key, budget, meter, place, None if best is None else best[1] + 1)
             best = found or best
         return best
 
-    def _largest_step(self, lay: _Layout, x: np.ndarray, faces: np.ndarray, bits: np.ndarray, key: Key,
-                      budget: Budget, diag: Optional[float], place: Optional[Callable[[np.ndarray], np.ndarray]],
+    def _largest_step(self, lay: _Layout, x: np.ndarray, bits: np.ndarray, key: Key, budget: Budget,
+                      meter: DistortionMeter, place: Optional[Callable[[np.ndarray], np.ndarray]],
                       floor: Optional[int]) -> Optional[tuple[np.ndarray, int]]:
         """The largest ``j >= floor`` (default: the grid's lowest) whose mark, placed by ``place``, fits."""
         lo, hi = int(self.steps[0]), int(self.steps[1])
         lo = lo if floor is None else max(lo, int(floor))
         probe = self.displacement(lay, x, bits, key, 0, place)
         assert probe is not None  # the frame was found
-        m = measure_distortion(x, x + probe, faces, diag)
+        m = meter(x + probe)
         assert budget.mrms is not None  # an invisible-channel budget
         room = min(float(budget.mrms) / max(m["mrms_diag"], 1e-300),
                    float(budget.max_normal_deg) / max(m["ndev_p99"], 1e-300),
@@ -349,7 +349,7 @@ class InvariantChannel:
         for j in range(start, lo - 1, -1):  # the QIM error is random: the distortion is not monotone in j
             disp = probe if j == 0 else self.displacement(lay, x, bits, key, j, place)
             assert disp is not None  # the frame does not depend on the step: found for the probe
-            if budget.admits(measure_distortion(x, x + disp, faces, diag)):
+            if budget.admits(meter(x + disp)):
                 return disp, j
         return None
 

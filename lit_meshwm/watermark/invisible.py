@@ -193,8 +193,8 @@ class InvisiblePipeline:
         """Both channels' reads of the mesh a subdivided mesh came from, ``x (V0, 3)``, ``faces (F0, 3)``;
         the invariant channel's p-value is the better of this read and the fine one's, doubled (two tries)."""
         quiet = Stages(0, False, "")
-        lattice, invariant = self.read_channels(self.prepare(x, faces, quiet, doing="reading", warn=False, inspect=False),
-                                                x, faces, key, quiet)
+        mesh = self.prepare(x, faces, quiet, doing="reading", warn=False, inspect=False)
+        lattice, invariant = self.read_channels(mesh, x, faces, key, quiet)
         if lattice is not None and lattice.coherence >= LATTICE_ALONE:
             return lattice, fine
         return lattice, best_of_two(fine, invariant)

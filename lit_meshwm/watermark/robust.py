@@ -267,7 +267,8 @@ class RobustPipeline:
         """The lattice if present, else the spectral channel if coherent, else the network."""
         stages = stages_for(len(v), progress, 6, f"extract {len(v)} vertices")
         try:
-            mesh = self.prepare(v, f, stages, build_proxy=False, doing="reading", inspect=False)  # the proxy only if needed
+            # the proxy only if needed
+            mesh = self.prepare(v, f, stages, build_proxy=False, doing="reading", inspect=False)
             lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, v, key)
             stages.step("lattice")
             spectral = coherence = None
