@@ -236,9 +236,11 @@ class InvariantChannel:
             return None, 0
         basis = laplacian_basis(faces, num_vertices, k)
         u, w = basis.vectors, basis.eigvals
-        skew = (u**3).sum(0)  # (K,)
-        u = u * np.where(skew < 0, -1.0, 1.0)[None, :]
-        signed = np.abs(skew) >= float(self.min_skew) * np.abs(u**3).sum(0)
+        cubes = u**3
+        skew = cubes.sum(0)  # (K,)
+        signed = np.abs(skew) >= float(self.min_skew) * np.abs(cubes).sum(0)
+        del cubes
+        u *= np.where(skew < 0, -1.0, 1.0)[None, :]  # (the basis is this layout's own)
         tol = float(self.gap) * max(float(w[-1]), 1e-12)
         apart = np.diff(w) > tol
         lone = np.zeros(len(w), dtype=bool)
@@ -247,11 +249,7 @@ class InvariantChannel:
         carriers = np.flatnonzero(lone[ref:] & signed[ref:]) + ref
         if len(carriers) < self.num_carriers:
             return None, int(lone[ref:].sum())
-        f = np.asarray(faces, dtype=np.int64)
-        e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-        e = np.unique(np.sort(e, axis=1), axis=0)
-        deg = np.bincount(e.ravel(), minlength=num_vertices).astype(np.float64)
-        g = u.T @ (u / np.maximum(deg, 1.0)[:, None])  # (K, K): U^T D^-1 U
+        g = u.T @ (u / np.maximum(basis.degrees, 1.0)[:, None])  # (K, K): U^T D^-1 U
         step = np.eye(len(w)) - SMOOTHING_LAMBDA * g * w[None, :]  # U^T (I - lambda D^-1 (D - A)) U
         return _Layout(u, ref, carriers[: self.num_carriers], signed, step), int(lone[ref:].sum())
 

@@ -47,11 +47,12 @@ SHIFT = 1e-3  # shift-invert about -SHIFT: L + SHIFT I is positive definite (L's
 
 @dataclass
 class SpectralBasis:
-    """The ``K`` smoothest eigenpairs of a mesh's combinatorial Laplacian: ``eigvals (K,)`` ascending,
-    ``vectors (N, K)`` orthonormal."""
+    """The ``K`` smoothest eigenpairs of a mesh's combinatorial Laplacian ``D - A``: ``eigvals (K,)``
+    ascending, ``vectors (N, K)`` orthonormal, and the vertex ``degrees (N,)`` (``D``)."""
 
     eigvals: np.ndarray
     vectors: np.ndarray
+    degrees: np.ndarray
 
 
 def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int) -> SpectralBasis:
@@ -63,11 +64,12 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int) -> SpectralBas
     e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
     adj = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
     adj = ((adj + adj.T) > 0).astype(np.float64)
-    lap = sp.diags(np.asarray(adj.sum(1)).ravel()) - adj
+    degrees = np.asarray(adj.sum(1)).ravel()
+    lap = sp.diags(degrees) - adj
     k = min(int(k), n - 1)
     if n < DENSE_BELOW:
         w, u = np.linalg.eigh(lap.toarray())
-        return SpectralBasis(w[:k], u[:, :k])
+        return SpectralBasis(w[:k], u[:, :k], degrees)
     import scipy.sparse.linalg as sla
 
     # Shift-invert with our own factorisation of the SPD ``L + shift I``: a symmetric (minimum-degree
@@ -79,7 +81,7 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int) -> SpectralBas
     v0 = 1.0 + np.sin(np.arange(n, dtype=np.float64))  # deterministic start (not the constant vector)
     w, u = sla.eigsh(lap.tocsc(), k=k, sigma=-SHIFT, which="LM", v0=v0, OPinv=op)
     order = np.argsort(w)
-    return SpectralBasis(w[order], u[:, order])
+    return SpectralBasis(w[order], u[:, order], degrees)
 
 
 @dataclass(frozen=True)
