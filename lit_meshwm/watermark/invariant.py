@@ -54,8 +54,9 @@ number of ``(j, n)`` tried (a family-wise bound).
 
 Like every spectral channel it needs the embedding's connectivity: simplification, subdivision,
 remeshing and cropping take it away (the coordinate lattice reads most of those). Its cost is one sparse
-eigensolve of about 70 eigenpairs (measured on one core: 0.05 s at 810 vertices, 1 s at 15k, 5 s at
-50k), so meshes of more than ``MAX_VERTICES`` merged vertices get none (the lattice alone).
+eigensolve of 110 eigenpairs (measured on one core of the real meshes of ``../shared/meshes``, the other
+core busy: 0.06 s at 810 vertices, 1.5 s at 14.6k, 8 s at 50k), so meshes of more than ``MAX_VERTICES``
+merged vertices get none (the lattice alone).
 """
 from __future__ import annotations
 
@@ -75,7 +76,7 @@ __all__ = ["InvariantChannel", "InvariantRead"]
 SMOOTHING_ITERATIONS = (0, 1, 2, 3, 5, 7, 10, 14, 20, 30, 40, 50)  # hypotheses of the reader (lambda 0.1)
 SMOOTHING_LAMBDA = 0.1
 SEARCH_ABOVE = 2  # steps above the estimate the embedder also tries
-MAX_VERTICES = 100_000  # the eigensolve costs ~5 s at 50k vertices on one core: above this, no channel
+MAX_VERTICES = 100_000  # the eigensolve costs ~8 s at 50k vertices on one core: above this, no channel
 _LAYOUTS = ConnectivityCache(4)  # the last few connectivities' layouts
 
 
