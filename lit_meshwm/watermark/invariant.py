@@ -317,19 +317,33 @@ class InvariantChannel:
         (:meth:`~lit_meshwm.watermark.budget.Budget.admits`: its MRMS, its normal-change limits, no face
         folded), over the carriers' own displacement and each of ``placements``; ``None`` when the mesh
         has no layout or frame, or even the smallest step does not fit."""
+        fit = self.embedder(x, faces, diag)
+        return None if fit is None else fit(bits, key, budget)
+
+    def embedder(self, x: np.ndarray, faces: np.ndarray, diag: Optional[float] = None
+                 ) -> Optional[Callable[[np.ndarray, Key, Budget], Optional[tuple[np.ndarray, int]]]]:
+        """:meth:`embed` as ``fit(bits, key, budget)``, with what depends on the mesh alone (the layout,
+        the frame check, the distortion meter and the placements' factorisations) done once: the
+        pipeline tries smaller budgets with it when the lattice's share does not fit. ``None``: the mesh
+        has no layout or frame."""
         x = np.asarray(x, dtype=np.float64)
         lay = self.layout(faces, len(x))
         if lay is None:
             return None
         if self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True) is None:
             return None  # no stable frame
-        best: Optional[tuple[np.ndarray, int]] = None
         meter = DistortionMeter(x, faces, diag)
         places = [None] + [surface_placement(lay.vectors, x, faces, along, turn) for along, turn in self.placements]
-        for place in places:
-            found = self._largest_step(lay, x, bits, key, budget, meter, place, None if best is None else best[1] + 1)
-            best = found or best
-        return best
+
+        def fit(bits: np.ndarray, key: Key, budget: Budget) -> Optional[tuple[np.ndarray, int]]:
+            best: Optional[tuple[np.ndarray, int]] = None
+            for place in places:
+                found = self._largest_step(lay, x, bits, key, budget, meter, place,
+                                           None if best is None else best[1] + 1)
+                best = found or best
+            return best
+
+        return fit
 
     def _largest_step(self, lay: _Layout, x: np.ndarray, bits: np.ndarray, key: Key, budget: Budget,
                       meter: DistortionMeter, place: Optional[Callable[[np.ndarray], np.ndarray]],
