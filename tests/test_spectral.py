@@ -30,6 +30,9 @@ def test_basis_is_orthonormal_ascending_and_starts_with_the_constant_vector():
     np.testing.assert_allclose(b.vectors.T @ b.vectors, np.eye(20), atol=1e-8)
     assert np.all(np.diff(b.eigvals) >= -1e-12) and abs(b.eigvals[0]) < 1e-8
     assert np.allclose(np.abs(b.vectors[:, 0]), 1 / np.sqrt(len(v)), atol=1e-6)
+    f = np.asarray(f)
+    edges = np.unique(np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1), axis=0)
+    np.testing.assert_array_equal(b.degrees, np.bincount(edges.ravel(), minlength=len(v)))  # distinct neighbours
 
 
 def test_dense_and_sparse_solvers_agree():
