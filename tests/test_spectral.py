@@ -114,3 +114,26 @@ def test_bad_settings_are_refused():
         SpectralChannel(step=0.0)
     with pytest.raises(ValueError):
         SpectralChannel(num_eigs=10)
+
+
+def test_coarse_basis_is_orthonormal_close_to_the_exact_one_and_ignores_vertex_order():
+    v, f = irregular(n=20000)  # 6875 vertices, above COARSE_ABOVE
+    exact = laplacian_basis(f, len(v), 40)
+    coarse = laplacian_basis(f, len(v), 40, coarse=True)
+    assert coarse.coarse and not exact.coarse
+    np.testing.assert_allclose(coarse.vectors.T @ coarse.vectors, np.eye(40), atol=1e-8)
+    assert np.all(coarse.eigvals[1:] >= exact.eigvals[1:] - 1e-9)  # Galerkin: upper bounds
+    assert np.all(coarse.eigvals[1:] <= 1.6 * exact.eigvals[1:])
+    assert np.all(np.abs(exact.vectors[:, :6].T @ coarse.vectors[:, :6]).diagonal() > 0.9)  # the smoothest agree
+    perm = np.random.default_rng(0).permutation(len(v))
+    moved = laplacian_basis(np.argsort(perm)[f], len(v), 40, coarse=True)  # the same connectivity, reordered
+    np.testing.assert_allclose(moved.eigvals, coarse.eigvals, rtol=1e-8, atol=1e-12)
+    apart = np.flatnonzero(np.minimum(np.diff(coarse.eigvals)[:-1], np.diff(coarse.eigvals)[1:]) > 1e-6) + 1
+    cos = np.abs((coarse.vectors[perm].T @ moved.vectors).diagonal())
+    np.testing.assert_allclose(cos[apart], 1.0, atol=1e-6)
+
+
+def test_a_symmetric_mesh_gets_the_exact_basis():
+    sphere = trimesh.creation.icosphere(5)  # 10242 vertices the connectivity cannot tell apart
+    b = laplacian_basis(np.asarray(sphere.faces), len(sphere.vertices), 20, coarse=True)
+    assert not b.coarse

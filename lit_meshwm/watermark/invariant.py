@@ -54,9 +54,10 @@ number of ``(j, n)`` tried (a family-wise bound).
 
 Like every spectral channel it needs the embedding's connectivity: simplification, subdivision,
 remeshing and cropping take it away (the coordinate lattice reads most of those). Its cost is one sparse
-eigensolve of 110 eigenpairs (measured on one core of the real meshes of ``../shared/meshes``, the other
-core busy: 0.06 s at 810 vertices, 1.5 s at 14.6k, 8 s at 50k), so meshes of more than ``MAX_VERTICES``
-merged vertices get none (the lattice alone).
+eigensolve of 110 eigenpairs: exact up to ``spectral.COARSE_ABOVE`` vertices (0.06 s at 810 on one
+core), above it on a coarse space of the connectivity's own clusters (``laplacian_basis(coarse=True)``:
+2.4 s at 50k vertices instead of 7.2 s), so the smoothing model ``T`` is computed from ``L U`` itself;
+meshes of more than ``MAX_VERTICES`` merged vertices get none (the lattice alone).
 """
 from __future__ import annotations
 
@@ -76,7 +77,7 @@ __all__ = ["InvariantChannel", "InvariantRead"]
 SMOOTHING_ITERATIONS = (0, 1, 2, 3, 5, 7, 10, 14, 20, 30, 40, 50)  # hypotheses of the reader (lambda 0.1)
 SMOOTHING_LAMBDA = 0.1
 SEARCH_ABOVE = 2  # steps above the estimate the embedder also tries
-MAX_VERTICES = 100_000  # the eigensolve costs ~8 s at 50k vertices on one core: above this, no channel
+MAX_VERTICES = 100_000  # the channel's placements and step search grow with N: above this, no channel
 _LAYOUTS = ConnectivityCache(4)  # the last few connectivities' layouts
 
 
@@ -235,7 +236,7 @@ class InvariantChannel:
         """The layout of the ``k`` lowest eigenvectors, or ``None``; and how many of them are simple."""
         if num_vertices < k + 2:
             return None, 0
-        basis = laplacian_basis(faces, num_vertices, k)
+        basis = laplacian_basis(faces, num_vertices, k, coarse=True)
         u, w = basis.vectors, basis.eigvals
         cubes = u**3
         skew = cubes.sum(0)  # (K,)
@@ -250,8 +251,8 @@ class InvariantChannel:
         carriers = np.flatnonzero(lone[ref:] & signed[ref:]) + ref
         if len(carriers) < self.num_carriers:
             return None, int(lone[ref:].sum())
-        g = u.T @ (u / np.maximum(basis.degrees, 1.0)[:, None])  # (K, K): U^T D^-1 U
-        step = np.eye(len(w)) - SMOOTHING_LAMBDA * g * w[None, :]  # U^T (I - lambda D^-1 (D - A)) U
+        walk = (basis.laplacian @ u) / np.maximum(basis.degrees, 1.0)[:, None]  # (N, K): D^-1 (D - A) U
+        step = np.eye(len(w)) - SMOOTHING_LAMBDA * (u.T @ walk)  # U^T (I - lambda D^-1 (D - A)) U
         return _Layout(u, ref, carriers[: self.num_carriers], signed, step), int(lone[ref:].sum())
 
     def _frame(self, c: np.ndarray, lay: _Layout, strict: bool) -> Optional[tuple[np.ndarray, float]]:

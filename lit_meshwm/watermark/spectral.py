@@ -35,7 +35,7 @@ own factorisation: 4.7 s at 49999, the same below 15k).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -43,20 +43,44 @@ __all__ = ["SpectralBasis", "SpectralChannel", "laplacian_basis"]
 
 DENSE_BELOW = 400  # vertices: dense eigh (exact, deterministic) below, sparse shift-invert above
 SHIFT = 1e-3  # shift-invert about -SHIFT: L + SHIFT I is positive definite (L's smallest eigenvalue is 0)
+COARSE_ABOVE = 5000  # vertices: a coarse basis (laplacian_basis(coarse=True)) above, the exact one below
+COARSE_RATIO = 8  # vertices per cluster of a coarse basis
+COARSE_MAX = 6000  # clusters of a coarse basis, at most
+COARSE_SMOOTHING = 3  # damped Jacobi steps on the clusters' indicators
+COARSE_NAMED = 0.9  # a coarse basis needs this share of vertices named uniquely by the connectivity
 
 
 @dataclass
 class SpectralBasis:
-    """The ``K`` smoothest eigenpairs of a mesh's combinatorial Laplacian ``D - A``: ``eigvals (K,)``
-    ascending, ``vectors (N, K)`` orthonormal, and the vertex ``degrees (N,)`` (``D``)."""
+    """The ``K`` smoothest eigenpairs of a mesh's combinatorial Laplacian ``L = D - A``: ``eigvals (K,)``
+    ascending, ``vectors (N, K)`` orthonormal, the vertex ``degrees (N,)`` (``D``) and ``laplacian``
+    (``L``, sparse CSR). A ``coarse`` basis is the Galerkin approximation of :func:`laplacian_basis`:
+    orthonormal, smooth, but ``L U != U diag(eigvals)``."""
 
     eigvals: np.ndarray
     vectors: np.ndarray
     degrees: np.ndarray
+    laplacian: Any
+    coarse: bool = False
 
 
-def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int) -> SpectralBasis:
-    """The ``min(k, N - 1)`` smallest eigenpairs of ``D - A`` for ``faces (F, 3)`` on ``N`` vertices."""
+def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int, coarse: bool = False) -> SpectralBasis:
+    """The ``min(k, N - 1)`` smallest eigenpairs of ``D - A`` for ``faces (F, 3)`` on ``N`` vertices.
+
+    With ``coarse`` and more than ``COARSE_ABOVE`` vertices, the Galerkin approximation on a coarse
+    space instead (what smoothed-aggregation multigrid uses): the vertices are clustered by connectivity
+    alone (:func:`lit_meshwm.geometry.coarsen.coarsen_labels`, ``N / COARSE_RATIO`` clusters, at most
+    ``COARSE_MAX``), the clusters' indicator vectors are smoothed by ``COARSE_SMOOTHING`` damped Jacobi
+    steps into ``P (N, C)``, and ``P^T L P v = mu P^T P v`` is solved on the ``C`` clusters; ``U = P V``
+    has orthonormal columns. Its eigenvalues are above ``L``'s (7-27 % on the procedural meshes of 10k
+    and 100k vertices) and its vectors are not ``L``'s, but they depend on the connectivity alone, like
+    ``L``'s: a reader of the same connectivity rebuilds the same basis. A mesh whose vertices the
+    connectivity does not tell apart (fewer than ``COARSE_NAMED`` of them with a name of their own: a
+    mirror symmetry) gets the exact basis, since its clusters would depend on the vertex order.
+    Measured on one thread, a training on the other core (110 eigenpairs, exact -> coarse): 0.76 ->
+    0.34 s at 10k vertices (procedural), 7.2 -> 2.4 s on the 50k-vertex real skull, 12.9 -> 2.6 s at
+    100k (procedural).
+    """
     import scipy.sparse as sp
 
     n = int(num_vertices)
@@ -65,23 +89,56 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int) -> SpectralBas
     adj = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
     adj = ((adj + adj.T) > 0).astype(np.float64)
     degrees = np.asarray(adj.sum(1)).ravel()
-    lap = sp.diags(degrees) - adj
+    lap = (sp.diags(degrees) - adj).tocsr()
     k = min(int(k), n - 1)
     if n < DENSE_BELOW:
         w, u = np.linalg.eigh(lap.toarray())
-        return SpectralBasis(w[:k], u[:, :k], degrees)
+        return SpectralBasis(w[:k], u[:, :k], degrees, lap)
+    if coarse and n > COARSE_ABOVE:
+        from lit_meshwm.geometry.coarsen import vertex_names
+
+        names = vertex_names(faces, n)
+        if len(np.unique(names)) >= COARSE_NAMED * n:  # else a symmetry: clusters would follow vertex order
+            return _galerkin_basis(faces, names, lap, degrees, k)
+    w, u = _shift_invert(lap.tocsc(), k)
+    return SpectralBasis(w, u, degrees, lap)
+
+
+def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarray, k: int) -> SpectralBasis:
+    """The coarse basis of :func:`laplacian_basis` (``coarse=True``)."""
+    import scipy.sparse as sp
+
+    from lit_meshwm.geometry.coarsen import coarsen_labels
+
+    n = len(degrees)
+    labels = coarsen_labels(faces, n, max(min(n // COARSE_RATIO, COARSE_MAX), 4 * k), names=names)
+    c = int(labels.max()) + 1
+    p = sp.csr_matrix((np.ones(n), (np.arange(n), labels)), shape=(n, c))
+    jacobi = (sp.eye(n, format="csr") - (2.0 / 3.0) * sp.diags(1.0 / np.maximum(degrees, 1.0)) @ lap).tocsr()
+    for _ in range(COARSE_SMOOTHING):
+        p = jacobi @ p
+    w, v = _shift_invert((p.T @ lap @ p).tocsc(), min(k, c - 1), (p.T @ p).tocsc())
+    return SpectralBasis(w, p @ v, degrees, lap, coarse=True)
+
+
+def _shift_invert(lap, k: int, mass=None) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` smallest eigenpairs of ``lap x = w mass x`` (``mass`` the identity when ``None``), both
+    sparse CSC and symmetric, ``lap`` semi-definite: ascending ``w``, ``mass``-orthonormal ``x``."""
+    import scipy.sparse as sp
     import scipy.sparse.linalg as sla
 
-    # Shift-invert with our own factorisation of the SPD ``L + shift I``: a symmetric (minimum-degree
+    n = lap.shape[0]
+    # Shift-invert with our own factorisation of the SPD ``L + shift M``: a symmetric (minimum-degree
     # on A^T + A) ordering without pivoting fills about half of what eigsh's default (COLAMD, partial
     # pivoting) does, so both the factorisation and each of the ~2.5 k solves cost about half.
-    lu = sla.splu((lap + SHIFT * sp.eye(n, format="csc")).tocsc(), permc_spec="MMD_AT_PLUS_A",
-                  diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+    shifted = lap + SHIFT * (sp.eye(n, format="csc") if mass is None else mass)
+    lu = sla.splu(shifted.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                  options={"SymmetricMode": True})
     op = sla.LinearOperator((n, n), matvec=lu.solve, dtype=np.float64)
     v0 = 1.0 + np.sin(np.arange(n, dtype=np.float64))  # deterministic start (not the constant vector)
-    w, u = sla.eigsh(lap.tocsc(), k=k, sigma=-SHIFT, which="LM", v0=v0, OPinv=op)
+    w, u = sla.eigsh(lap, k=k, M=mass, sigma=-SHIFT, which="LM", v0=v0, OPinv=op)
     order = np.argsort(w)
-    return SpectralBasis(w[order], u[:, order], degrees)
+    return w[order], u[:, order]
 
 
 @dataclass(frozen=True)
