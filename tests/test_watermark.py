@@ -11,8 +11,10 @@ from lit_meshwm import watermark as api
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.evaluation.cases import procedural_meshes
 from lit_meshwm.watermark import BUDGETS, measure_distortion, resolve_budget
+from lit_meshwm.watermark.budget import DistortionMeter
 from lit_meshwm.watermark.invariant import InvariantChannel, bernstein_pvalue, surface_placement
 from lit_meshwm.watermark.lattice import LatticeChannel
+from lit_meshwm.watermark.spectral import laplacian_basis
 from lit_meshwm.watermark.watermarker import MAX_CORRECTED_BITS
 
 
@@ -67,6 +69,8 @@ def test_measure_distortion_of_a_known_move():
     folded[60, 2] = 0.0
     folded[60, :2] += [0.25, 0.25]  # the centre vertex dragged over its neighbours: faces turn over
     assert measure_distortion(v, folded, f)["flipped"] > 0
+    mask = DistortionMeter(v, f).folded(folded)  # which faces: those at the dragged vertex only
+    assert mask.sum() == measure_distortion(v, folded, f)["flipped"] and np.all(np.any(f[mask] == 60, axis=1))
 
 
 def test_bernstein_bound_is_a_probability_that_falls():
@@ -143,6 +147,22 @@ def test_invariant_channel_reads_through_noise_and_smoothing(marked):
         read = ch.read(attacked, f, "owner")
         assert read.pvalue < 1e-6 and (np.asarray(read.logits > 0) == BITS.astype(bool)).mean() >= 0.95
     assert ch.read(smooth(w, f, 10), f, "owner").smoothing > 0  # the reader undid the smoothing
+
+
+def test_invariant_channel_on_a_coarse_basis_reads_any_pose_and_noise():
+    v, f = blob(0, 20000)  # 6875 vertices: the layout's basis is the coarse one (spectral.COARSE_ABOVE)
+    ch = InvariantChannel()
+    assert ch.layout(f, len(v)) is not None and laplacian_basis(f, len(v), 8, coarse=True).coarse
+    disp, _ = ch.embed(v, f, BITS, "owner", BUDGETS["invisible"])
+    w = v + disp
+    assert measure_distortion(v, w, f)["mrms_diag"] <= 2.7e-4
+    perm = np.random.default_rng(1).permutation(len(w))
+    turned = 2.0 * Rotation.from_rotvec([0.0, 2.0, 1.0]).apply(w)[perm]
+    radius = np.linalg.norm(w - w.mean(0), axis=1).mean()
+    noisy = turned + np.random.default_rng(2).uniform(-1, 1, w.shape) * 0.006 * radius
+    for attacked in (turned, noisy):
+        read = ch.read(attacked, np.argsort(perm)[f], "owner")
+        assert read.pvalue < 1e-6 and (np.asarray(read.logits > 0) == BITS.astype(bool)).mean() >= 0.95
 
 
 def test_invariant_channel_needs_the_key(marked):

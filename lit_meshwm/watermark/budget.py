@@ -120,6 +120,11 @@ class DistortionMeter:
         self.total = float(self.area.sum())
         self.ok0 = np.linalg.norm(self.n0, axis=1) > 0.5
 
+    def folded(self, marked: np.ndarray) -> np.ndarray:
+        """The faces ``(F,)`` bool that ``marked (V, 3)`` turns by more than 90 deg (``flipped``)."""
+        n1, _ = face_normals_np(np.asarray(marked, dtype=np.float64), self.faces)
+        return self.ok0 & (np.linalg.norm(n1, axis=1) > 0.5) & ((self.n0 * n1).sum(1) < 0.0)
+
     def __call__(self, marked: np.ndarray) -> dict:
         faces, n0 = self.faces, self.n0
         y = np.asarray(marked, dtype=np.float64)

@@ -23,7 +23,7 @@ import numpy as np
 from lit_meshwm.errors import MeshInputError
 from lit_meshwm.geometry.mesh import compact, drop_degenerate
 from lit_meshwm.geometry.subdivision import unsubdivide
-from lit_meshwm.watermark.budget import measure_distortion
+from lit_meshwm.watermark.budget import DistortionMeter
 from lit_meshwm.watermark.invariant import InvariantChannel, InvariantRead
 from lit_meshwm.watermark.lattice import LatticeChannel, LatticeRead
 from lit_meshwm.watermark.messages import Key
@@ -35,6 +35,7 @@ logger = logging.getLogger(__name__)
 
 __all__ = ["INVARIANT_FPR", "InvisiblePipeline"]
 
+UNFOLD_ROUNDS = 3  # rounds of putting back the vertices of faces the lattice's rounding folded over
 BUDGET_TRIES = 4  # rounds of 10 % smaller MRMS and normal-change shares for the invariant channel when both exceed
 # Budgeted extraction claims a mark when either keyed channel is present: the lattice at coherence >= 6 (a
 # ~N(0, 1) statistic over 7 step exponents: <= 7e-9 a try, at most two tries: the mesh and the one it was
@@ -90,14 +91,23 @@ class InvisiblePipeline:
                 share = math.sqrt(max(share**2 - (2.0**k / math.sqrt(12.0) / diag) ** 2, (share / 2) ** 2))
             cap, mean_cap = float(self.budget.max_normal_deg), float(self.budget.max_mean_normal_deg)
             fit = self.invariant.embedder(x, faces, diag)
+            meter = DistortionMeter(x, faces, diag)
             for _ in range(BUDGET_TRIES):  # both channels together must fit: smaller shares if they do not
                 part = dataclasses.replace(self.budget, mrms=share, max_normal_deg=cap, max_mean_normal_deg=mean_cap)
                 found = None if fit is None else fit(bits, key, part)
                 out = v.copy()
                 if found is not None:
                     mesh.place(out, x + found[0])
+                placed = out.copy()
                 on_lattice = self.lattice is not None and self.lattice.write(mesh, out, bits, key)
-                total = measure_distortion(x, out[mesh.rep], faces, diag)
+                total = meter(out[mesh.rep])
+                for _ in range(UNFOLD_ROUNDS):  # the lattice's rounding folded a sliver: not those vertices
+                    if not total["flipped"]:
+                        break
+                    corners = np.zeros(len(x), dtype=bool)
+                    corners[faces[meter.folded(out[mesh.rep])].ravel()] = True
+                    out[corners[mesh.rep]] = placed[corners[mesh.rep]]
+                    total = meter(out[mesh.rep])
                 if found is None or self.budget.admits(total):
                     break
                 share, cap, mean_cap = 0.9 * share, 0.9 * cap, 0.9 * mean_cap
