@@ -100,14 +100,14 @@ class InvisiblePipeline:
                     mesh.place(out, x + found[0])
                 placed = out.copy()
                 on_lattice = self.lattice is not None and self.lattice.write(mesh, out, bits, key)
-                total = meter(out[mesh.rep])
-                for _ in range(UNFOLD_ROUNDS):  # the lattice's rounding folded a sliver: not those vertices
-                    if not total["flipped"]:
+                for _ in range(UNFOLD_ROUNDS if on_lattice else 0):  # the lattice's rounding folded a sliver:
+                    folded = meter.folded(out[mesh.rep])  # put its vertices back where the invariant channel put them
+                    if not folded.any():
                         break
                     corners = np.zeros(len(x), dtype=bool)
-                    corners[faces[meter.folded(out[mesh.rep])].ravel()] = True
+                    corners[faces[folded].ravel()] = True
                     out[corners[mesh.rep]] = placed[corners[mesh.rep]]
-                    total = meter(out[mesh.rep])
+                total = meter(out[mesh.rep])
                 if found is None or self.budget.admits(total):
                     break
                 share, cap, mean_cap = 0.9 * share, 0.9 * cap, 0.9 * mean_cap
