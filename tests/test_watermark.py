@@ -194,6 +194,36 @@ def test_lattice_is_keyed():
     assert other is None or (np.asarray(other.logits > 0) == BITS.astype(bool)).mean() < 0.8
 
 
+def test_lattice_quick_search_reads_a_large_mesh_as_the_full_search_does(monkeypatch):
+    from lit_meshwm.watermark import lattice
+
+    g = np.stack(np.meshgrid(np.arange(160.0), np.arange(160.0), indexing="ij"), -1).reshape(-1, 2)
+    v = np.c_[g, 3.0 * np.sin(g[:, :1] / 9.0) * np.cos(g[:, 1:] / 13.0)]  # 25600 vertices: a bumpy sheet
+    q = np.arange(160 * 160).reshape(160, 160)[:-1, :-1].ravel()
+    f = np.concatenate([np.c_[q, q + 160, q + 1], np.c_[q + 1, q + 160, q + 161]])
+    lat = LatticeChannel()
+    on = lat.embed(v, f, BITS, salt=7)
+    noisy = on + np.random.default_rng(0).normal(0, 0.02 * 2.0 ** lat.exponent(v, f), on.shape)
+    sizes, read_at, quick_sample = [], LatticeChannel._read_at, lattice.QUICK_SAMPLE
+
+    def spy(self, x, k, salt=0):
+        sizes.append(len(x))
+        return read_at(self, x, k, salt)
+
+    monkeypatch.setattr(LatticeChannel, "_read_at", spy)
+    for x in (on, noisy):
+        sizes.clear()
+        quick = lat.read(x, f, salt=7)
+        assert sizes[0] < len(v) and sizes[-1] == len(v) and len(sizes) == 8  # 7 steps on a sample, then one read
+        monkeypatch.setattr(lattice, "QUICK_SAMPLE", 10**9)  # the full search alone
+        full = lat.read(x, f, salt=7)
+        monkeypatch.setattr(lattice, "QUICK_SAMPLE", quick_sample)
+        assert quick.exponent == full.exponent and quick.coherence == full.coherence
+        np.testing.assert_array_equal(quick.logits, full.logits)
+        assert np.array_equal(quick.logits > 0, BITS.astype(bool))
+    assert lat.read(v, f, salt=7) is None  # no mark: neither search claims one
+
+
 # ---- the API's default -------------------------------------------------------------------------
 
 

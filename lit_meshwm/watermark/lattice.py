@@ -64,6 +64,8 @@ __all__ = ["LatticeChannel", "LatticeRead"]
 _MAX_STEPS_FROM_ORIGIN = 2.0**21  # float32 has 24 bits: keep 3 of them below the half step
 PILOT_EVERY = 8  # one coordinate (cell and axis) in 8 carries bit 0
 SEARCH_SAMPLE = 50_000  # vertices the step search reads (every n-th); the chosen step then reads all
+QUICK_SAMPLE = 10_000  # vertices a first, quick step search reads; its step is taken at this coherence or more
+QUICK_COHERENCE = 20.0
 EDGE_SAMPLE = 20_000  # faces (every n-th) whose edges give the step's 10th-percentile edge length
 
 
@@ -176,18 +178,31 @@ class LatticeChannel:
 
     def read(self, x: np.ndarray, faces: np.ndarray, salt: int = 0) -> Optional[LatticeRead]:
         """The channel's logits in the vertices ``x (N, 3)`` (distinct positions), or ``None`` when no
-        exponent near the reader's estimate shows the lattice."""
+        exponent near the reader's estimate shows the lattice. The exponents are tried on every n-th
+        vertex, first ~``QUICK_SAMPLE`` of them: a coherence of ``QUICK_COHERENCE`` there (an unmarked
+        mesh's is ~N(0, 1)) settles the step, else ~``SEARCH_SAMPLE``; the step found reads all."""
         x = np.asarray(x, dtype=np.float64)
         k0 = self.exponent(x, faces)
         if k0 is None:
             return None
+        if len(x) > 2 * QUICK_SAMPLE:  # a clear mark shows its step on a small sample already
+            quick = self._search(x[:: len(x) // QUICK_SAMPLE], k0, salt)
+            if quick is not None and quick.coherence >= QUICK_COHERENCE:
+                found = self._read_at(x, quick.exponent, salt)
+                if found is not None:
+                    return found
         sample = x[:: max(1, len(x) // SEARCH_SAMPLE)]  # the exponent is found on at most ~2x this many
+        best = self._search(sample, k0, salt)
+        return best if best is None or len(sample) == len(x) else self._read_at(x, best.exponent, salt)
+
+    def _search(self, x: np.ndarray, k0: int, salt: int) -> Optional[LatticeRead]:
+        """The most coherent :meth:`_read_at` of ``x`` over the exponents within ``search`` of ``k0``."""
         best = None
         for k in range(k0 + int(self.search), k0 - int(self.search) - 1, -1):
-            found = self._read_at(sample, k, salt)
+            found = self._read_at(x, k, salt)
             if found is not None and (best is None or found.coherence > best.coherence):
                 best = found
-        return best if best is None or len(sample) == len(x) else self._read_at(x, best.exponent, salt)
+        return best
 
     # ---- the pipeline's interface: a prepared mesh and a key ------------------------------------
 
