@@ -12,7 +12,7 @@ from lit_meshwm.errors import MeshWMError
 from lit_meshwm.evaluation.cases import procedural_meshes
 from lit_meshwm.watermark import BUDGETS, measure_distortion, resolve_budget
 from lit_meshwm.watermark.budget import DistortionMeter
-from lit_meshwm.watermark.invariant import InvariantChannel, bernstein_pvalue, surface_placement
+from lit_meshwm.watermark.invariant import _PAIRS, InvariantChannel, _inverse, bernstein_pvalue, surface_placements
 from lit_meshwm.watermark.lattice import LatticeChannel
 from lit_meshwm.watermark.spectral import laplacian_basis
 from lit_meshwm.watermark.watermarker import MAX_CORRECTED_BITS
@@ -111,12 +111,27 @@ def test_surface_placement_writes_the_same_coefficients_with_less_normal_motion(
     ch, v, f, _, _ = marked
     lay = ch.layout(f, len(v))
     own = ch.displacement(lay, v, BITS, "owner", 0)  # the carriers' own displacement
-    place = surface_placement(lay.vectors, v, f, 0.02, 2.0)
+    place = surface_placements(lay.vectors, v, f, [(0.02, 2.0)])[0]
     placed = ch.displacement(lay, v, BITS, "owner", 0, place)
     u = lay.vectors
-    np.testing.assert_allclose(u.T @ placed, u.T @ own, atol=1e-9 * np.abs(u.T @ own).max())  # the reader's view
+    # the reader's view, exact although the system is float32's
+    np.testing.assert_allclose(u.T @ placed, u.T @ own, atol=1e-12 * np.abs(u.T @ own).max())
+    g = u.T @ own
+    np.testing.assert_allclose(place(2.0 * g), 2.0 * placed, rtol=1e-9, atol=1e-15)  # linear
     assert not np.allclose(placed, own)
     assert measure_distortion(v, v + placed, f)["mrms_diag"] < 0.8 * measure_distortion(v, v + own, f)["mrms_diag"]
+
+
+def test_inverse_of_symmetric_3x3_entries():
+    rng = np.random.default_rng(0)
+    a = rng.standard_normal((50, 3, 3))
+    q = a @ a.transpose(0, 2, 1) + 0.1 * np.eye(3)
+    q[7] = 0.0  # a vertex in no face: the identity
+    entries = np.stack([q[:, i, j] for i, j in _PAIRS])
+    want = np.linalg.inv(q[np.arange(50) != 7])
+    got = _inverse(entries)
+    np.testing.assert_allclose(got[:, 7], [1, 0, 0, 1, 0, 1])
+    np.testing.assert_allclose(np.stack([want[:, i, j] for i, j in _PAIRS]), got[:, np.arange(50) != 7], rtol=1e-9)
 
 
 def test_invariant_embedding_takes_the_placement_of_the_largest_step(marked):

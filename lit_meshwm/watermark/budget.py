@@ -33,7 +33,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-__all__ = ["BUDGETS", "Budget", "DistortionMeter", "face_normals_np", "measure_distortion", "resolve_budget"]
+__all__ = ["BUDGETS", "Budget", "DistortionMeter", "cross3", "face_normals_np", "measure_distortion", "resolve_budget"]
 
 MAX_NUMERIC_BUDGET = 0.01
 
@@ -97,15 +97,26 @@ def resolve_budget(budget: Union[str, float, Budget, None]) -> Budget:
 def face_normals_np(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(unit normals (F, 3), areas (F,))`` of ``x (V, 3)``, ``faces (F, 3)`` in numpy; degenerate faces
     get a zero normal (the torch version for training is :func:`lit_meshwm.geometry.face_normals`)."""
-    n = np.cross(x[faces[:, 1]] - x[faces[:, 0]], x[faces[:, 2]] - x[faces[:, 0]])  # (F, 3)
-    norm = np.linalg.norm(n, axis=1)
-    return n / np.maximum(norm, 1e-300)[:, None], norm / 2.0
+    xt = np.ascontiguousarray(np.asarray(x, dtype=np.float64).T)  # (3, V): one gather per corner
+    ft = np.ascontiguousarray(np.asarray(faces).T)  # (3, F)
+    corners = np.take(xt, ft, axis=1)  # (3, 3, F) (np.take: several times faster than indexing)
+    n, norm = cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    return (n / np.maximum(norm, 1e-300)).T, norm / 2.0
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(a x b (3, F), |a x b| (F,))`` of component-major ``a, b (3, F)`` (``np.cross`` is slower)."""
+    n = np.empty_like(a)
+    n[0] = a[1] * b[2] - a[2] * b[1]
+    n[1] = a[2] * b[0] - a[0] * b[2]
+    n[2] = a[0] * b[1] - a[1] * b[0]
+    return n, np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
 
 
 class DistortionMeter:
     """:func:`measure_distortion` against one ``original (V, 3)`` on ``faces (F, 3)``, for many marked
-    versions: the original's normals, areas and diagonal are computed once (the embedder measures every
-    step it tries)."""
+    versions: the original's normals, areas, edges and diagonal are computed once (the embedder measures
+    every step it tries), and each version's displacement is gathered at the faces' corners once."""
 
     def __init__(self, original: np.ndarray, faces: np.ndarray, diag: Optional[float] = None):
         self.x = np.asarray(original, dtype=np.float64)
@@ -116,28 +127,42 @@ class DistortionMeter:
             used = self.x[self.used]
             diag = float(np.linalg.norm(used.max(0) - used.min(0))) if len(used) else 0.0
         self.diag = max(float(diag), 1e-300)
-        self.n0, self.area = face_normals_np(self.x, self.faces)
+        self.ft = np.ascontiguousarray(self.faces.T)  # (3, F)
+        xt = np.ascontiguousarray(self.x.T)  # (3, V)
+        corners = np.take(xt, self.ft, axis=1)  # (3, 3, F)
+        self.e1, self.e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]  # (3, F) edges from corner 0
+        n0, norm0 = cross3(self.e1, self.e2)
+        self.n0t = n0 / np.maximum(norm0, 1e-300)  # (3, F) unit normals
+        self.n0, self.area = self.n0t.T, norm0 / 2.0
         self.total = float(self.area.sum())
-        self.ok0 = np.linalg.norm(self.n0, axis=1) > 0.5
+        self.ok0 = norm0 > 0.5e-300  # not degenerate (a unit normal, not a zero one)
+
+    def _normals(self, marked: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(displacement (3, V), its value at the corners (3 components, 3 corners, F), marked normals
+        (3, F) unnormalised and their norms (F,))``."""
+        d = np.ascontiguousarray((np.asarray(marked, dtype=np.float64) - self.x).T)  # (3, V)
+        dc = np.take(d, self.ft, axis=1)  # (3, 3, F)
+        n1, norm1 = cross3(self.e1 + dc[:, 1] - dc[:, 0], self.e2 + dc[:, 2] - dc[:, 0])
+        return d, dc, n1, norm1
 
     def folded(self, marked: np.ndarray) -> np.ndarray:
         """The faces ``(F,)`` bool that ``marked (V, 3)`` turns by more than 90 deg (``flipped``)."""
-        n1, _ = face_normals_np(np.asarray(marked, dtype=np.float64), self.faces)
-        return self.ok0 & (np.linalg.norm(n1, axis=1) > 0.5) & ((self.n0 * n1).sum(1) < 0.0)
+        _, _, n1, norm1 = self._normals(marked)
+        return self.ok0 & (norm1 > 0.5e-300) & ((self.n0t * n1).sum(0) < 0.0)
 
     def __call__(self, marked: np.ndarray) -> dict:
-        faces, n0 = self.faces, self.n0
-        y = np.asarray(marked, dtype=np.float64)
-        d = y - self.x  # (V, 3)
-        n1, _ = face_normals_np(y, faces)
-        e = np.einsum("fkc,fc->fk", d[faces], n0)  # (F, 3) normal component at each corner
-        mean_sq = ((e**2).sum(1) + e[:, 0] * e[:, 1] + e[:, 1] * e[:, 2] + e[:, 2] * e[:, 0]) / 6.0  # (F,)
+        d, dc, n1, norm1 = self._normals(marked)
+        n0 = self.n0t
+        e = dc[0] * n0[0] + dc[1] * n0[1] + dc[2] * n0[2]  # (3 corners, F): normal component at each corner
+        mean_sq = (e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[0] * e[1] + e[1] * e[2] + e[2] * e[0]) / 6.0  # (F,)
         mrms = float(np.sqrt((mean_sq * self.area).sum() / self.total)) if self.total > 0 else 0.0
-        ok = self.ok0 & (np.linalg.norm(n1, axis=1) > 0.5)
-        angle = np.degrees(np.arccos(np.clip((n0[ok] * n1[ok]).sum(1), -1.0, 1.0)))
+        ok = self.ok0 & (norm1 > 0.5e-300)
+        cos = (n0[0] * n1[0] + n0[1] * n1[1] + n0[2] * n1[2]) / np.maximum(norm1, 1e-300)
+        angle = np.degrees(np.arccos(np.clip(cos[ok], -1.0, 1.0)))
+        moved = (d * d).sum(0)[self.used]
         return {
             "mrms_diag": mrms / self.diag,
-            "hd_diag": float(np.linalg.norm(d[self.used], axis=1).max()) / self.diag if self.used.any() else 0.0,
+            "hd_diag": float(np.sqrt(moved.max())) / self.diag if len(moved) else 0.0,
             "ndev_mean": float(angle.mean()) if len(angle) else 0.0,
             "ndev_p99": float(np.percentile(angle, 99)) if len(angle) else 0.0,
             "flipped": int((angle > 90.0).sum()),

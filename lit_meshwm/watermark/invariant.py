@@ -68,7 +68,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from lit_meshwm.geometry.cache import ConnectivityCache
-from lit_meshwm.watermark.budget import Budget, DistortionMeter, face_normals_np
+from lit_meshwm.watermark.budget import Budget, DistortionMeter, cross3
 from lit_meshwm.watermark.messages import Key, key_seed
 from lit_meshwm.watermark.spectral import laplacian_basis
 
@@ -102,40 +102,74 @@ class _Layout:
     smoothing: np.ndarray  # (K, K): one smoothing iteration in this basis, U^T (I - lambda L_rw) U
 
 
-def surface_placement(vectors: np.ndarray, x: np.ndarray, faces: np.ndarray, along: float, turn: float
-                      ) -> Callable[[np.ndarray], np.ndarray]:
-    """``G (K, 3) -> D (N, 3)``: the displacement of least cost whose coefficients on ``vectors (N, K)``
-    (orthonormal columns) are ``G`` (module docstring: the cost of vertex ``i`` moving by ``t`` is
-    ``t^T Q_i t``, with weights ``along`` and ``turn``). One ``3K x 3K`` factorisation; each call is a
-    solve and two products."""
+_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))  # the entries of a symmetric 3 x 3 matrix
+_ROWS = 2048  # vertices per chunk of the placement system's products (the temporaries stay in cache)
+
+
+def surface_placements(vectors: np.ndarray, x: np.ndarray, faces: np.ndarray, weights
+                       ) -> list[Callable[[np.ndarray], np.ndarray]]:
+    """For each ``(along, turn)`` of ``weights``, ``G (K, 3) -> D (N, 3)``: the displacement of least
+    cost whose coefficients on ``vectors (N, K)`` (orthonormal columns) are ``G`` (module docstring: the
+    cost of vertex ``i`` moving by ``t`` is ``t^T Q_i t``). One ``3K x 3K`` factorisation each, its
+    products in float32 (half the time of float64); each call is a solve, two products and the exact
+    correction of the float32 system's error along ``vectors`` (``U^T D = G`` to float64 precision)."""
     import scipy.linalg as sla
 
-    normals, area = face_normals_np(x, faces)
+
     n, k = vectors.shape
+    xt = np.ascontiguousarray(np.asarray(x, dtype=np.float64).T)
+    ft = np.ascontiguousarray(np.asarray(faces, dtype=np.int64).T)  # (3, F)
+    corners = np.take(xt, ft, axis=1)  # (3, 3, F)
+    normals, norm = cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    area = norm / 2.0
+    normals /= np.maximum(norm, 1e-300)
     mean_area = max(float(area.sum()) / max(n, 1), 1e-300)
-    across = normals[:, :, None] * normals[:, None, :]  # (F, 3, 3)
-    q = np.zeros((n, 3, 3))
-    for corner in range(3):
-        opposite = x[faces[:, (corner + 1) % 3]] - x[faces[:, (corner + 2) % 3]]
-        # A_f |grad phi_i|^2 = |opposite edge|^2 / (4 A_f): 0.58 on an equilateral face, large on a sliver
-        stiff = np.minimum((opposite**2).sum(1) / np.maximum(4.0 * area, 1e-300), 1e6)  # (F,)
-        share = across * (area / (3.0 * mean_area) + turn * stiff)[:, None, None]
-        share += along * stiff[:, None, None] * np.eye(3)
-        np.add.at(q, faces[:, corner], share)
-    lone = np.trace(q, axis1=1, axis2=2) == 0  # a vertex in no face: cost |t|^2
-    q[lone] = np.eye(3)
-    m = np.linalg.inv(q)  # (N, 3, 3), symmetric positive definite
+    # A_f |grad phi_i|^2 = |opposite edge|^2 / (4 A_f) per corner: 0.58 on an equilateral face, large on a sliver
+    opposite = corners[:, [1, 2, 0]] - corners[:, [2, 0, 1]]  # (3, 3 corners, F)
+    stiff = np.minimum((opposite**2).sum(0) / np.maximum(4.0 * area, 1e-300), 1e6).ravel()  # (3F,) corner-major
+    at = ft.ravel()
+    across = [np.tile(normals[a] * normals[b], 3) for a, b in _PAIRS]  # (3F,) n_f n_f^T entries at each corner
+    on_sides = np.bincount(at, stiff, minlength=n)
+    u32 = vectors.astype(np.float32)
+    places = []
+    for along, turn in weights:
+        w = np.tile(area / (3.0 * mean_area), 3) + float(turn) * stiff  # (3F,)
+        q = np.stack([np.bincount(at, w * across[i], minlength=n) + (float(along) * on_sides if a == b else 0.0)
+                      for i, (a, b) in enumerate(_PAIRS)])  # (6, N) the entries of Q_i
+        places.append(_placement(vectors, u32, _inverse(q), sla))
+    return places
+
+
+def _inverse(q: np.ndarray) -> np.ndarray:
+    """The entries ``(6, N)`` (``_PAIRS``) of the inverses of symmetric positive definite 3 x 3 matrices
+    given by theirs; a vertex in no face (a zero matrix) gets the identity (cost ``|t|^2``)."""
+    a, b, c, d, e, f = q
+    lone = (a + d + f) == 0
+    a, d, f = a + lone, d + lone, f + lone
+    cof = np.stack([d * f - e * e, c * e - b * f, b * e - c * d, a * f - c * c, b * c - a * e, a * d - b * b])
+    return cof / (a * cof[0] + b * cof[1] + c * cof[2])
+
+
+def _placement(vectors: np.ndarray, u32: np.ndarray, m: np.ndarray, sla) -> Callable[[np.ndarray], np.ndarray]:
+    n, k = vectors.shape
+    m32 = m.astype(np.float32)
+    blocks = np.zeros((k, 6 * k))
+    for s in range(0, n, _ROWS):  # U^T diag(m_ab) U for the six entries, in one product per chunk
+        part = u32[s:s + _ROWS]
+        blocks += part.T @ (m32[:, s:s + _ROWS].T[:, :, None] * part[:, None, :]).reshape(len(part), 6 * k)
     system = np.empty((k, 3, k, 3))
-    for a in range(3):
-        for b in range(a, 3):
-            block = vectors.T @ (m[:, a, b, None] * vectors)  # (K, K)
-            system[:, a, :, b] = block
-            system[:, b, :, a] = block
+    for i, (a, b) in enumerate(_PAIRS):
+        block = blocks[:, i * k:(i + 1) * k]
+        system[:, a, :, b] = block
+        system[:, b, :, a] = block.T
     factor = sla.cho_factor(system.reshape(3 * k, 3 * k))
+    full = [[0, 1, 2], [1, 3, 4], [2, 4, 5]]  # the entry of _PAIRS at (a, b)
 
     def place(coefficients: np.ndarray) -> np.ndarray:
-        lam = sla.cho_solve(factor, np.asarray(coefficients, dtype=np.float64).reshape(-1)).reshape(k, 3)
-        return np.einsum("iab,ib->ia", m, vectors @ lam)
+        g = np.asarray(coefficients, dtype=np.float64)
+        y = vectors @ sla.cho_solve(factor, g.reshape(-1)).reshape(k, 3)  # (N, 3)
+        out = np.stack([sum(m[full[a][b]] * y[:, b] for b in range(3)) for a in range(3)], axis=1)
+        return out + vectors @ (g - vectors.T @ out)
 
     return place
 
@@ -242,7 +276,8 @@ class InvariantChannel:
         skew = cubes.sum(0)  # (K,)
         signed = np.abs(skew) >= float(self.min_skew) * np.abs(cubes).sum(0)
         del cubes
-        u *= np.where(skew < 0, -1.0, 1.0)[None, :]  # (the basis is this layout's own)
+        sign = np.where(skew < 0, -1.0, 1.0)
+        u *= sign[None, :]  # (the basis is this layout's own)
         tol = float(self.gap) * max(float(w[-1]), 1e-12)
         apart = np.diff(w) > tol
         lone = np.zeros(len(w), dtype=bool)
@@ -251,8 +286,8 @@ class InvariantChannel:
         carriers = np.flatnonzero(lone[ref:] & signed[ref:]) + ref
         if len(carriers) < self.num_carriers:
             return None, int(lone[ref:].sum())
-        walk = (basis.laplacian @ u) / np.maximum(basis.degrees, 1.0)[:, None]  # (N, K): D^-1 (D - A) U
-        step = np.eye(len(w)) - SMOOTHING_LAMBDA * (u.T @ walk)  # U^T (I - lambda D^-1 (D - A)) U
+        walk = sign[:, None] * basis.walk * sign[None, :]  # U^T D^-1 (D - A) U in the signs of u
+        step = np.eye(len(w)) - SMOOTHING_LAMBDA * walk  # U^T (I - lambda D^-1 (D - A)) U
         return _Layout(u, ref, carriers[: self.num_carriers], signed, step), int(lone[ref:].sum())
 
     def _frame(self, c: np.ndarray, lay: _Layout, strict: bool) -> Optional[tuple[np.ndarray, float]]:
@@ -294,7 +329,7 @@ class InvariantChannel:
     def displacement(self, lay: _Layout, x: np.ndarray, bits: np.ndarray, key: Key, j: int,
                      place: Optional[Callable[[np.ndarray], np.ndarray]] = None) -> Optional[np.ndarray]:
         """The displacement ``(N, 3)`` that writes ``bits (L,)`` into ``x (N, 3)`` at step ``j``: the
-        carriers' own, or ``place`` of its coefficients ``(K, 3)`` (:func:`surface_placement`)."""
+        carriers' own, or ``place`` of its coefficients ``(K, 3)`` (:func:`surface_placements`)."""
         parts = self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True)
         if parts is None:
             return None
@@ -321,20 +356,21 @@ class InvariantChannel:
         fit = self.embedder(x, faces, diag)
         return None if fit is None else fit(bits, key, budget)
 
-    def embedder(self, x: np.ndarray, faces: np.ndarray, diag: Optional[float] = None
+    def embedder(self, x: np.ndarray, faces: np.ndarray, diag: Optional[float] = None,
+                 meter: Optional[DistortionMeter] = None
                  ) -> Optional[Callable[[np.ndarray, Key, Budget], Optional[tuple[np.ndarray, int]]]]:
         """:meth:`embed` as ``fit(bits, key, budget)``, with what depends on the mesh alone (the layout,
         the frame check, the distortion meter and the placements' factorisations) done once: the
         pipeline tries smaller budgets with it when the lattice's share does not fit. ``None``: the mesh
-        has no layout or frame."""
+        has no layout or frame. ``meter``: the caller's :class:`DistortionMeter` of ``x`` (default: a new one)."""
         x = np.asarray(x, dtype=np.float64)
         lay = self.layout(faces, len(x))
         if lay is None:
             return None
         if self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True) is None:
             return None  # no stable frame
-        meter = DistortionMeter(x, faces, diag)
-        places = [None] + [surface_placement(lay.vectors, x, faces, along, turn) for along, turn in self.placements]
+        meter = DistortionMeter(x, faces, diag) if meter is None else meter
+        places = [None, *surface_placements(lay.vectors, x, faces, self.placements)]
 
         def fit(bits: np.ndarray, key: Key, budget: Budget) -> Optional[tuple[np.ndarray, int]]:
             best: Optional[tuple[np.ndarray, int]] = None

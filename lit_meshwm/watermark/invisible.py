@@ -90,8 +90,8 @@ class InvisiblePipeline:
             if k is not None:  # the lattice's RMS (a uniform error of one step at most) comes off the budget
                 share = math.sqrt(max(share**2 - (2.0**k / math.sqrt(12.0) / diag) ** 2, (share / 2) ** 2))
             cap, mean_cap = float(self.budget.max_normal_deg), float(self.budget.max_mean_normal_deg)
-            fit = self.invariant.embedder(x, faces, diag)
             meter = DistortionMeter(x, faces, diag)
+            fit = self.invariant.embedder(x, faces, diag, meter)
             for _ in range(BUDGET_TRIES):  # both channels together must fit: smaller shares if they do not
                 part = dataclasses.replace(self.budget, mrms=share, max_normal_deg=cap, max_mean_normal_deg=mean_cap)
                 found = None if fit is None else fit(bits, key, part)

@@ -35,7 +35,7 @@ own factorisation: 4.7 s at 49999, the same below 15k).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Optional
 
 import numpy as np
 
@@ -53,14 +53,15 @@ COARSE_NAMED = 0.9  # a coarse basis needs this share of vertices named uniquely
 @dataclass
 class SpectralBasis:
     """The ``K`` smoothest eigenpairs of a mesh's combinatorial Laplacian ``L = D - A``: ``eigvals (K,)``
-    ascending, ``vectors (N, K)`` orthonormal, the vertex ``degrees (N,)`` (``D``) and ``laplacian``
-    (``L``, sparse CSR). A ``coarse`` basis is the Galerkin approximation of :func:`laplacian_basis`:
-    orthonormal, smooth, but ``L U != U diag(eigvals)``."""
+    ascending, ``vectors (N, K)`` orthonormal, the vertex ``degrees (N,)`` (``D``) and ``walk (K, K)``,
+    ``U^T D^-1 L U`` (one random-walk Laplacian step in this basis: the invariant channel's smoothing
+    model). A ``coarse`` basis is the Galerkin approximation of :func:`laplacian_basis`: orthonormal,
+    smooth, but ``L U != U diag(eigvals)``."""
 
     eigvals: np.ndarray
     vectors: np.ndarray
     degrees: np.ndarray
-    laplacian: Any
+    walk: np.ndarray
     coarse: bool = False
 
 
@@ -93,7 +94,7 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int, coarse: bool =
     k = min(int(k), n - 1)
     if n < DENSE_BELOW:
         w, u = np.linalg.eigh(lap.toarray())
-        return SpectralBasis(w[:k], u[:, :k], degrees, lap)
+        return _exact(w[:k], u[:, :k], degrees)
     if coarse and n > COARSE_ABOVE:
         from lit_meshwm.geometry.coarsen import vertex_names
 
@@ -101,7 +102,12 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int, coarse: bool =
         if len(np.unique(names)) >= COARSE_NAMED * n:  # else a symmetry: clusters would follow vertex order
             return _galerkin_basis(faces, names, lap, degrees, k)
     w, u = _shift_invert(lap.tocsc(), k)
-    return SpectralBasis(w, u, degrees, lap)
+    return _exact(w, u, degrees)
+
+
+def _exact(w: np.ndarray, u: np.ndarray, degrees: np.ndarray) -> SpectralBasis:
+    """The exact basis: ``L U = U diag(w)``, so ``walk = U^T D^-1 U diag(w)``."""
+    return SpectralBasis(w, u, degrees, (u.T @ (u / np.maximum(degrees, 1.0)[:, None])) * w[None, :])
 
 
 def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarray, k: int) -> SpectralBasis:
@@ -117,8 +123,12 @@ def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarr
     jacobi = (sp.eye(n, format="csr") - (2.0 / 3.0) * sp.diags(1.0 / np.maximum(degrees, 1.0)) @ lap).tocsr()
     for _ in range(COARSE_SMOOTHING):
         p = jacobi @ p
-    w, v = _shift_invert((p.T @ lap @ p).tocsc(), min(k, c - 1), (p.T @ p).tocsc())
-    return SpectralBasis(w, p @ v, degrees, lap, coarse=True)
+    lp = (lap @ p).tocsr()
+    pt = p.T.tocsr()
+    w, v = _shift_invert((pt @ lp).tocsc(), min(k, c - 1), (pt @ p).tocsc())
+    v = np.ascontiguousarray(v)  # (C-ordered: sparse products with it are several times faster)
+    walk = v.T @ ((pt @ sp.diags(1.0 / np.maximum(degrees, 1.0)) @ lp) @ v)  # V^T P^T D^-1 L P V on the clusters
+    return SpectralBasis(w, p @ v, degrees, walk, coarse=True)
 
 
 def _shift_invert(lap, k: int, mass=None) -> tuple[np.ndarray, np.ndarray]:
