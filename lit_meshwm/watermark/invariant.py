@@ -56,7 +56,7 @@ Like every spectral channel it needs the embedding's connectivity: simplificatio
 remeshing and cropping take it away (the coordinate lattice reads most of those). Its cost is one sparse
 eigensolve of 110 eigenpairs: exact up to ``spectral.COARSE_ABOVE`` vertices (0.06 s at 810 on one
 core), above it on a coarse space of the connectivity's own clusters (``laplacian_basis(coarse=True)``:
-2.4 s at 50k vertices instead of 7.2 s), so the smoothing model ``T`` is computed from ``L U`` itself;
+1.2 s at 50k vertices instead of 7.2 s), so the smoothing model ``T`` is computed from ``L U`` itself;
 meshes of more than ``MAX_VERTICES`` merged vertices get none (the lattice alone).
 """
 from __future__ import annotations
@@ -272,9 +272,10 @@ class InvariantChannel:
             return None, 0
         basis = laplacian_basis(faces, num_vertices, k, coarse=True)
         u, w = basis.vectors, basis.eigvals
-        cubes = u**3
+        cubes = u * u
+        cubes *= u  # (u**3 would call pow: ten times slower)
         skew = cubes.sum(0)  # (K,)
-        signed = np.abs(skew) >= float(self.min_skew) * np.abs(cubes).sum(0)
+        signed = np.abs(skew) >= float(self.min_skew) * np.abs(cubes, out=cubes).sum(0)
         del cubes
         sign = np.where(skew < 0, -1.0, 1.0)
         u *= sign[None, :]  # (the basis is this layout's own)
@@ -327,10 +328,11 @@ class InvariantChannel:
     # ---- embed and read ------------------------------------------------------------------------
 
     def displacement(self, lay: _Layout, x: np.ndarray, bits: np.ndarray, key: Key, j: int,
-                     place: Optional[Callable[[np.ndarray], np.ndarray]] = None) -> Optional[np.ndarray]:
+                     place: Optional[Callable[[np.ndarray], np.ndarray]] = None, parts=None) -> Optional[np.ndarray]:
         """The displacement ``(N, 3)`` that writes ``bits (L,)`` into ``x (N, 3)`` at step ``j``: the
-        carriers' own, or ``place`` of its coefficients ``(K, 3)`` (:func:`surface_placements`)."""
-        parts = self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True)
+        carriers' own, or ``place`` of its coefficients ``(K, 3)`` (:func:`surface_placements`).
+        ``parts``: ``x``'s :meth:`_canonical` (strict), if known."""
+        parts = self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True) if parts is None else parts
         if parts is None:
             return None
         v, w, s = parts
@@ -341,11 +343,9 @@ class InvariantChannel:
         q = d * (np.round(v / d - offset) + offset)
         delta = np.zeros(len(lay.carriers) * 3)
         delta[which] = (q - v) * s
-        if place is None:
-            return lay.vectors[:, lay.carriers] @ (delta.reshape(-1, 3) @ w.T)  # back to the mesh's axes
         coefficients = np.zeros((lay.vectors.shape[1], 3))
-        coefficients[lay.carriers] = delta.reshape(-1, 3) @ w.T
-        return place(coefficients)
+        coefficients[lay.carriers] = delta.reshape(-1, 3) @ w.T  # back to the mesh's axes
+        return lay.vectors @ coefficients if place is None else place(coefficients)
 
     def embed(self, x: np.ndarray, faces: np.ndarray, bits: np.ndarray, key: Key, budget: Budget,
               diag: Optional[float] = None) -> Optional[tuple[np.ndarray, int]]:
@@ -367,7 +367,8 @@ class InvariantChannel:
         lay = self.layout(faces, len(x))
         if lay is None:
             return None
-        if self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True) is None:
+        parts = self._canonical(lay, lay.vectors.T @ (x - x.mean(0)), strict=True)
+        if parts is None:
             return None  # no stable frame
         meter = DistortionMeter(x, faces, diag) if meter is None else meter
         places = [None, *surface_placements(lay.vectors, x, faces, self.placements)]
@@ -375,20 +376,20 @@ class InvariantChannel:
         def fit(bits: np.ndarray, key: Key, budget: Budget) -> Optional[tuple[np.ndarray, int]]:
             best: Optional[tuple[np.ndarray, int]] = None
             for place in places:
-                found = self._largest_step(lay, x, bits, key, budget, meter, place,
+                found = self._largest_step(lay, x, parts, bits, key, budget, meter, place,
                                            None if best is None else best[1] + 1)
                 best = found or best
             return best
 
         return fit
 
-    def _largest_step(self, lay: _Layout, x: np.ndarray, bits: np.ndarray, key: Key, budget: Budget,
+    def _largest_step(self, lay: _Layout, x: np.ndarray, parts, bits: np.ndarray, key: Key, budget: Budget,
                       meter: DistortionMeter, place: Optional[Callable[[np.ndarray], np.ndarray]],
                       floor: Optional[int]) -> Optional[tuple[np.ndarray, int]]:
         """The largest ``j >= floor`` (default: the grid's lowest) whose mark, placed by ``place``, fits."""
         lo, hi = int(self.steps[0]), int(self.steps[1])
         lo = lo if floor is None else max(lo, int(floor))
-        probe = self.displacement(lay, x, bits, key, 0, place)
+        probe = self.displacement(lay, x, bits, key, 0, place, parts)
         assert probe is not None  # the frame was found
         m = meter(x + probe)
         assert budget.mrms is not None  # an invisible-channel budget
@@ -397,7 +398,7 @@ class InvariantChannel:
                    float(budget.max_mean_normal_deg) / max(m["ndev_mean"], 1e-300))
         start = min(hi, int(math.floor(4.0 * math.log2(room))) + SEARCH_ABOVE)
         for j in range(start, lo - 1, -1):  # the QIM error is random: the distortion is not monotone in j
-            disp = probe if j == 0 else self.displacement(lay, x, bits, key, j, place)
+            disp = probe if j == 0 else self.displacement(lay, x, bits, key, j, place, parts)
             assert disp is not None  # the frame does not depend on the step: found for the probe
             if budget.admits(meter(x + disp)):
                 return disp, j

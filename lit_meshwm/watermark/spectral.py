@@ -47,6 +47,7 @@ COARSE_ABOVE = 5000  # vertices: a coarse basis (laplacian_basis(coarse=True)) a
 COARSE_RATIO = 8  # vertices per cluster of a coarse basis
 COARSE_MAX = 6000  # clusters of a coarse basis, at most
 COARSE_SMOOTHING = 3  # damped Jacobi steps on the clusters' indicators
+COARSE_EXTRA = 20  # eigenvectors of the clusters' graph beyond k, the start of the smoothed problem's step
 COARSE_NAMED = 0.9  # a coarse basis needs this share of vertices named uniquely by the connectivity
 
 
@@ -72,15 +73,15 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int, coarse: bool =
     space instead (what smoothed-aggregation multigrid uses): the vertices are clustered by connectivity
     alone (:func:`lit_meshwm.geometry.coarsen.coarsen_labels`, ``N / COARSE_RATIO`` clusters, at most
     ``COARSE_MAX``), the clusters' indicator vectors are smoothed by ``COARSE_SMOOTHING`` damped Jacobi
-    steps into ``P (N, C)``, and ``P^T L P v = mu P^T P v`` is solved on the ``C`` clusters; ``U = P V``
-    has orthonormal columns. Its eigenvalues are above ``L``'s (7-27 % on the procedural meshes of 10k
-    and 100k vertices) and its vectors are not ``L``'s, but they depend on the connectivity alone, like
-    ``L``'s: a reader of the same connectivity rebuilds the same basis. A mesh whose vertices the
-    connectivity does not tell apart (fewer than ``COARSE_NAMED`` of them with a name of their own: a
-    mirror symmetry) gets the exact basis, since its clusters would depend on the vertex order.
-    Measured on one thread, a training on the other core (110 eigenpairs, exact -> coarse): 0.76 ->
-    0.34 s at 10k vertices (procedural), 7.2 -> 2.4 s on the 50k-vertex real skull, 12.9 -> 2.6 s at
-    100k (procedural).
+    steps into ``P (N, C)``, and ``P^T L P v = mu P^T P v`` is solved on the ``C`` clusters (nearly:
+    :func:`_galerkin_basis`); ``U = P V`` has orthonormal columns. Its eigenvalues are above ``L``'s
+    (7-27 % on the procedural meshes of 10k and 100k vertices) and its vectors are not ``L``'s, but they
+    depend on the connectivity alone, like ``L``'s: a reader of the same connectivity rebuilds the same
+    basis. A mesh whose vertices the connectivity does not tell apart (fewer than ``COARSE_NAMED`` of
+    them with a name of their own: a mirror symmetry) gets the exact basis, since its clusters would
+    depend on the vertex order. Measured on one thread (110 eigenpairs, exact -> coarse): 0.76 -> 0.25 s
+    at 10k vertices (procedural), 7.2 -> 1.2 s on the 50k-vertex real skull, 12.9 -> 1.7 s at 100k
+    (procedural).
     """
     import scipy.sparse as sp
 
@@ -111,7 +112,12 @@ def _exact(w: np.ndarray, u: np.ndarray, degrees: np.ndarray) -> SpectralBasis:
 
 
 def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarray, k: int) -> SpectralBasis:
-    """The coarse basis of :func:`laplacian_basis` (``coarse=True``)."""
+    """The coarse basis of :func:`laplacian_basis` (``coarse=True``). The Galerkin problem of the smoothed
+    clusters is not solved by Lanczos itself (its matrices are dense-ish: 40-60 entries a row): the
+    clusters' own graph (unsmoothed, 7 entries a row) is, for ``k + COARSE_EXTRA`` eigenvectors, and one
+    step of inverse iteration of the smoothed problem and a Rayleigh-Ritz step on them follow (measured:
+    the eigenvalues within 1-4 % of the smoothed problem's own, in half its time)."""
+    import scipy.linalg as dense
     import scipy.sparse as sp
 
     from lit_meshwm.geometry.coarsen import coarsen_labels
@@ -119,16 +125,33 @@ def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarr
     n = len(degrees)
     labels = coarsen_labels(faces, n, max(min(n // COARSE_RATIO, COARSE_MAX), 4 * k), names=names)
     c = int(labels.max()) + 1
+    k = min(k, c - 1)
     p = sp.csr_matrix((np.ones(n), (np.arange(n), labels)), shape=(n, c))
+    # the clusters' graph: P0^T L P0 on the mass P0^T P0 = diag(sizes), as a standard problem
+    scale = sp.diags(1.0 / np.sqrt(np.bincount(labels, minlength=c).astype(np.float64)))
+    _, y = _shift_invert((scale @ (p.T @ lap @ p) @ scale).tocsc(), min(k + COARSE_EXTRA, c - 1))
     jacobi = (sp.eye(n, format="csr") - (2.0 / 3.0) * sp.diags(1.0 / np.maximum(degrees, 1.0)) @ lap).tocsr()
     for _ in range(COARSE_SMOOTHING):
         p = jacobi @ p
     lp = (lap @ p).tocsr()
     pt = p.T.tocsr()
-    w, v = _shift_invert((pt @ lp).tocsc(), min(k, c - 1), (pt @ p).tocsc())
-    v = np.ascontiguousarray(v)  # (C-ordered: sparse products with it are several times faster)
+    a, b = (pt @ lp).tocsc(), (pt @ p).tocsc()
+    v = _factor(a + SHIFT * b).solve(np.asfortranarray(b @ (scale @ y)))  # one inverse iteration
+    v /= np.sqrt(np.einsum("ij,ij->j", v, b @ v))[None, :]
+    ritz_a, ritz_b = v.T @ (a @ v), v.T @ (b @ v)
+    w, z = dense.eigh((ritz_a + ritz_a.T) / 2.0, (ritz_b + ritz_b.T) / 2.0)
+    v = np.ascontiguousarray(v @ z[:, :k])  # (C-ordered: sparse products with it are several times faster)
     walk = v.T @ ((pt @ sp.diags(1.0 / np.maximum(degrees, 1.0)) @ lp) @ v)  # V^T P^T D^-1 L P V on the clusters
-    return SpectralBasis(w, p @ v, degrees, walk, coarse=True)
+    return SpectralBasis(w[:k], p @ v, degrees, walk, coarse=True)
+
+
+def _factor(matrix):
+    """SuperLU of a symmetric positive definite sparse matrix: a symmetric (minimum-degree on A^T + A)
+    ordering without pivoting fills about half of what the default (COLAMD, partial pivoting) does."""
+    import scipy.sparse.linalg as sla
+
+    return sla.splu(matrix.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                    options={"SymmetricMode": True})
 
 
 def _shift_invert(lap, k: int, mass=None) -> tuple[np.ndarray, np.ndarray]:
@@ -138,12 +161,9 @@ def _shift_invert(lap, k: int, mass=None) -> tuple[np.ndarray, np.ndarray]:
     import scipy.sparse.linalg as sla
 
     n = lap.shape[0]
-    # Shift-invert with our own factorisation of the SPD ``L + shift M``: a symmetric (minimum-degree
-    # on A^T + A) ordering without pivoting fills about half of what eigsh's default (COLAMD, partial
-    # pivoting) does, so both the factorisation and each of the ~2.5 k solves cost about half.
-    shifted = lap + SHIFT * (sp.eye(n, format="csc") if mass is None else mass)
-    lu = sla.splu(shifted.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                  options={"SymmetricMode": True})
+    # shift-invert with our own factorisation of the SPD ``L + shift M`` (half the fill of eigsh's, so
+    # both the factorisation and each of the ~2.5 k solves cost about half)
+    lu = _factor(lap + SHIFT * (sp.eye(n, format="csc") if mass is None else mass))
     op = sla.LinearOperator((n, n), matvec=lu.solve, dtype=np.float64)
     v0 = 1.0 + np.sin(np.arange(n, dtype=np.float64))  # deterministic start (not the constant vector)
     w, u = sla.eigsh(lap, k=k, M=mass, sigma=-SHIFT, which="LM", v0=v0, OPinv=op)
