@@ -20,6 +20,7 @@ __all__ = [
     "compact",
     "compact_faces",
     "count_problems",
+    "cross3",
     "drop_degenerate",
     "merge_by_position",
     "merge_seams",
@@ -106,15 +107,28 @@ def compact_faces(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, 
     return v, f
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(a x b (3, F), |a x b| (F,))`` of component-major ``a, b (3, F)`` (``np.cross`` is slower)."""
+    n = np.empty_like(a)
+    n[0] = a[1] * b[2] - a[2] * b[1]
+    n[1] = a[2] * b[0] - a[0] * b[2]
+    n[2] = a[0] * b[1] - a[1] * b[0]
+    return n, np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
+
+
 def count_problems(pos: np.ndarray, faces: np.ndarray) -> tuple[int, int]:
     """``(zero-area faces, non-manifold edges)`` of a merged mesh."""
-    cross = np.cross(pos[faces[:, 1]] - pos[faces[:, 0]], pos[faces[:, 2]] - pos[faces[:, 0]])
+    import scipy.sparse as sp
+
+    corners = np.take(np.ascontiguousarray(pos.T), faces.T, axis=1)  # (3, 3, F) (np.take: faster than indexing)
+    _, norm = cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     scale = max(float(np.ptp(pos, axis=0).max()), 1e-300)
-    zero_area = int((np.linalg.norm(cross, axis=1) <= 1e-12 * scale**2).sum())
-    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    key = edges[:, 0] * (int(faces.max()) + 1) + edges[:, 1]
-    _, counts = np.unique(key, return_counts=True)
-    return zero_area, int((counts > 2).sum())
+    zero_area = int((norm <= 1e-12 * scale**2).sum())
+    a, b = faces.ravel(), faces[:, [1, 2, 0]].ravel()  # every face's three edges
+    n = int(faces.max()) + 1
+    uses = sp.coo_matrix((np.ones(len(a), dtype=np.int32), (np.minimum(a, b), np.maximum(a, b))), shape=(n, n)).tocsr()
+    uses.sum_duplicates()  # the faces at each edge (a sparse matrix's counting sort: no sort of all the edges)
+    return zero_area, int((uses.data > 2).sum())
 
 
 def cluster_vertices(

@@ -33,7 +33,9 @@ from typing import Optional, Union
 
 import numpy as np
 
-__all__ = ["BUDGETS", "Budget", "DistortionMeter", "cross3", "face_normals_np", "measure_distortion", "resolve_budget"]
+from lit_meshwm.geometry.mesh import cross3
+
+__all__ = ["BUDGETS", "Budget", "DistortionMeter", "face_normals_np", "measure_distortion", "resolve_budget"]
 
 MAX_NUMERIC_BUDGET = 0.01
 
@@ -102,15 +104,6 @@ def face_normals_np(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.nd
     corners = np.take(xt, ft, axis=1)  # (3, 3, F) (np.take: several times faster than indexing)
     n, norm = cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     return (n / np.maximum(norm, 1e-300)).T, norm / 2.0
-
-
-def cross3(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(a x b (3, F), |a x b| (F,))`` of component-major ``a, b (3, F)`` (``np.cross`` is slower)."""
-    n = np.empty_like(a)
-    n[0] = a[1] * b[2] - a[2] * b[1]
-    n[1] = a[2] * b[0] - a[0] * b[2]
-    n[2] = a[0] * b[1] - a[1] * b[0]
-    return n, np.sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2])
 
 
 class DistortionMeter:

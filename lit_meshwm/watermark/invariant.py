@@ -68,7 +68,8 @@ from typing import Callable, Optional
 import numpy as np
 
 from lit_meshwm.geometry.cache import ConnectivityCache
-from lit_meshwm.watermark.budget import Budget, DistortionMeter, cross3
+from lit_meshwm.geometry.mesh import cross3
+from lit_meshwm.watermark.budget import Budget, DistortionMeter
 from lit_meshwm.watermark.messages import Key, key_seed
 from lit_meshwm.watermark.spectral import laplacian_basis
 

@@ -129,7 +129,9 @@ def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarr
     p = sp.csr_matrix((np.ones(n), (np.arange(n), labels)), shape=(n, c))
     # the clusters' graph: P0^T L P0 on the mass P0^T P0 = diag(sizes), as a standard problem
     scale = sp.diags(1.0 / np.sqrt(np.bincount(labels, minlength=c).astype(np.float64)))
-    _, y = _shift_invert((scale @ (p.T @ lap @ p) @ scale).tocsc(), min(k + COARSE_EXTRA, c - 1))
+    start = min(k + COARSE_EXTRA, c - 1)
+    # (1.5 k Lanczos vectors instead of 2 k + 1: measured 0.66 -> 0.48 s at 6000 clusters, the same at 1250)
+    _, y = _shift_invert((scale @ (p.T @ lap @ p) @ scale).tocsc(), start, ncv=min(c, start + start // 2))
     jacobi = (sp.eye(n, format="csr") - (2.0 / 3.0) * sp.diags(1.0 / np.maximum(degrees, 1.0)) @ lap).tocsr()
     for _ in range(COARSE_SMOOTHING):
         p = jacobi @ p
@@ -154,9 +156,10 @@ def _factor(matrix):
                     options={"SymmetricMode": True})
 
 
-def _shift_invert(lap, k: int, mass=None) -> tuple[np.ndarray, np.ndarray]:
+def _shift_invert(lap, k: int, mass=None, ncv: Optional[int] = None) -> tuple[np.ndarray, np.ndarray]:
     """The ``k`` smallest eigenpairs of ``lap x = w mass x`` (``mass`` the identity when ``None``), both
-    sparse CSC and symmetric, ``lap`` semi-definite: ascending ``w``, ``mass``-orthonormal ``x``."""
+    sparse CSC and symmetric, ``lap`` semi-definite: ascending ``w``, ``mass``-orthonormal ``x``.
+    ``ncv``: Lanczos vectors (default ARPACK's, ``2 k + 1``)."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as sla
 
@@ -166,7 +169,7 @@ def _shift_invert(lap, k: int, mass=None) -> tuple[np.ndarray, np.ndarray]:
     lu = _factor(lap + SHIFT * (sp.eye(n, format="csc") if mass is None else mass))
     op = sla.LinearOperator((n, n), matvec=lu.solve, dtype=np.float64)
     v0 = 1.0 + np.sin(np.arange(n, dtype=np.float64))  # deterministic start (not the constant vector)
-    w, u = sla.eigsh(lap, k=k, M=mass, sigma=-SHIFT, which="LM", v0=v0, OPinv=op)
+    w, u = sla.eigsh(lap, k=k, M=mass, sigma=-SHIFT, which="LM", v0=v0, OPinv=op, ncv=ncv)
     order = np.argsort(w)
     return w[order], u[:, order]
 
