@@ -19,8 +19,8 @@ import time
 import lit_meshwm
 from lit_meshwm.evaluation.bench import irregular_ellipsoid
 
-# (label, function, file it is in or None, "cum": the function of that name with its callees / "own": the own
-# time of every function whose name contains it, built-ins included)
+# (label, function (or the tuple of names it had), file it is in or None, "cum": the function of that name with
+# its callees / "own": the own time of every function whose name contains it, built-ins included)
 STAGES = (
     ("eigsh (ARPACK, with its factorisation where it makes one)", "eigsh", "arpack", "cum"),
     ("  shift-invert solves", "'solve' of 'SuperLU'", None, "own"),
@@ -28,7 +28,7 @@ STAGES = (
     ("factorisation (splu)", "splu", "linsolve", "cum"),
     ("laplacian_basis", "laplacian_basis", "spectral", "cum"),
     ("layout (basis, signs, smoothing matrix)", "_layout", "invariant", "cum"),
-    ("placements along the surface", "surface_placement", "invariant", "cum"),
+    ("placements along the surface", ("surface_placements", "surface_placement"), "invariant", "cum"),  # (before 28)
     ("step search", "_largest_step", "invariant", "cum"),
     ("read-back", "read", "invisible", "cum"),
 )
@@ -50,8 +50,9 @@ def main() -> None:
     print(f"{'whole embedding':60s} {total:7.2f} s")
     for label, name, where, kind in STAGES:
         cum = kind == "cum"
+        names = name if isinstance(name, tuple) else (name,)
         seconds = sum(row[3 if cum else 2] for (path, _, func), row in stats.items()
-                      if (func == name if cum else name in func) and (where is None or where in path))
+                      if (func in names if cum else name in func) and (where is None or where in path))
         print(f"{label:60s} {seconds:7.2f} s")
 
 

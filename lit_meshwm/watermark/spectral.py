@@ -47,6 +47,7 @@ COARSE_ABOVE = 5000  # vertices: a coarse basis (laplacian_basis(coarse=True)) a
 COARSE_RATIO = 8  # vertices per cluster of a coarse basis
 COARSE_MAX = 6000  # clusters of a coarse basis, at most
 COARSE_SMOOTHING = 3  # damped Jacobi steps on the clusters' indicators
+COARSE_DROP = 0.01  # entries of the smoothed indicators below this are dropped (eigenvalues +0.3-0.6 %)
 COARSE_EXTRA = 20  # eigenvectors of the clusters' graph beyond k, the start of the smoothed problem's step
 COARSE_NAMED = 0.9  # a coarse basis needs this share of vertices named uniquely by the connectivity
 
@@ -73,15 +74,15 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int, coarse: bool =
     space instead (what smoothed-aggregation multigrid uses): the vertices are clustered by connectivity
     alone (:func:`lit_meshwm.geometry.coarsen.coarsen_labels`, ``N / COARSE_RATIO`` clusters, at most
     ``COARSE_MAX``), the clusters' indicator vectors are smoothed by ``COARSE_SMOOTHING`` damped Jacobi
-    steps into ``P (N, C)``, and ``P^T L P v = mu P^T P v`` is solved on the ``C`` clusters (nearly:
-    :func:`_galerkin_basis`); ``U = P V`` has orthonormal columns. Its eigenvalues are above ``L``'s
-    (7-27 % on the procedural meshes of 10k and 100k vertices) and its vectors are not ``L``'s, but they
-    depend on the connectivity alone, like ``L``'s: a reader of the same connectivity rebuilds the same
-    basis. A mesh whose vertices the connectivity does not tell apart (fewer than ``COARSE_NAMED`` of
-    them with a name of their own: a mirror symmetry) gets the exact basis, since its clusters would
-    depend on the vertex order. Measured on one thread (110 eigenpairs, exact -> coarse): 0.76 -> 0.25 s
-    at 10k vertices (procedural), 7.2 -> 1.2 s on the 50k-vertex real skull, 12.9 -> 1.7 s at 100k
-    (procedural).
+    steps into ``P (N, C)`` (its entries below ``COARSE_DROP`` dropped), and ``P^T L P v = mu P^T P v``
+    is solved on the ``C`` clusters (nearly: :func:`_galerkin_basis`); ``U = P V`` has orthonormal
+    columns. Its eigenvalues are above ``L``'s (7-27 % on the procedural meshes of 10k and 100k vertices)
+    and its vectors are not ``L``'s, but they depend on the connectivity alone, like ``L``'s: a reader of
+    the same connectivity rebuilds the same basis. A mesh whose vertices the connectivity does not tell
+    apart (fewer than ``COARSE_NAMED`` of them with a name of their own: a mirror symmetry) gets the exact
+    basis, since its clusters would depend on the vertex order. Measured on one thread (110 eigenpairs,
+    exact -> coarse): 0.76 -> 0.25 s at 10k vertices (procedural), 7.2 -> 1.2 s on the 50k-vertex real
+    skull, 12.9 -> 1.5 s at 100k (procedural).
     """
     import scipy.sparse as sp
 
@@ -135,6 +136,9 @@ def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarr
     jacobi = (sp.eye(n, format="csr") - (2.0 / 3.0) * sp.diags(1.0 / np.maximum(degrees, 1.0)) @ lap).tocsr()
     for _ in range(COARSE_SMOOTHING):
         p = jacobi @ p
+    p.data[p.data < COARSE_DROP] = 0.0  # a third of the entries: the products below cost 0.6x (rows sum to 1 again)
+    p.eliminate_zeros()
+    p.data /= np.repeat(np.asarray(p.sum(1)).ravel(), np.diff(p.indptr))
     lp = (lap @ p).tocsr()
     pt = p.T.tocsr()
     a, b = (pt @ lp).tocsc(), (pt @ p).tocsc()
