@@ -10,9 +10,16 @@ from scipy.spatial.transform import Rotation
 from lit_meshwm import watermark as api
 from lit_meshwm.errors import MeshWMError
 from lit_meshwm.evaluation.cases import procedural_meshes
-from lit_meshwm.watermark import BUDGETS, measure_distortion, resolve_budget
+from lit_meshwm.watermark import BUDGETS, invariant, measure_distortion, resolve_budget
 from lit_meshwm.watermark.budget import DistortionMeter
-from lit_meshwm.watermark.invariant import _PAIRS, InvariantChannel, _inverse, bernstein_pvalue, surface_placements
+from lit_meshwm.watermark.invariant import (
+    _PAIRS,
+    PLACEMENT_TOLERANCE,
+    InvariantChannel,
+    _inverse,
+    bernstein_pvalue,
+    surface_placements,
+)
 from lit_meshwm.watermark.lattice import LatticeChannel
 from lit_meshwm.watermark.spectral import laplacian_basis
 from lit_meshwm.watermark.watermarker import MAX_CORRECTED_BITS
@@ -114,12 +121,20 @@ def test_surface_placement_writes_the_same_coefficients_with_less_normal_motion(
     place = surface_placements(lay.vectors, v, f, [(0.02, 2.0)])[0]
     placed = ch.displacement(lay, v, BITS, "owner", 0, place)
     u = lay.vectors
-    # the reader's view, exact although the system is float32's
-    np.testing.assert_allclose(u.T @ placed, u.T @ own, atol=1e-12 * np.abs(u.T @ own).max())
+    # the reader's view, to the float32 system's tolerance
+    np.testing.assert_allclose(u.T @ placed, u.T @ own, atol=PLACEMENT_TOLERANCE * np.abs(u.T @ own).max())
     g = u.T @ own
     np.testing.assert_allclose(place(2.0 * g), 2.0 * placed, rtol=1e-9, atol=1e-15)  # linear
     assert not np.allclose(placed, own)
     assert measure_distortion(v, v + placed, f)["mrms_diag"] < 0.8 * measure_distortion(v, v + own, f)["mrms_diag"]
+
+
+def test_a_placement_that_misses_the_tolerance_is_corrected_along_the_basis(marked, monkeypatch):
+    ch, v, f, _, _ = marked
+    u = ch.layout(f, len(v)).vectors
+    g = np.random.default_rng(1).standard_normal((u.shape[1], 3))
+    monkeypatch.setattr(invariant, "PLACEMENT_TOLERANCE", 0.0)  # every float32 system misses that
+    np.testing.assert_allclose(u.T @ surface_placements(u, v, f, [(0.1, 0.3)])[0](g), g, atol=1e-12 * np.abs(g).max())
 
 
 def test_inverse_of_symmetric_3x3_entries():

@@ -105,6 +105,7 @@ class _Layout:
 
 _PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))  # the entries of a symmetric 3 x 3 matrix
 _ROWS = 2048  # vertices per chunk of the placement system's products (the temporaries stay in cache)
+PLACEMENT_TOLERANCE = 1e-5  # relative miss of U^T D = G above which a placement corrects each call
 
 
 def surface_placements(vectors: np.ndarray, x: np.ndarray, faces: np.ndarray, weights
@@ -112,8 +113,9 @@ def surface_placements(vectors: np.ndarray, x: np.ndarray, faces: np.ndarray, we
     """For each ``(along, turn)`` of ``weights``, ``G (K, 3) -> D (N, 3)``: the displacement of least
     cost whose coefficients on ``vectors (N, K)`` (orthonormal columns) are ``G`` (module docstring: the
     cost of vertex ``i`` moving by ``t`` is ``t^T Q_i t``). One ``3K x 3K`` factorisation each, its
-    products in float32 (half the time of float64); each call is a solve, two products and the exact
-    correction of the float32 system's error along ``vectors`` (``U^T D = G`` to float64 precision)."""
+    products in float32 (half the time of float64); each call is a solve and two products (and, when
+    the float32 system misses ``U^T D = G`` by more than ``PLACEMENT_TOLERANCE`` of ``G``, the exact
+    correction along ``vectors``)."""
     import scipy.linalg as sla
 
 
@@ -166,11 +168,20 @@ def _placement(vectors: np.ndarray, u32: np.ndarray, m: np.ndarray, sla) -> Call
     factor = sla.cho_factor(system.reshape(3 * k, 3 * k))
     full = [[0, 1, 2], [1, 3, 4], [2, 4, 5]]  # the entry of _PAIRS at (a, b)
 
+    def solve(g: np.ndarray) -> np.ndarray:
+        y = vectors @ sla.cho_solve(factor, g.reshape(-1)).reshape(k, 3)  # (N, 3)
+        return np.stack([sum(m[full[a][b]] * y[:, b] for b in range(3)) for a in range(3)], axis=1)
+
+    # The float32 system misses U^T D = G by 1e-7 - 3e-6 of G on the real meshes and the bench's (far
+    # below the QIM step); an ill-conditioned one (slivers) may miss more: then every call is corrected
+    # along U, exactly, for two more passes over U.
+    probe = np.random.default_rng(0).standard_normal((k, 3))
+    corrected = bool(np.abs(vectors.T @ solve(probe) - probe).max() > PLACEMENT_TOLERANCE * np.abs(probe).max())
+
     def place(coefficients: np.ndarray) -> np.ndarray:
         g = np.asarray(coefficients, dtype=np.float64)
-        y = vectors @ sla.cho_solve(factor, g.reshape(-1)).reshape(k, 3)  # (N, 3)
-        out = np.stack([sum(m[full[a][b]] * y[:, b] for b in range(3)) for a in range(3)], axis=1)
-        return out + vectors @ (g - vectors.T @ out)
+        out = solve(g)
+        return out + vectors @ (g - vectors.T @ out) if corrected else out
 
     return place
 
