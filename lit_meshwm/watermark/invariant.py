@@ -155,11 +155,16 @@ def _inverse(q: np.ndarray) -> np.ndarray:
 
 def _placement(vectors: np.ndarray, u32: np.ndarray, m: np.ndarray, sla) -> Callable[[np.ndarray], np.ndarray]:
     n, k = vectors.shape
-    m32 = m.astype(np.float32)
+    weights = np.ascontiguousarray(m.T, dtype=np.float32)  # (N, 6)
     blocks = np.zeros((k, 6 * k))
+    scaled = np.empty((_ROWS, 6, k), dtype=np.float32)
+    chunk = np.empty((k, 6 * k), dtype=np.float32)
     for s in range(0, n, _ROWS):  # U^T diag(m_ab) U for the six entries, in one product per chunk
         part = u32[s:s + _ROWS]
-        blocks += part.T @ (m32[:, s:s + _ROWS].T[:, :, None] * part[:, None, :]).reshape(len(part), 6 * k)
+        rows = len(part)
+        np.multiply(weights[s:s + _ROWS, :, None], part[:, None, :], out=scaled[:rows])
+        np.matmul(part.T, scaled[:rows].reshape(rows, 6 * k), out=chunk)
+        blocks += chunk  # (summed in float64)
     system = np.empty((k, 3, k, 3))
     for i, (a, b) in enumerate(_PAIRS):
         block = blocks[:, i * k:(i + 1) * k]
@@ -268,20 +273,30 @@ class InvariantChannel:
     def _search_layout(self, faces: np.ndarray, num_vertices: int) -> Optional[_Layout]:
         sizes = [int(self.num_ref) + self.num_carriers + s
                  for s in (self.spares, self.spares + self.num_carriers // 2, 3 * self.spares + self.num_carriers)]
-        for k in sizes:
-            lay, lone = self._layout(faces, num_vertices, k)
+        ref = int(self.num_ref)
+        i = 0
+        while i < len(sizes):
+            k = sizes[i]
+            lay, lone, usable = self._layout(faces, num_vertices, k)
             if lay is not None:
                 return lay
             if lone * sizes[-1] / k < self.num_carriers:
                 # Too few simple eigenvalues even at the largest size (a regular grid's spectrum is all
                 # pairs): more spares only help a mirror symmetry, whose simple eigenvectors lack sign.
                 return None
+            # the next size at which as many usable eigenvectors per computed one would be enough (the
+            # SMPL body: 110 -> 228 directly, one eigensolve of 1 s less)
+            i = next((j for j in range(i + 1, len(sizes))
+                      if usable * (sizes[j] - ref) >= self.num_carriers * (k - ref)), len(sizes) - 1)
+            if sizes[i] <= k:
+                return None
         return None
 
-    def _layout(self, faces: np.ndarray, num_vertices: int, k: int) -> tuple[Optional[_Layout], int]:
-        """The layout of the ``k`` lowest eigenvectors, or ``None``; and how many of them are simple."""
+    def _layout(self, faces: np.ndarray, num_vertices: int, k: int) -> tuple[Optional[_Layout], int, int]:
+        """The layout of the ``k`` lowest eigenvectors, or ``None``; how many of them beyond the reference
+        band are simple, and how many of those can carry (their sign fixed too)."""
         if num_vertices < k + 2:
-            return None, 0
+            return None, 0, 0
         basis = laplacian_basis(faces, num_vertices, k, coarse=True)
         u, w = basis.vectors, basis.eigvals
         cubes = u * u
@@ -298,10 +313,10 @@ class InvariantChannel:
         ref = int(self.num_ref)
         carriers = np.flatnonzero(lone[ref:] & signed[ref:]) + ref
         if len(carriers) < self.num_carriers:
-            return None, int(lone[ref:].sum())
+            return None, int(lone[ref:].sum()), len(carriers)
         walk = sign[:, None] * basis.walk * sign[None, :]  # U^T D^-1 (D - A) U in the signs of u
         step = np.eye(len(w)) - SMOOTHING_LAMBDA * walk  # U^T (I - lambda D^-1 (D - A)) U
-        return _Layout(u, ref, carriers[: self.num_carriers], signed, step), int(lone[ref:].sum())
+        return _Layout(u, ref, carriers[: self.num_carriers], signed, step), int(lone[ref:].sum()), len(carriers)
 
     def _frame(self, c: np.ndarray, lay: _Layout, strict: bool) -> Optional[tuple[np.ndarray, float]]:
         """``(W (3, 3), S)`` of coefficients ``c (K, 3)``, or ``None`` without a stable frame. The

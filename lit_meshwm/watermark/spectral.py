@@ -130,9 +130,8 @@ def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarr
     p = sp.csr_matrix((np.ones(n), (np.arange(n), labels)), shape=(n, c))
     # the clusters' graph: P0^T L P0 on the mass P0^T P0 = diag(sizes), as a standard problem
     scale = sp.diags(1.0 / np.sqrt(np.bincount(labels, minlength=c).astype(np.float64)))
-    start = min(k + COARSE_EXTRA, c - 1)
-    # (1.5 k Lanczos vectors instead of 2 k + 1: measured 0.66 -> 0.48 s at 6000 clusters, the same at 1250)
-    _, y = _shift_invert((scale @ (p.T @ lap @ p) @ scale).tocsc(), start, ncv=min(c, start + start // 2))
+    # (1.5 k Lanczos vectors instead of ARPACK's 2 k + 1: measured 0.66 -> 0.48 s at 6000 clusters)
+    _, y = _shift_invert((scale @ (p.T @ lap @ p) @ scale).tocsc(), min(k + COARSE_EXTRA, c - 1))
     jacobi = (sp.eye(n, format="csr") - (2.0 / 3.0) * sp.diags(1.0 / np.maximum(degrees, 1.0)) @ lap).tocsr()
     for _ in range(COARSE_SMOOTHING):
         p = jacobi @ p
@@ -163,7 +162,8 @@ def _factor(matrix):
 def _shift_invert(lap, k: int, mass=None, ncv: Optional[int] = None) -> tuple[np.ndarray, np.ndarray]:
     """The ``k`` smallest eigenpairs of ``lap x = w mass x`` (``mass`` the identity when ``None``), both
     sparse CSC and symmetric, ``lap`` semi-definite: ascending ``w``, ``mass``-orthonormal ``x``.
-    ``ncv``: Lanczos vectors (default ARPACK's, ``2 k + 1``)."""
+    ``ncv``: Lanczos vectors (default ``1.5 k``: ARPACK's ``2 k + 1`` took 2.2 s instead of 1.8 s for the
+    228 of the 6890-vertex SMPL body, as long for 110 at 3k-10k vertices)."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as sla
 
@@ -172,6 +172,7 @@ def _shift_invert(lap, k: int, mass=None, ncv: Optional[int] = None) -> tuple[np
     # both the factorisation and each of the ~2.5 k solves cost about half)
     lu = _factor(lap + SHIFT * (sp.eye(n, format="csc") if mass is None else mass))
     op = sla.LinearOperator((n, n), matvec=lu.solve, dtype=np.float64)
+    ncv = min(n, max(k + k // 2, 20)) if ncv is None else ncv
     v0 = 1.0 + np.sin(np.arange(n, dtype=np.float64))  # deterministic start (not the constant vector)
     w, u = sla.eigsh(lap, k=k, M=mass, sigma=-SHIFT, which="LM", v0=v0, OPinv=op, ncv=ncv)
     order = np.argsort(w)
