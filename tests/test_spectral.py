@@ -137,3 +137,57 @@ def test_a_symmetric_mesh_gets_the_exact_basis():
     sphere = trimesh.creation.icosphere(5)  # 10242 vertices the connectivity cannot tell apart
     b = laplacian_basis(np.asarray(sphere.faces), len(sphere.vertices), 20, coarse=True)
     assert not b.coarse
+
+
+def mirrored_disk(n: int = 700, seed: int = 0):
+    """A triangulated disk with one mirror symmetry of its connectivity (x -> -x) and no other."""
+    from scipy.spatial import Delaunay
+
+    rng = np.random.default_rng(seed)
+    half = rng.random((n, 2)) * [1.0, 2.0] - [0.0, 1.0]
+    half = half[half[:, 0] > 0.02]
+    axis = np.c_[np.zeros(25), np.linspace(-1.0, 1.0, 25)]
+    pts = np.r_[axis, half]
+    tri = Delaunay(pts).simplices
+    mirror = np.r_[np.arange(len(axis)), len(pts) + np.arange(len(half))]  # axis points map to themselves
+    flat = np.r_[pts, half * [-1.0, 1.0]]
+    faces = np.r_[tri, mirror[tri][:, ::-1]]
+    v = np.c_[flat, 0.2 * np.cos(3 * flat[:, 1]) + 0.1 * flat[:, 0] ** 2]
+    return v, faces
+
+
+def test_a_mirror_symmetric_connectivity_gets_the_exact_basis_from_its_two_halves():
+    v, f = mirrored_disk()
+    whole = laplacian_basis(f, len(v), 60)  # the plain exact solve
+    split = laplacian_basis(f, len(v), 60, coarse=True)  # found the mirror: two half-size solves
+    assert not split.coarse
+    np.testing.assert_allclose(split.eigvals, whole.eigvals, rtol=1e-9, atol=1e-12)
+    apart = np.flatnonzero(np.minimum(np.diff(whole.eigvals)[:-1], np.diff(whole.eigvals)[1:]) > 1e-6) + 1
+    cos = (split.vectors.T @ whole.vectors).diagonal()
+    np.testing.assert_allclose(np.abs(cos[apart]), 1.0, atol=1e-6)
+    sign = np.sign(cos[apart])
+    aligned = split.walk[np.ix_(apart, apart)] * sign[:, None] * sign[None, :]
+    np.testing.assert_allclose(aligned, whole.walk[np.ix_(apart, apart)], atol=1e-9)
+
+
+def test_the_involution_is_the_mirror_and_nothing_else_is_taken_for_one():
+    import scipy.sparse as sp
+
+    from lit_meshwm.geometry.coarsen import vertex_names
+    from lit_meshwm.watermark.spectral import _involution
+
+    def graph(f, n):
+        e = np.r_[f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]
+        a = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
+        return ((a + a.T) > 0).astype(float)
+
+    v, f = mirrored_disk()
+    sigma = _involution(vertex_names(f, len(v)), graph(f, len(v)))
+    assert sigma is not None
+    np.testing.assert_allclose(v[sigma][:, 0], -v[:, 0])  # x -> -x
+    np.testing.assert_allclose(v[sigma][:, 1], v[:, 1])
+    irregular_v, irregular_f = irregular(n=600)  # no two vertices share a name
+    assert _involution(vertex_names(irregular_f, len(irregular_v)), graph(irregular_f, len(irregular_v))) is None
+    sphere = trimesh.creation.icosphere(2)  # names shared by many vertices: not a mirror's pairs
+    sf = np.asarray(sphere.faces)
+    assert _involution(vertex_names(sf, len(sphere.vertices)), graph(sf, len(sphere.vertices))) is None

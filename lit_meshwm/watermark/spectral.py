@@ -80,9 +80,11 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int, coarse: bool =
     and its vectors are not ``L``'s, but they depend on the connectivity alone, like ``L``'s: a reader of
     the same connectivity rebuilds the same basis. A mesh whose vertices the connectivity does not tell
     apart (fewer than ``COARSE_NAMED`` of them with a name of their own: a mirror symmetry) gets the exact
-    basis, since its clusters would depend on the vertex order. Measured on one thread (110 eigenpairs,
-    exact -> coarse): 0.76 -> 0.25 s at 10k vertices (procedural), 7.2 -> 1.2 s on the 50k-vertex real
-    skull, 12.9 -> 1.5 s at 100k (procedural).
+    basis, since its clusters would depend on the vertex order; when the connectivity's names pair up
+    into a mirror (:func:`_involution`), from two half-size eigensolves (:func:`_mirrored_basis`; this
+    is done below ``COARSE_ABOVE`` too). Measured on one thread (110 eigenpairs, exact -> coarse): 0.76
+    -> 0.25 s at 10k vertices (procedural), 7.2 -> 1.2 s on the 50k-vertex real skull, 12.9 -> 1.5 s at
+    100k (procedural).
     """
     import scipy.sparse as sp
 
@@ -97,14 +99,64 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int, coarse: bool =
     if n < DENSE_BELOW:
         w, u = np.linalg.eigh(lap.toarray())
         return _exact(w[:k], u[:, :k], degrees)
-    if coarse and n > COARSE_ABOVE:
+    if coarse:
         from lit_meshwm.geometry.coarsen import vertex_names
 
         names = vertex_names(faces, n)
-        if len(np.unique(names)) >= COARSE_NAMED * n:  # else a symmetry: clusters would follow vertex order
+        if n > COARSE_ABOVE and len(np.unique(names)) >= COARSE_NAMED * n:
             return _galerkin_basis(faces, names, lap, degrees, k)
+        # else a symmetry (clusters would follow the vertex order): the exact basis, split by the mirror
+        mirror = _involution(names, adj)
+        if mirror is not None:
+            return _mirrored_basis(lap, mirror, degrees, k)
     w, u = _shift_invert(lap.tocsc(), k)
     return _exact(w, u, degrees)
+
+
+def _involution(names: np.ndarray, adj) -> Optional[np.ndarray]:
+    """The automorphism ``sigma (N,)`` of the graph ``adj`` that swaps the two vertices of each pair of
+    equal Weisfeiler-Lehman names and fixes the vertices whose name is their own (a mirror symmetry of
+    the connectivity, as of the SMPL body's), or ``None``: a name shared by more than two vertices, no
+    pair at all, or a swap that is not an automorphism."""
+    order = np.argsort(names, kind="stable")
+    sorted_names = names[order]
+    starts = np.flatnonzero(np.r_[True, sorted_names[1:] != sorted_names[:-1]])
+    sizes = np.diff(np.r_[starts, len(names)])
+    if sizes.max() > 2 or not (sizes == 2).any():
+        return None
+    sigma = np.arange(len(names))
+    first = order[starts[sizes == 2]]
+    second = order[starts[sizes == 2] + 1]
+    sigma[first], sigma[second] = second, first
+    swapped = adj[sigma][:, sigma]
+    return sigma if (swapped != adj).nnz == 0 else None
+
+
+def _mirrored_basis(lap, sigma: np.ndarray, degrees: np.ndarray, k: int) -> SpectralBasis:
+    """The exact ``k`` smallest eigenpairs of ``lap`` when it commutes with the involution ``sigma``: its
+    eigenvectors are symmetric (``u[sigma] = u``) or antisymmetric, so the two halves are solved apart, on
+    about ``N / 2`` unknowns each (the 6890-vertex SMPL body's 228 eigenpairs: 1.8 -> 0.5 s)."""
+    import scipy.sparse as sp
+
+    n = len(sigma)
+    pairs = np.flatnonzero(sigma > np.arange(n))
+    fixed = np.flatnonzero(sigma == np.arange(n))
+    half = 1.0 / np.sqrt(2.0)
+    cols_s = np.r_[np.arange(len(pairs)), np.arange(len(pairs)), len(pairs) + np.arange(len(fixed))]
+    rows_s = np.r_[pairs, sigma[pairs], fixed]
+    vals_s = np.r_[np.full(2 * len(pairs), half), np.ones(len(fixed))]
+    sym = sp.csr_matrix((vals_s, (rows_s, cols_s)), shape=(n, len(pairs) + len(fixed)))
+    anti = sp.csr_matrix((np.r_[np.full(len(pairs), half), np.full(len(pairs), -half)],
+                          (np.r_[pairs, sigma[pairs]], np.r_[np.arange(len(pairs)), np.arange(len(pairs))])),
+                         shape=(n, len(pairs)))
+    halves = [(q, *_shift_invert((q.T @ lap @ q).tocsc(), min(k // 2 + 16, q.shape[1] - 1))) for q in (sym, anti)]
+    w = np.concatenate([part[1] for part in halves])
+    if len(w) < k or np.sort(w)[k - 1] > min(float(part[1][-1]) for part in halves):
+        w, u = _shift_invert(lap.tocsc(), k)  # a half holds more than k / 2 + 16 of the k smallest
+        return _exact(w, u, degrees)
+    u = np.concatenate([np.asarray(q @ y) for q, _, y in halves], axis=1)
+    order = np.argsort(w, kind="stable")[:k]
+    return _exact(w[order], np.ascontiguousarray(u[:, order]), degrees)
 
 
 def _exact(w: np.ndarray, u: np.ndarray, degrees: np.ndarray) -> SpectralBasis:
