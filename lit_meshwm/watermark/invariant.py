@@ -116,9 +116,6 @@ def surface_placements(vectors: np.ndarray, x: np.ndarray, faces: np.ndarray, we
     products in float32 (half the time of float64); each call is a solve and two products (and, when
     the float32 system misses ``U^T D = G`` by more than ``PLACEMENT_TOLERANCE`` of ``G``, the exact
     correction along ``vectors``)."""
-    import scipy.linalg as sla
-
-
     n, k = vectors.shape
     xt = np.ascontiguousarray(np.asarray(x, dtype=np.float64).T)
     ft = np.ascontiguousarray(np.asarray(faces, dtype=np.int64).T)  # (3, F)
@@ -139,7 +136,7 @@ def surface_placements(vectors: np.ndarray, x: np.ndarray, faces: np.ndarray, we
         w = np.tile(area / (3.0 * mean_area), 3) + float(turn) * stiff  # (3F,)
         q = np.stack([np.bincount(at, w * across[i], minlength=n) + (float(along) * on_sides if a == b else 0.0)
                       for i, (a, b) in enumerate(_PAIRS)])  # (6, N) the entries of Q_i
-        places.append(_placement(vectors, u32, _inverse(q), sla))
+        places.append(_placement(vectors, u32, _inverse(q)))
     return places
 
 
@@ -153,7 +150,10 @@ def _inverse(q: np.ndarray) -> np.ndarray:
     return cof / (a * cof[0] + b * cof[1] + c * cof[2])
 
 
-def _placement(vectors: np.ndarray, u32: np.ndarray, m: np.ndarray, sla) -> Callable[[np.ndarray], np.ndarray]:
+def _placement(vectors: np.ndarray, u32: np.ndarray, m: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """One placement of :func:`surface_placements` from the entries ``m (6, N)`` of its ``Q_i^-1``."""
+    import scipy.linalg as sla
+
     n, k = vectors.shape
     weights = np.ascontiguousarray(m.T, dtype=np.float32)  # (N, 6)
     blocks = np.zeros((k, 6 * k))
@@ -285,7 +285,7 @@ class InvariantChannel:
                 # pairs): more spares only help a mirror symmetry, whose simple eigenvectors lack sign.
                 return None
             # the next size at which as many usable eigenvectors per computed one would be enough (the
-            # SMPL body: 110 -> 228 directly, one eigensolve of 1 s less)
+            # SMPL body: 110 -> 228 directly)
             i = next((j for j in range(i + 1, len(sizes))
                       if usable * (sizes[j] - ref) >= self.num_carriers * (k - ref)), len(sizes) - 1)
             if sizes[i] <= k:

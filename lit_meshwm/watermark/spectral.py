@@ -135,7 +135,7 @@ def _involution(names: np.ndarray, adj) -> Optional[np.ndarray]:
 def _mirrored_basis(lap, sigma: np.ndarray, degrees: np.ndarray, k: int) -> SpectralBasis:
     """The exact ``k`` smallest eigenpairs of ``lap`` when it commutes with the involution ``sigma``: its
     eigenvectors are symmetric (``u[sigma] = u``) or antisymmetric, so the two halves are solved apart, on
-    about ``N / 2`` unknowns each (the 6890-vertex SMPL body's 228 eigenpairs: 1.8 -> 0.5 s)."""
+    about ``N / 2`` unknowns each (the 6890-vertex SMPL body's 228 eigenpairs: 2.3 -> 0.6 s)."""
     import scipy.sparse as sp
 
     n = len(sigma)
