@@ -24,3 +24,14 @@ def test_the_default_embedding_runs_without_torch(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_help_imports_no_solver():
+    """``meshwm embed --help`` stays instant: scipy's sparse solvers and spatial trees, torch and Lightning
+    are imported where they are used (scipy.sparse alone costs 0.25 s), not by the package or the parser."""
+    code = ("import sys\nfrom lit_meshwm.cli.meshwm import embed_main\ntry:\n    embed_main(['--help'])\n"
+            "except SystemExit:\n    pass\n"
+            "print(sorted(m for m in ('scipy.sparse', 'scipy.spatial', 'torch', 'lightning') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "[]"

@@ -11,7 +11,6 @@ import math
 from typing import Optional
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from lit_meshwm.geometry.coarsen import cluster_faces, cluster_mean
 
@@ -227,6 +226,8 @@ def transfer_displacement(
     Returns:
         ``(Q, 3)`` float64 displacements (computed in float32).
     """
+    from scipy.spatial import cKDTree  # (0.3 s to import: not at start-up, e.g. for --help)
+
     kk = min(k + 1, len(proxy_pos))
     tree = cKDTree(proxy_pos)
     proxy32 = np.asarray(proxy_pos, dtype=np.float32)

@@ -16,12 +16,12 @@ numpy and scipy only; linear in the number of vertices.
 """
 from __future__ import annotations
 
-from typing import NamedTuple, Optional
+from typing import TYPE_CHECKING, NamedTuple, Optional
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
-from scipy.sparse.linalg import cg, spsolve
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 from lit_meshwm.geometry.cache import ConnectivityCache
 
@@ -44,6 +44,8 @@ class CoarseMesh(NamedTuple):
 
 
 def _adjacency(faces: np.ndarray, n: int) -> sp.csr_matrix:
+    import scipy.sparse as sp  # (scipy.sparse is imported where it is used: 0.25 s at start-up otherwise)
+
     e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
     a = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
     a = ((a + a.T) > 0).astype(np.int32)
@@ -80,6 +82,8 @@ def _structure(f: np.ndarray, n: int) -> Optional[tuple[np.ndarray, np.ndarray, 
     once = common.multiply(common == 1).tocsr()
     once = (once - once.multiply(adj)).tocsr()  # drop adjacent pairs
     once.eliminate_zeros()
+    from scipy.sparse.csgraph import connected_components
+
     _, label = connected_components(once, directed=False)
     # extraordinary vertices (valence other than 6 inside, 4 on a boundary) are always even; else any
     # face has an even corner or is central, so vertex 0's neighbourhood holds an even vertex
@@ -184,6 +188,9 @@ def unsubdivide(vertices: np.ndarray, faces: np.ndarray) -> Optional[CoarseMesh]
         return float(np.sqrt(np.mean(np.sum((v[odd] - pred) ** 2, axis=1)))) / edge
 
     r_mid = misfit(mid, False)
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import cg, spsolve
+
     # Loop: least squares over the odd rule (3/8, 3/8, 1/8, 1/8 inside, 1/2, 1/2 on a boundary), with a
     # weak pull (1e-9) to the even vertices so that the system is never singular
     rows = np.repeat(np.arange(len(odd)), 4)

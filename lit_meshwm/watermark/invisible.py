@@ -65,6 +65,9 @@ class InvisiblePipeline:
     """Embed and read with the keyed pose-invariant channel and the keyed lattice, within a budget."""
 
     def __init__(self, num_bits: int, settings: Settings, lattice: Optional[LatticeChannel]):
+        import scipy.sparse.linalg  # noqa: F401  (the channels' solvers, 0.3 s: imported with the model, not
+        # with the package (--help stays instant) nor on the first mesh)
+
         self.num_bits, self.settings, self.lattice = int(num_bits), settings, lattice
         self.budget = settings.budget
         self.invariant = InvariantChannel(self.num_bits)
