@@ -12,7 +12,7 @@ from typing import Optional
 
 import numpy as np
 
-from lit_meshwm.geometry.coarsen import cluster_faces, cluster_mean
+from lit_meshwm.geometry.coarsen import cluster_faces, cluster_mean, splitmix64_finalize
 
 __all__ = [
     "cluster_vertices",
@@ -45,6 +45,11 @@ def merge_by_position(vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         unique vertices are in order of first occurrence.
     """
     v = np.ascontiguousarray(vertices, dtype=np.float64) + 0.0  # -0.0 -> 0.0
+    words = v.view(np.uint64).reshape(-1, 3)
+    with np.errstate(over="ignore"):
+        h = splitmix64_finalize(words[:, 0] ^ splitmix64_finalize(words[:, 1] ^ splitmix64_finalize(words[:, 2])))
+    if len(np.unique(h)) == len(h):  # no two positions alike (no seam): a sort of words, not of 24-byte keys
+        return v, np.arange(len(v))
     key = v.view(np.dtype((np.void, 24))).ravel()
     _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
     order = np.argsort(first, kind="stable")
