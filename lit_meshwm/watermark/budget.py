@@ -126,7 +126,7 @@ class DistortionMeter:
         self.e1, self.e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]  # (3, F) edges from corner 0
         n0, norm0 = cross3(self.e1, self.e2)
         self.n0t = n0 / np.maximum(norm0, 1e-300)  # (3, F) unit normals
-        self.n0, self.area = self.n0t.T, norm0 / 2.0
+        self.area = norm0 / 2.0
         self.total = float(self.area.sum())
         self.ok0 = norm0 > 0.5e-300  # not degenerate (a unit normal, not a zero one)
 
