@@ -361,3 +361,26 @@ def test_blind_detect_accepts_float_logits():
     logits = (bits.astype(float) * 2 - 1) * 3.0
     res = codec.detect(logits, None, fpr=1e-4)
     assert res.detected
+
+
+def test_a_code_word_read_as_is_decodes_as_chase_would(monkeypatch):
+    """The shortcut for an intact code word (every bit confident) gives what the full Chase-II list
+    decoding gives, on intact reads, on reads with flipped bits of low or high confidence."""
+    codec = MessageCodec(key="k")
+    rng = np.random.default_rng(0)
+    payloads = []
+    for i in range(60):
+        bits = codec.encode_text(f"ACME-{i:04d}").astype(np.float64)
+        logits = (2.0 * bits - 1.0) * rng.uniform(0.1, 5.0, bits.size)
+        flips = rng.choice(bits.size, size=i % 4, replace=False)
+        logits[flips] *= -rng.uniform(0.05, 2.0, flips.size)
+        payloads.append(codec._payload(logits)[0])
+    m, n, _ = codec._layout
+    as_read = [codec._code_word_as_read(codec._symbols((p > 0).astype(np.int64)), np.abs(p[: n * m])) for p in payloads]
+    assert 10 <= sum(w is not None for w in as_read) < len(payloads)  # the intact ones take the shortcut
+    fast = [codec._decode_word(p, True) for p in payloads]
+    monkeypatch.setattr(MessageCodec, "_code_word_as_read", lambda self, received, confidence: None)
+    full = [codec._decode_word(p, True) for p in payloads]
+    for (hard_a, word_a), (hard_b, word_b) in zip(fast, full):
+        np.testing.assert_array_equal(hard_a, hard_b)
+        assert word_a == word_b

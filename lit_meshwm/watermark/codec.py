@@ -394,6 +394,9 @@ class MessageCodec:
         confidence = np.abs(payload[: n * m])  # (n * m,)
         if not (is_soft and chase) or self.chase_bits == 0 or self.ecc_symbols == 0 or np.ptp(confidence) == 0:
             return hard, self._rs.decode(received)
+        as_read = self._code_word_as_read(received, confidence)
+        if as_read is not None:
+            return hard, as_read
         least = np.argsort(confidence, kind="stable")[: self.chase_bits].tolist()
         masks = [1 << (m - 1 - b % m) for b in least]
         costs: dict[tuple[int, ...], float] = {}
@@ -414,6 +417,15 @@ class MessageCodec:
             logger.debug("soft decoding ambiguous: costs %.3g vs %.3g", ranked[0][1], ranked[1][1])
             return hard, None
         return hard, list(ranked[0][0])
+
+    def _code_word_as_read(self, received: list[int], confidence: np.ndarray) -> list[int] | None:
+        """``received`` when it is a code word and every bit carries confidence: it costs 0 and every
+        other code word disagrees on bits of positive confidence, so Chase-II would pick it, unambiguously
+        (this skips its ``2^chase_bits`` decodes: most reads of an intact mark)."""
+        if not confidence.min() > 0:
+            return None
+        word = self._rs.decode(received)
+        return word if word is not None and word == received else None
 
     def _word_bits(self, word: list[int]) -> np.ndarray:
         m, _, spare = self._layout
