@@ -21,6 +21,7 @@ __all__ = [
     "count_problems",
     "cross3",
     "drop_degenerate",
+    "face_corners",
     "merge_by_position",
     "merge_seams",
     "shepard_weights",
@@ -111,6 +112,13 @@ def compact_faces(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, 
     return v, f
 
 
+def face_corners(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """The faces' corner positions ``(3 components, 3 corners, F)`` of ``x (V, 3)``, component-major (by
+    ``np.take`` on the transposed arrays: several times faster than ``x[faces]``)."""
+    xt = np.ascontiguousarray(np.asarray(x, dtype=np.float64).T)  # (3, V)
+    return np.take(xt, np.ascontiguousarray(np.asarray(faces, dtype=np.int64).T), axis=1)
+
+
 def cross3(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(a x b (3, F), |a x b| (F,))`` of component-major ``a, b (3, F)`` (``np.cross`` is slower)."""
     n = np.empty_like(a)
@@ -124,7 +132,7 @@ def count_problems(pos: np.ndarray, faces: np.ndarray) -> tuple[int, int]:
     """``(zero-area faces, non-manifold edges)`` of a merged mesh."""
     import scipy.sparse as sp
 
-    corners = np.take(np.ascontiguousarray(pos.T), faces.T, axis=1)  # (3, 3, F) (np.take: faster than indexing)
+    corners = face_corners(pos, faces)
     _, norm = cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     scale = max(float(np.ptp(pos, axis=0).max()), 1e-300)
     zero_area = int((norm <= 1e-12 * scale**2).sum())

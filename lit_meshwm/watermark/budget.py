@@ -33,7 +33,7 @@ from typing import Optional, Union
 
 import numpy as np
 
-from lit_meshwm.geometry.mesh import cross3
+from lit_meshwm.geometry.mesh import cross3, face_corners
 
 __all__ = ["BUDGETS", "Budget", "DistortionMeter", "face_normals_np", "measure_distortion", "resolve_budget"]
 
@@ -99,9 +99,7 @@ def resolve_budget(budget: Union[str, float, Budget, None]) -> Budget:
 def face_normals_np(x: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(unit normals (F, 3), areas (F,))`` of ``x (V, 3)``, ``faces (F, 3)`` in numpy; degenerate faces
     get a zero normal (the torch version for training is :func:`lit_meshwm.geometry.face_normals`)."""
-    xt = np.ascontiguousarray(np.asarray(x, dtype=np.float64).T)  # (3, V): one gather per corner
-    ft = np.ascontiguousarray(np.asarray(faces).T)  # (3, F)
-    corners = np.take(xt, ft, axis=1)  # (3, 3, F) (np.take: several times faster than indexing)
+    corners = face_corners(x, faces)  # (3, 3, F)
     n, norm = cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     return (n / np.maximum(norm, 1e-300)).T, norm / 2.0
 
@@ -121,8 +119,7 @@ class DistortionMeter:
             diag = float(np.linalg.norm(used.max(0) - used.min(0))) if len(used) else 0.0
         self.diag = max(float(diag), 1e-300)
         self.ft = np.ascontiguousarray(self.faces.T)  # (3, F)
-        xt = np.ascontiguousarray(self.x.T)  # (3, V)
-        corners = np.take(xt, self.ft, axis=1)  # (3, 3, F)
+        corners = face_corners(self.x, self.faces)  # (3, 3, F)
         self.e1, self.e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]  # (3, F) edges from corner 0
         n0, norm0 = cross3(self.e1, self.e2)
         self.n0t = n0 / np.maximum(norm0, 1e-300)  # (3, F) unit normals

@@ -68,7 +68,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from lit_meshwm.geometry.cache import ConnectivityCache
-from lit_meshwm.geometry.mesh import cross3
+from lit_meshwm.geometry.mesh import cross3, face_corners
 from lit_meshwm.watermark.budget import Budget, DistortionMeter
 from lit_meshwm.watermark.messages import Key, key_seed
 from lit_meshwm.watermark.spectral import laplacian_basis
@@ -117,9 +117,8 @@ def surface_placements(vectors: np.ndarray, x: np.ndarray, faces: np.ndarray, we
     the float32 system misses ``U^T D = G`` by more than ``PLACEMENT_TOLERANCE`` of ``G``, the exact
     correction along ``vectors``)."""
     n, k = vectors.shape
-    xt = np.ascontiguousarray(np.asarray(x, dtype=np.float64).T)
-    ft = np.ascontiguousarray(np.asarray(faces, dtype=np.int64).T)  # (3, F)
-    corners = np.take(xt, ft, axis=1)  # (3, 3, F)
+    corners = face_corners(x, faces)  # (3, 3, F)
+    ft = np.asarray(faces, dtype=np.int64).T  # (3, F)
     normals, norm = cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     area = norm / 2.0
     normals /= np.maximum(norm, 1e-300)
