@@ -392,7 +392,7 @@ def embed_main(argv: list[str]) -> int:
                 "network_vertices": report.get("network_vertices"),
                 "refine_steps": wm.settings.network.refine.steps,
                 "spectral": report.get("spectral_channel", False),
-                "lattice": report.get("lattice_channel", False),
+                "lattice": report.get("lattice_channel", False), "radial": report.get("radial_channel", False),
                 "invariant": report.get("invariant_channel", False), "budget": wm.budget.name,
                 "budget_mrms": wm.budget.mrms, "distortion": d, "seconds": round(seconds, 3)}
         if args.json:
@@ -453,6 +453,7 @@ def extract_main(argv: list[str]) -> int:
         if args.json:
             print(json.dumps({"input": str(inp), "model": wm.name, "kind": kind,
                               "coherence": {"lattice": res.report.get("lattice_coherence"),
+                                            "radial": res.report.get("radial_coherence"),
                                             ("invariant" if wm.budget.invisible_channels else "spectral"):
                                                 res.report.get("coherence")},
                               "invariant_pvalue": res.report.get("invariant_pvalue"), **res.to_dict()}))

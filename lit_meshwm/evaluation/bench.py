@@ -153,6 +153,13 @@ def irregular_ellipsoid(num_vertices: int, seed: int = 0, axes=(1.0, 0.62, 0.38)
     return d * a * (1.0 + 0.08 * bumps[:, None]), faces
 
 
+def _rotation(axis, angle: float) -> np.ndarray:
+    """The ``(3, 3)`` rotation by ``angle`` (radians) about ``axis`` (Rodrigues)."""
+    k = np.asarray(axis, dtype=np.float64) / np.linalg.norm(axis)
+    cross = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * cross + (1.0 - math.cos(angle)) * cross @ cross
+
+
 def _default_child(num_vertices: int) -> dict:
     """Runs in its own process: the default settings (invisible budget, key) on an irregular ellipsoid."""
     import lit_meshwm
@@ -174,12 +181,12 @@ def _default_child(num_vertices: int) -> dict:
     row["extract_s"] = time.perf_counter() - t0
     row["read_back"] = res.message == "ACME-0042"
     row["extract_channel"] = res.channel
-    # a turned copy read as a new process would (nothing cached): the pose-invariant channel's eigensolve
+    # a copy moved by a similarity (46 deg about an oblique axis, scaled by 1.7, translated), read as a new
+    # process would (nothing cached)
     from lit_meshwm.watermark.invariant import _LAYOUTS
 
     _LAYOUTS.clear()
-    c, s = math.cos(0.8), math.sin(0.8)
-    turned = marked[0] @ np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]).T, marked[1]
+    turned = marked[0] @ (1.7 * _rotation((1.0, 2.0, 3.0), 0.8)).T + np.array([3.0, -2.0, 5.0]), marked[1]
     t0 = time.perf_counter()
     res = wm.extract(turned, key="k")
     row["extract_turned_s"] = time.perf_counter() - t0

@@ -98,7 +98,8 @@ from lit_meshwm.watermark.messages import remove_key
 __all__ = ["main", "make_messages", "run_roundtrip", "table_md"]
 
 DISTORTION_KEYS = ("rms", "l_cur", "mrms_diag", "hd_diag", "ndev_mean", "ndev_p99", "flipped")
-METRICS = ("exact", "bit_acc", "ok", "wrong_text", "detected", "detected_blind", "spectral", "lattice", "invariant")
+METRICS = ("exact", "bit_acc", "ok", "wrong_text", "detected", "detected_blind", "spectral", "lattice", "radial",
+           "invariant")
 FP_METRICS = ("detected", "detected_blind", "decodes", "decodes_embedded")
 TARGET = 0.95
 # conf/hand.yaml's HandDataModule: 1554 train + 50 val + 50 test stand-in frames, seed 0
@@ -151,6 +152,7 @@ def _read(wm, mesh, key, text: str) -> dict:
         "detected_blind": bool(blind.detected),
         "spectral": channel == "spectral",  # read through the spectral channel
         "lattice": channel is not None and "lattice" in channel,  # the coordinate lattice took part
+        "radial": channel is not None and "radial" in channel,  # the radial channel took part
         "invariant": channel is not None and "invariant" in channel,  # the pose-invariant channel took part
         "coherence": None if coherence is None else round(float(coherence), 3),
         "lattice_coherence": None if lattice_z is None else round(float(lattice_z), 3),
@@ -403,7 +405,7 @@ def table_md(res: dict) -> str:
         lines.append(f"Embedding: budget {budget['name']} (MRMS {budget['mrms']:g} of the diagonal, normal change "
                      f"<= {budget['max_normal_deg']:g} deg at the 99th percentile and "
                      f"<= {budget.get('max_mean_normal_deg', float('nan')):g} deg on average): keyed "
-                     "pose-invariant spectral channel and keyed coordinate lattice, no network.")
+                     "pose-invariant spectral channel, keyed coordinate lattice and keyed radial channel, no network.")
     elif refine is not None:
         lines.append("Embedding: " + (f"informed, {refine['steps']} steps (lr {refine['lr']:g}, margin "
                                       f"{refine['margin']:g}, w_curvature {refine['w_curvature']:g})"
@@ -423,10 +425,11 @@ def table_md(res: dict) -> str:
               "raw bit accuracy; clean = a code word decoded (ok); det = detected with the expected text "
               f"(FPR {st['detect_fpr']:g}); blind = detected without it (FPR {st['detect_blind_fpr']:.2g}); "
               "spec = read through the connectivity's spectral channel, lat = the coordinate lattice took part, "
-              "inv = the pose-invariant channel took part (none of them: the network).", ""]
-    head = "| attack | strength | from |" + "".join(f" {g}: exact | bits | clean | det | blind | spec | lat | inv |"
-                                                   for g in groups)
-    lines += [head, "|" + "---|" * (3 + 8 * len(groups))]
+              "rad = the radial channel took part, inv = the pose-invariant channel took part (none of them: "
+              "the network).", ""]
+    head = "| attack | strength | from |" + "".join(
+        f" {g}: exact | bits | clean | det | blind | spec | lat | rad | inv |" for g in groups)
+    lines += [head, "|" + "---|" * (3 + 9 * len(groups))]
     for a in res["attacks"]:
         strength = "-" if a["strength"] is None else f"{a['strength']:g}"
         row = f"| {a['family']} | {strength} ({a['label']}) | {a['source']} |"
@@ -434,7 +437,7 @@ def table_md(res: dict) -> str:
             r = summ[g]["attacks"][a["key"]]
             row += f" {_pct(r['exact'])} | {_pct1(r['bit_acc'])} | {_pct(r['ok'])} | {_pct(r['detected'])} | " \
                    f"{_pct(r['detected_blind'])} | {_pct(r.get('spectral'))} | {_pct(r.get('lattice'))} | " \
-                   f"{_pct(r.get('invariant'))} |"
+                   f"{_pct(r.get('radial'))} | {_pct(r.get('invariant'))} |"
         lines.append(row)
     lines += ["", "False positives (% of reads; all should be 0): unmarked = each original read with the key and "
               f"each embedded text as the expected message; wrong key = each watermarked mesh read with "

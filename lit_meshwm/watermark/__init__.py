@@ -15,11 +15,13 @@ Front door (what ``lit_meshwm`` exports)::
 - :mod:`~lit_meshwm.watermark.settings`: one dataclass per stage (:class:`Settings`).
 - :mod:`~lit_meshwm.watermark.pipeline`: :class:`~lit_meshwm.watermark.pipeline.Pipeline`, the stage order.
 - :mod:`~lit_meshwm.watermark.prepare`: checked arrays, unit-cube frame, merged seams, the proxy.
-- :mod:`~lit_meshwm.watermark.invisible`: the budgeted stages (default): invariant channel + lattice.
+- :mod:`~lit_meshwm.watermark.invisible`: the budgeted stages (default): invariant channel + lattice +
+  radial channel.
 - :mod:`~lit_meshwm.watermark.robust`: the ``robust`` stages: networks + spectral channel + lattice.
 - channels, each ``embed`` (bits into a mesh, with a key, within a budget) and ``read`` (soft bits and
   a reliability): :mod:`~lit_meshwm.watermark.invariant` (keyed, pose-invariant spectral QIM),
-  :mod:`~lit_meshwm.watermark.lattice` (keyed coordinate lattice), :mod:`~lit_meshwm.watermark.spectral`
+  :mod:`~lit_meshwm.watermark.lattice` (keyed coordinate lattice), :mod:`~lit_meshwm.watermark.radial`
+  (keyed distances from the centroid, for moved copies), :mod:`~lit_meshwm.watermark.spectral`
   (Laplacian spectral QIM), :mod:`~lit_meshwm.watermark.network` (the trained networks, rotation search)
   with :mod:`~lit_meshwm.watermark.refine` (informed embedding).
 - :mod:`~lit_meshwm.watermark.budget`: distortion budgets and the distortion a mark costs.

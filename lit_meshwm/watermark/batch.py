@@ -30,7 +30,7 @@ from lit_meshwm.watermark.messages import MessageError
 __all__ = ["Task", "collect_inputs", "default_jobs", "is_batch_input", "run_batch", "run_task", "write_report"]
 
 REPORT_FIELDS = ("input", "output", "status", "error", "message", "detected", "pvalue", "seconds", "mrms_diag",
-                 "hd_diag", "ndev_p99", "flipped", "invariant", "lattice", "notes")
+                 "hd_diag", "ndev_p99", "flipped", "invariant", "lattice", "radial", "notes")
 
 
 def default_jobs() -> int:
@@ -119,7 +119,8 @@ def run_task(task: Task) -> dict:
             d = result.distortion
             row.update(status="written", **{k: d.get(k) for k in ("mrms_diag", "hd_diag", "ndev_p99", "flipped")},
                        invariant=bool(result.report.get("invariant_channel")),
-                       lattice=bool(result.report.get("lattice_channel")))
+                       lattice=bool(result.report.get("lattice_channel")),
+                       radial=bool(result.report.get("radial_channel")))
         elif task.kind == "extract":
             res = wm.extract(task.input, task.key)
             status = "decoded" if res.ok else ("no watermark" if res.channel is None else "not decoded")

@@ -1,14 +1,16 @@
 """The budgeted pipeline (``invisible``, ``balanced`` or a numeric MRMS budget), the default.
 
 Embedding, in order: prepare the mesh (merge seams; no proxy) -> the keyed pose-invariant spectral
-channel within the budget less the lattice's share -> the keyed coordinate lattice -> the distortion of
-both measured against the budget (smaller shares while it is exceeded) -> the mark read back as
-extraction will read it (refused, nothing written, if a bit reads wrong). Reading: both keyed
-channels (the invariant one unless the lattice reads nearly intact, ``LATTICE_ALONE``); the logits of
-those present are summed. When neither is there and the mesh (up to 400k vertices) is one step of
-midpoint or Loop subdivision of another (:func:`lit_meshwm.geometry.subdivision.unsubdivide`), both are
-read again on that coarser mesh (a second try: the invariant channel's p-value doubles). numpy and
-scipy only.
+channel within the budget less the lattice's share -> the keyed coordinate lattice, on all vertices but
+one in eight, whose distances from the centroid carry the keyed radial channel instead
+(:mod:`lit_meshwm.watermark.radial`) -> the distortion of all measured against the budget (smaller
+shares while it is exceeded) -> the mark read back as extraction will read it (refused, nothing written,
+if a bit reads wrong). Reading: the lattice; the radial channel unless the lattice reads nearly intact
+(``LATTICE_ALONE``); the invariant channel unless either reads nearly intact (``RADIAL_ALONE``: a copy
+only moved, turned or rescaled); the logits of those present are summed. When none is there and the
+mesh (up to 400k vertices) is one step of midpoint or Loop subdivision of another
+(:func:`lit_meshwm.geometry.subdivision.unsubdivide`), all are read again on that coarser mesh (a second
+try: the invariant channel's p-value doubles). numpy and scipy only.
 """
 from __future__ import annotations
 
@@ -25,9 +27,10 @@ from lit_meshwm.geometry.mesh import compact, drop_degenerate
 from lit_meshwm.geometry.subdivision import unsubdivide
 from lit_meshwm.watermark.budget import DistortionMeter
 from lit_meshwm.watermark.invariant import InvariantChannel, InvariantRead
-from lit_meshwm.watermark.lattice import LatticeChannel, LatticeRead
+from lit_meshwm.watermark.lattice import QUICK_SAMPLE, LatticeChannel, LatticeRead
 from lit_meshwm.watermark.messages import Key
 from lit_meshwm.watermark.prepare import FEW_VERTICES, PreparedMesh, Stages, prepare_mesh, stages_for
+from lit_meshwm.watermark.radial import RadialChannel, RadialRead
 from lit_meshwm.watermark.results import Reading
 from lit_meshwm.watermark.settings import Settings
 
@@ -37,16 +40,20 @@ __all__ = ["INVARIANT_FPR", "InvisiblePipeline"]
 
 UNFOLD_ROUNDS = 3  # rounds of putting back the vertices of faces the lattice's rounding folded over
 BUDGET_TRIES = 4  # rounds of 10 % smaller MRMS and normal-change shares for the invariant channel when both exceed
-# Budgeted extraction claims a mark when either keyed channel is present: the lattice at coherence >= 6 (a
+# Budgeted extraction claims a mark when a keyed channel is present: the lattice at coherence >= 6 (a
 # ~N(0, 1) statistic over 7 step exponents: <= 7e-9 a try, at most two tries: the mesh and the one it was
-# subdivided from) or the invariant channel at a family-wise p-value <= INVARIANT_FPR (over every try), so
-# that together they stay within the detector's 1e-6 per read.
+# subdivided from), the radial channel at coherence >= 7 (5 exponents: <= 7e-12 a try) or the invariant
+# channel at a family-wise p-value <= INVARIANT_FPR (over every try), so that together they stay within
+# the detector's 1e-6 per read.
 INVARIANT_FPR = 0.98e-6
 FUSED_RMS = 4.0  # each budgeted channel's logits are scaled to this RMS before they are summed
 # A lattice read at this coherence or more is the mark's coordinates nearly as written (measured: every read at
 # >= 50, after cropping 30 % or midpoint subdivision down to z = 54, gave the exact text on its own; 50 %
 # simplification leaves z = 6-40): the invariant channel, whose eigensolve is most of a read, is not read then.
 LATTICE_ALONE = 50.0
+# The radial channel at this coherence or more: a copy only moved, turned or rescaled, read without the
+# invariant channel (and above 2 QUICK_SAMPLE vertices without the lattice's full search) as well.
+RADIAL_ALONE = 30.0
 # Meshes of more merged vertices are not checked for a subdivision: the mesh it came from would have more
 # than the invariant channel's 100k vertices, and the check and its least squares grow with the mesh.
 SUBDIVISION_MAX_VERTICES = 400_000
@@ -71,6 +78,7 @@ class InvisiblePipeline:
         self.num_bits, self.settings, self.lattice = int(num_bits), settings, lattice
         self.budget = settings.budget
         self.invariant = InvariantChannel(self.num_bits)
+        self.radial = None if lattice is None else RadialChannel(self.num_bits)  # the lattice's pose-free carriers
 
     def prepare(self, v: np.ndarray, f: np.ndarray, stages: Stages, **kwargs) -> PreparedMesh:
         return prepare_mesh(v, f, self.settings.frame, self.settings.proxy, stages, build_proxy=False, **kwargs)
@@ -103,8 +111,9 @@ class InvisiblePipeline:
                     mesh.place(out, x + found[0])
                 placed = out.copy()
                 on_lattice = self.lattice is not None and self.lattice.write(mesh, out, bits, key)
-                for _ in range(UNFOLD_ROUNDS if on_lattice else 0):  # the lattice's rounding folded a sliver:
-                    folded = meter.folded(out[mesh.rep])  # put its vertices back where the invariant channel put them
+                on_radial = self.radial is not None and self.radial.write(mesh, out, placed, bits, key)
+                for _ in range(UNFOLD_ROUNDS if on_lattice or on_radial else 0):  # the rounding folded a sliver: put
+                    folded = meter.folded(out[mesh.rep])  # its vertices back where the invariant channel put them
                     if not folded.any():
                         break
                     corners = np.zeros(len(x), dtype=bool)
@@ -123,8 +132,9 @@ class InvisiblePipeline:
             stages.close()
         report = {**stages.timings, "mode": "budgeted", "budget": self.budget.name,
                   "invariant_channel": found is not None,
-                  "invariant_step": None if found is None else found[1], "lattice_channel": on_lattice}
-        if found is None and not on_lattice:
+                  "invariant_step": None if found is None else found[1], "lattice_channel": on_lattice,
+                  "radial_channel": on_radial}
+        if found is None and not on_lattice and not on_radial:
             raise MeshInputError("mesh: no channel can carry the mark within the budget (too few distinct "
                                  "vertices, or a degenerate spectrum): nothing written")
         t0 = time.perf_counter()
@@ -161,19 +171,21 @@ class InvisiblePipeline:
         subdivided = None
         try:
             mesh = self.prepare(v, f, stages, doing="reading", warn=warn, inspect=False)
-            lattice, invariant = self.read_channels(mesh, v, f, key, stages)
-            if (lattice is None and (invariant is None or invariant.pvalue > INVARIANT_FPR)
+            lattice, radial, invariant = self.read_channels(mesh, v, f, key, stages)
+            if (lattice is None and radial is None and (invariant is None or invariant.pvalue > INVARIANT_FPR)
                     and mesh.num_merged <= SUBDIVISION_MAX_VERTICES):
                 coarse = unsubdivide(v[mesh.rep], mesh.merged_faces)
                 if coarse is not None:  # a subdivided mesh: read the mesh it came from too
                     subdivided = coarse.scheme
-                    lattice, invariant = self.read_coarse(coarse.vertices, coarse.faces, key, invariant)
+                    lattice, radial, invariant = self.read_coarse(coarse.vertices, coarse.faces, key, invariant)
                 stages.step("subdivision")
         finally:
             stages.close()
         found = []
         if lattice is not None:
             found.append(("lattice", lattice.logits))
+        if radial is not None:
+            found.append(("radial", radial.logits))
         if invariant is not None and invariant.pvalue <= INVARIANT_FPR:
             found.append(("invariant", invariant.logits))
         logits = np.zeros(self.num_bits)
@@ -185,6 +197,7 @@ class InvisiblePipeline:
         channel = "+".join(name for name, _ in found) or None
         report = {**stages.timings, "mode": "budgeted", "poses": 1, "channel": channel,
                   "lattice_coherence": None if lattice is None else lattice.coherence,
+                  "radial_coherence": None if radial is None else radial.coherence,
                   "coherence": None if invariant is None else invariant.coherence,
                   "invariant_pvalue": None if invariant is None else invariant.pvalue,
                   "invariant_smoothing": None if invariant is None else invariant.smoothing,
@@ -192,23 +205,35 @@ class InvisiblePipeline:
         return Reading(logits[None, :], logits, channel, report)
 
     def read_channels(self, mesh: PreparedMesh, v: np.ndarray, f: np.ndarray, key: Key, stages: Stages
-                      ) -> tuple[Optional[LatticeRead], Optional[InvariantRead]]:
-        """The lattice's read, then the invariant channel's unless the lattice reads nearly intact."""
-        lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, v, key)
+                      ) -> tuple[Optional[LatticeRead], Optional[RadialRead], Optional[InvariantRead]]:
+        """The lattice's read, then the radial channel's unless the lattice reads nearly intact, then the
+        invariant channel's unless either reads nearly intact. Above ``2 QUICK_SAMPLE`` vertices the
+        lattice's full step search waits until the radial channel is not intact (a moved copy)."""
+        lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, v, key, "quick")
+        if lattice is not None and lattice.coherence >= LATTICE_ALONE:
+            stages.step("lattice")
+            return lattice, None, None
+        radial = None if self.radial is None else self.radial.read_mesh(mesh, v, key)
+        if radial is not None and radial.coherence >= RADIAL_ALONE:
+            stages.step("lattice")
+            return lattice, radial, None
+        if lattice is None and self.lattice is not None and mesh.num_merged > 2 * QUICK_SAMPLE:
+            lattice = self.lattice.read_mesh(mesh, v, key, "full")
         stages.step("lattice")
         if lattice is not None and lattice.coherence >= LATTICE_ALONE:
-            return lattice, None
+            return lattice, radial, None
         invariant = self.read_invariant(mesh, v, f, key)
         stages.step("invariant")
-        return lattice, invariant
+        return lattice, radial, invariant
 
     def read_coarse(self, x: np.ndarray, faces: np.ndarray, key: Key, fine: Optional[InvariantRead]
-                    ) -> tuple[Optional[LatticeRead], Optional[InvariantRead]]:
-        """Both channels' reads of the mesh a subdivided mesh came from, ``x (V0, 3)``, ``faces (F0, 3)``;
+                    ) -> tuple[Optional[LatticeRead], Optional[RadialRead], Optional[InvariantRead]]:
+        """The channels' reads of the mesh a subdivided mesh came from, ``x (V0, 3)``, ``faces (F0, 3)``;
         the invariant channel's p-value is the better of this read and the fine one's, doubled (two tries)."""
         quiet = Stages(0, False, "")
         mesh = self.prepare(x, faces, quiet, doing="reading", warn=False, inspect=False)
-        lattice, invariant = self.read_channels(mesh, x, faces, key, quiet)
-        if lattice is not None and lattice.coherence >= LATTICE_ALONE:
-            return lattice, fine
-        return lattice, best_of_two(fine, invariant)
+        lattice, radial, invariant = self.read_channels(mesh, x, faces, key, quiet)
+        if ((lattice is not None and lattice.coherence >= LATTICE_ALONE)
+                or (radial is not None and radial.coherence >= RADIAL_ALONE)):  # the invariant channel was not read
+            return lattice, radial, fine
+        return lattice, radial, best_of_two(fine, invariant)

@@ -176,21 +176,25 @@ class LatticeChannel:
         out[clash] = x[clash]
         return out
 
-    def read(self, x: np.ndarray, faces: np.ndarray, salt: int = 0) -> Optional[LatticeRead]:
+    def read(self, x: np.ndarray, faces: np.ndarray, salt: int = 0, search: str = "both") -> Optional[LatticeRead]:
         """The channel's logits in the vertices ``x (N, 3)`` (distinct positions), or ``None`` when no
         exponent near the reader's estimate shows the lattice. The exponents are tried on every n-th
         vertex, first ~``QUICK_SAMPLE`` of them: a coherence of ``QUICK_COHERENCE`` there (an unmarked
-        mesh's is ~N(0, 1)) settles the step, else ~``SEARCH_SAMPLE``; the step found reads all."""
+        mesh's is ~N(0, 1)) settles the step, else ~``SEARCH_SAMPLE``; the step found reads all.
+        ``search``: ``"quick"`` or ``"full"``, only that search (meshes of up to ``2 QUICK_SAMPLE``
+        vertices have only the full one, which ``"quick"`` then runs)."""
         x = np.asarray(x, dtype=np.float64)
         k0 = self.exponent(x, faces)
         if k0 is None:
             return None
-        if len(x) > 2 * QUICK_SAMPLE:  # a clear mark shows its step on a small sample already
+        if len(x) > 2 * QUICK_SAMPLE and search != "full":  # a clear mark shows its step on a small sample already
             quick = self._search(x[:: len(x) // QUICK_SAMPLE], k0, salt)
             if quick is not None and quick.coherence >= QUICK_COHERENCE:
                 found = self._read_at(x, quick.exponent, salt)
                 if found is not None:
                     return found
+            if search == "quick":
+                return None
         sample = x[:: max(1, len(x) // SEARCH_SAMPLE)]  # the exponent is found on at most ~2x this many
         best = self._search(sample, k0, salt)
         return best if best is None or len(sample) == len(x) else self._read_at(x, best.exponent, salt)
@@ -215,9 +219,10 @@ class LatticeChannel:
         mesh.place(out, moved)
         return True
 
-    def read_mesh(self, mesh: PreparedMesh, vertices: np.ndarray, key: Key) -> Optional[LatticeRead]:
+    def read_mesh(self, mesh: PreparedMesh, vertices: np.ndarray, key: Key, search: str = "both"
+                  ) -> Optional[LatticeRead]:
         """:meth:`read` of the merged vertices of ``vertices (V, 3)`` under ``key``."""
-        return self.read(vertices[mesh.rep], mesh.merged_faces, key_seed(key, "lattice"))
+        return self.read(vertices[mesh.rep], mesh.merged_faces, key_seed(key, "lattice"), search)
 
     def _read_at(self, x: np.ndarray, k: int, salt: int = 0) -> Optional[LatticeRead]:
         """The read at the step ``2^k``, or ``None`` when the lattice is not there."""

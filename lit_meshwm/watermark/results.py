@@ -23,7 +23,7 @@ class Embedding:
         distortion: :func:`lit_meshwm.watermark.budget.measure_distortion` of the mark (MRMS and
             Hausdorff over the bounding-box diagonal, face-normal change, folded faces).
         report: The stages' record: ``mode`` (``"budgeted"``, ``"direct"`` or ``"proxy"``), ``budget``,
-            which channels carry the mark (``invariant_channel``, ``lattice_channel``,
+            which channels carry the mark (``invariant_channel``, ``lattice_channel``, ``radial_channel``,
             ``spectral_channel``), ``network_vertices``, ``refine_rounds`` and seconds per stage.
         mesh: The watermarked mesh in the caller's type (set by :meth:`MeshWatermarker.watermark`).
     """
@@ -42,10 +42,12 @@ class Reading:
         logits: ``(K, L)`` channel logits (``> 0``: bit 1), one row per pose read (``K = 1`` unless the
             network's rotation search ran; row 0 is the mesh as given).
         logit: ``(L,)`` the pose extraction keeps (:func:`lit_meshwm.watermark.network.most_confident`).
-        channel: The channel(s) that read: ``"lattice"``, ``"invariant"``, ``"lattice+invariant"``,
-            ``"spectral"``, ``"network"``, or ``None`` (no keyed channel is present).
-        report: ``mode``, ``poses``, the channels' reliabilities (``lattice_coherence``, ``coherence``,
-            ``invariant_pvalue``), ``network_vertices`` and seconds per stage.
+        channel: The channel(s) that read, joined by ``+``: ``"lattice"``, ``"radial"``, ``"invariant"``
+            (e.g. ``"lattice+invariant"``), ``"spectral"``, ``"network"``, or ``None`` (no keyed channel
+            is present).
+        report: ``mode``, ``poses``, the channels' reliabilities (``lattice_coherence``,
+            ``radial_coherence``, ``coherence``, ``invariant_pvalue``), ``network_vertices`` and seconds
+            per stage.
     """
 
     logits: np.ndarray
@@ -76,8 +78,9 @@ class Extraction:
             chance; :meth:`MeshWatermarker.detect` with the expected message is the ownership test
             (measured: 15-20 % of unmarked meshes decode to some text, none is detected).
         channel: What read the mesh: ``"lattice"`` (the coordinate lattice), ``"spectral"`` or
-            ``"network"`` (``robust`` budget); ``"lattice"``, ``"invariant"`` or ``"lattice+invariant"``
-            (the others); ``None``: no keyed channel was found (no watermark, ``message`` is ``None``).
+            ``"network"`` (``robust`` budget); ``"lattice"``, ``"radial"``, ``"invariant"`` or those that
+            read together, joined by ``+`` (the others); ``None``: no keyed channel was found (no
+            watermark, ``message`` is ``None``).
         report: What the read found and cost (:attr:`Reading.report`: coherences, p-values, seconds
             per stage).
     """

@@ -7,9 +7,11 @@
     print(wm.detect(mesh_w, key="my secret", message="ACME-0042"))
 
 **Budgets.** By default (``budget="invisible"``) the mark is written by the keyed, pose-invariant
-spectral channel and the keyed coordinate lattice within an MRMS of 2.7e-4 of the bounding-box diagonal
-(:mod:`lit_meshwm.watermark`), and read back only from those; the network sections below (proxy,
-informed embedding, rotation search) describe ``budget="robust"``.
+spectral channel, the keyed coordinate lattice and, on one vertex in eight of meshes of 4k vertices or
+more, the keyed radial channel (distances from the centroid: a moved, turned or rescaled copy reads in
+linear time) within an MRMS of 2.7e-4 of the bounding-box diagonal (:mod:`lit_meshwm.watermark`), and
+read back only from those; the network sections below (proxy, informed embedding, rotation search)
+describe ``budget="robust"``.
 
 **Mesh types.** ``embed`` takes and returns:
 
