@@ -157,6 +157,42 @@ def test_invariant_embedding_takes_the_placement_of_the_largest_step(marked):
     assert read.pvalue < 1e-6 and read.step == j and np.array_equal(read.logits > 0, BITS.astype(bool))
 
 
+def test_unfolding_puts_back_the_corners_of_folded_faces_only():
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [2, 0, 0]])
+    f = np.array([[0, 1, 2], [1, 3, 2], [1, 4, 3]])
+    meter = DistortionMeter(v, f)
+    w = v.copy()
+    w[2] = [0.0, -1.0, 0.0]  # face 0 turns over
+    assert meter(w)["flipped"] > 0
+    back = meter.unfold(w, v)
+    assert meter(back)["flipped"] == 0 and np.array_equal(back[4], w[4]) and np.array_equal(w[2], [0.0, -1.0, 0.0])
+    calm = v + 0.01
+    assert np.array_equal(meter.unfold(calm, v), calm)
+
+
+def test_a_step_that_only_folds_slivers_is_taken_with_their_corners_left_in_place(monkeypatch):
+    from lit_meshwm.evaluation.bench import irregular_ellipsoid
+
+    v, f = irregular_ellipsoid(10000)  # the convex hull of random points: slivers that a tiny move turns over
+    ch = InvariantChannel(placements=())
+    disp, j = ch.embed(v, f, BITS, "owner", BUDGETS["invisible"])
+    assert measure_distortion(v, v + disp, f)["flipped"] == 0
+    read = ch.read(v + disp, f, "owner")
+    assert read.pvalue < 1e-6 and np.array_equal(read.logits > 0, BITS.astype(bool))
+    monkeypatch.setattr(DistortionMeter, "unfold", lambda self, marked, fallback, rounds=0: marked)
+    assert ch.embed(v, f, BITS, "owner", BUDGETS["invisible"])[1] < j  # a fold alone used to refuse the step
+
+
+def test_a_smaller_budget_retry_reuses_the_marks_measured_and_finds_what_a_new_search_finds(marked):
+    ch, v, f, _, _ = marked
+    smaller = resolve_budget(2.0e-4)
+    fit = ch.embedder(v, f)
+    fit(BITS, "owner", BUDGETS["invisible"])
+    again = fit(BITS, "owner", smaller)
+    fresh = ch.embedder(v, f)(BITS, "owner", smaller)
+    assert again[1] == fresh[1] and np.array_equal(again[0], fresh[0])
+
+
 @pytest.mark.parametrize("degrees", [0, 5, 45, 90, 180])
 def test_invariant_channel_reads_any_pose(marked, degrees):
     ch, v, f, w, _ = marked

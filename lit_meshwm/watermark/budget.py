@@ -38,6 +38,7 @@ from lit_meshwm.geometry.mesh import cross3, face_corners
 __all__ = ["BUDGETS", "Budget", "DistortionMeter", "face_normals_np", "measure_distortion", "resolve_budget"]
 
 MAX_NUMERIC_BUDGET = 0.01
+UNFOLD_ROUNDS = 3  # rounds of putting back the corners of the faces a mark folded over (DistortionMeter.unfold)
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,18 @@ class DistortionMeter:
         """The faces ``(F,)`` bool that ``marked (V, 3)`` turns by more than 90 deg (``flipped``)."""
         _, _, n1, norm1 = self._normals(marked)
         return self.ok0 & (norm1 > 0.5e-300) & ((self.n0t * n1).sum(0) < 0.0)
+
+    def unfold(self, marked: np.ndarray, fallback: np.ndarray, rounds: int = UNFOLD_ROUNDS) -> np.ndarray:
+        """``marked (V, 3)`` with the corners of the faces it folds put back at ``fallback (V, 3)``, up to
+        ``rounds`` times (putting a corner back can fold a neighbouring face); a copy when any moved."""
+        for _ in range(int(rounds)):
+            folded = self.folded(marked)
+            if not folded.any():
+                break
+            corners = np.unique(self.faces[folded])
+            marked = marked.copy()
+            marked[corners] = fallback[corners]
+        return marked
 
     def __call__(self, marked: np.ndarray) -> dict:
         d, dc, n1, norm1 = self._normals(marked)

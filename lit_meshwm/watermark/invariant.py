@@ -398,12 +398,15 @@ class InvariantChannel:
             return None  # no stable frame
         meter = DistortionMeter(x, faces, diag) if meter is None else meter
         places = [None, *surface_placements(lay.vectors, x, faces, self.placements)]
+        measured: dict = {}  # (bits, key) -> per placement, its marks measured so far: a smaller budget's retry
+        # (the pipeline's, when the lattice's share does not fit) reuses them, as a step's mark does not depend on it
 
         def fit(bits: np.ndarray, key: Key, budget: Budget) -> Optional[tuple[np.ndarray, int]]:
+            seen = measured.setdefault((np.asarray(bits).tobytes(), key), [{} for _ in places])
             best: Optional[tuple[np.ndarray, int]] = None
-            for place in places:
+            for place, marks in zip(places, seen):
                 found = self._largest_step(lay, x, parts, bits, key, budget, meter, place,
-                                           None if best is None else best[1] + 1)
+                                           None if best is None else best[1] + 1, marks)
                 best = found or best
             return best
 
@@ -411,22 +414,38 @@ class InvariantChannel:
 
     def _largest_step(self, lay: _Layout, x: np.ndarray, parts, bits: np.ndarray, key: Key, budget: Budget,
                       meter: DistortionMeter, place: Optional[Callable[[np.ndarray], np.ndarray]],
-                      floor: Optional[int]) -> Optional[tuple[np.ndarray, int]]:
-        """The largest ``j >= floor`` (default: the grid's lowest) whose mark, placed by ``place``, fits."""
+                      floor: Optional[int], marks: Optional[dict] = None) -> Optional[tuple[np.ndarray, int]]:
+        """The largest ``j >= floor`` (default: the grid's lowest) whose mark, placed by ``place``, fits.
+        ``marks``: the steps' displacements and distortions measured before for these bits and key (updated)."""
+        marks = {} if marks is None else marks
+
+        def measured(j: int) -> tuple[np.ndarray, dict]:
+            disp = self.displacement(lay, x, bits, key, j, place, parts)
+            assert disp is not None  # the frame was found, and does not depend on the step
+            return disp, meter(x + disp)
+
+        def mark(j: int) -> tuple[np.ndarray, dict]:
+            if j not in marks:
+                disp, m = marks["probe"] if j == 0 else measured(j)
+                if m["flipped"]:  # a sliver turned over: its corners stay put (a few vertices' share of the
+                    disp = meter.unfold(x + disp, x) - x  # coefficients is far below the QIM step)
+                    m = meter(x + disp)
+                marks[j] = disp, m
+            return marks[j]
+
         lo, hi = int(self.steps[0]), int(self.steps[1])
         lo = lo if floor is None else max(lo, int(floor))
-        probe = self.displacement(lay, x, bits, key, 0, place, parts)
-        assert probe is not None  # the frame was found
-        m = meter(x + probe)
+        if "probe" not in marks:  # step 0 as is: its distortion estimates the largest step that fits
+            marks["probe"] = measured(0)
+        m = marks["probe"][1]
         assert budget.mrms is not None  # an invisible-channel budget
         room = min(float(budget.mrms) / max(m["mrms_diag"], 1e-300),
                    float(budget.max_normal_deg) / max(m["ndev_p99"], 1e-300),
                    float(budget.max_mean_normal_deg) / max(m["ndev_mean"], 1e-300))
         start = min(hi, int(math.floor(4.0 * math.log2(room))) + SEARCH_ABOVE)
         for j in range(start, lo - 1, -1):  # the QIM error is random: the distortion is not monotone in j
-            disp = probe if j == 0 else self.displacement(lay, x, bits, key, j, place, parts)
-            assert disp is not None  # the frame does not depend on the step: found for the probe
-            if budget.admits(meter(x + disp)):
+            disp, m = mark(j)
+            if budget.admits(m):
                 return disp, j
         return None
 

@@ -38,7 +38,6 @@ logger = logging.getLogger(__name__)
 
 __all__ = ["INVARIANT_FPR", "InvisiblePipeline"]
 
-UNFOLD_ROUNDS = 3  # rounds of putting back the vertices of faces the lattice's rounding folded over
 BUDGET_TRIES = 4  # rounds of 10 % smaller MRMS and normal-change shares for the invariant channel when both exceed
 # Budgeted extraction claims a mark when a keyed channel is present: the lattice at coherence >= 6 (a
 # ~N(0, 1) statistic over 7 step exponents: <= 7e-9 a try, at most two tries: the mesh and the one it was
@@ -112,13 +111,8 @@ class InvisiblePipeline:
                 placed = out.copy()
                 on_lattice = self.lattice is not None and self.lattice.write(mesh, out, bits, key)
                 on_radial = self.radial is not None and self.radial.write(mesh, out, placed, bits, key)
-                for _ in range(UNFOLD_ROUNDS if on_lattice or on_radial else 0):  # the rounding folded a sliver: put
-                    folded = meter.folded(out[mesh.rep])  # its vertices back where the invariant channel put them
-                    if not folded.any():
-                        break
-                    corners = np.zeros(len(x), dtype=bool)
-                    corners[faces[folded].ravel()] = True
-                    out[corners[mesh.rep]] = placed[corners[mesh.rep]]
+                if on_lattice or on_radial:  # the rounding folded a sliver: its vertices go back where the
+                    mesh.place(out, meter.unfold(out[mesh.rep], placed[mesh.rep]))  # invariant channel put them
                 total = meter(out[mesh.rep])
                 if found is None or self.budget.admits(total):
                     break

@@ -54,6 +54,7 @@ from typing import TYPE_CHECKING, Optional
 import numpy as np
 
 from lit_meshwm.geometry.coarsen import splitmix64_finalize as _mix
+from lit_meshwm.geometry.mesh import face_corners
 from lit_meshwm.watermark.messages import Key, key_seed
 
 if TYPE_CHECKING:
@@ -78,10 +79,14 @@ class LatticeRead:
     exponent: int
 
 
-def _edge_lengths(x: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    f = np.asarray(faces, dtype=np.int64)
-    e = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])  # (3F, 2), inner edges twice
-    return np.linalg.norm(x[e[:, 0]] - x[e[:, 1]], axis=1)
+def short_edge(x: np.ndarray, faces: np.ndarray) -> Optional[float]:
+    """The 10th percentile of the edge lengths of ``x (N, 3)``, ``faces (F, 3)`` (of every n-th face, at most
+    ~``EDGE_SAMPLE``; inner edges counted twice); ``None`` when every edge is degenerate."""
+    c = face_corners(x, np.asarray(faces)[:: max(1, len(faces) // EDGE_SAMPLE)])  # (3, 3, F')
+    d = c[:, [1, 2, 0]] - c
+    lengths = np.sqrt((d * d).sum(0)).ravel()
+    lengths = lengths[lengths > 0]
+    return float(np.percentile(lengths, 10)) if len(lengths) else None
 
 
 
@@ -120,12 +125,10 @@ class LatticeChannel:
     def exponent(self, x: np.ndarray, faces: np.ndarray) -> Optional[int]:
         """The step exponent ``k`` (``delta = 2^k``) for the mesh ``x (N, 3)``, ``faces (F, 3)``."""
         diag = float(np.linalg.norm(x.max(0) - x.min(0)))
-        faces = np.asarray(faces)
-        edges = _edge_lengths(x, faces[:: max(1, len(faces) // EDGE_SAMPLE)])  # a sample: the percentile
-        edges = edges[edges > 0]
-        if not diag > 0 or not len(edges):
+        edge = short_edge(x, faces)
+        if not diag > 0 or edge is None:
             return None
-        size = min(diag / float(self.diag_steps), float(np.percentile(edges, 10)) / float(self.edge_steps))
+        size = min(diag / float(self.diag_steps), edge / float(self.edge_steps))
         return int(np.floor(np.log2(size))) if size > 0 and np.isfinite(size) else None
 
     def _cells_and_bits(self, t: np.ndarray, salt: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

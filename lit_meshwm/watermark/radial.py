@@ -37,7 +37,7 @@ import numpy as np
 
 from lit_meshwm.geometry.coarsen import splitmix64_finalize as _mix
 from lit_meshwm.geometry.coarsen import vertex_names
-from lit_meshwm.watermark.lattice import EDGE_SAMPLE, _edge_lengths
+from lit_meshwm.watermark.lattice import short_edge
 from lit_meshwm.watermark.messages import Key, key_seed
 
 if TYPE_CHECKING:
@@ -45,7 +45,8 @@ if TYPE_CHECKING:
 
 __all__ = ["RadialChannel", "RadialRead"]
 
-FRAME_ROUNDS = 4  # placements of the carriers, each in the frame of the vertices the round before left
+FRAME_ROUNDS = 2  # placements of the carriers, each in the frame the round before left (measured: the reader
+# then finds the carriers within 8e-4 of a half step of the lattice, 4e-3 after one round)
 
 
 @dataclass(frozen=True)
@@ -108,12 +109,10 @@ class RadialChannel:
 
     def exponent(self, radius: float, x: np.ndarray, faces: np.ndarray) -> Optional[int]:
         """``j``, the step ``s = radius 2^-j``, for the mesh ``x (N, 3)``, ``faces (F, 3)``."""
-        faces = np.asarray(faces)
-        edges = _edge_lengths(x, faces[:: max(1, len(faces) // EDGE_SAMPLE)])
-        edges = edges[edges > 0]
-        if not radius > 0 or not len(edges):
+        edge = short_edge(x, faces)
+        if not radius > 0 or edge is None:
             return None
-        size = min(radius / float(self.radius_steps), float(np.percentile(edges, 10)) / float(self.edge_steps))
+        size = min(radius / float(self.radius_steps), edge / float(self.edge_steps))
         return int(math.ceil(math.log2(radius / size))) if size > 0 and np.isfinite(size) else None
 
     def _cells_and_bits(self, t: np.ndarray, names: np.ndarray, salt: int
@@ -138,11 +137,11 @@ class RadialChannel:
         y[index] = start[index]
         p = np.asarray(start, dtype=np.float64)[index]
         bits = np.asarray(bits, dtype=np.int64).reshape(-1)
+        j = self.exponent(_frame(y)[1], y, faces)  # the reader's estimate may be off by one: it searches
+        if j is None:
+            return None
         for _ in range(FRAME_ROUNDS):  # the carriers move the frame a little: place them again in the new one
             c, radius = _frame(y)
-            j = self.exponent(radius, y, faces)
-            if j is None:
-                return None
             step = radius * 2.0**-j
             d = p - c
             r = np.sqrt((d * d).sum(1))
