@@ -79,16 +79,13 @@ def test_meshes_without_the_mark_are_not_read():
 
 def test_a_mirror_symmetric_mesh_without_the_mark_is_not_read():
     # mirror pairs have the same name and the same distance: one vote, or they would agree on any mesh
-    from scipy.spatial import ConvexHull
-
-    rng = np.random.default_rng(4)
-    p = rng.standard_normal((3000, 3))
-    p = np.abs(p / np.linalg.norm(p, axis=1, keepdims=True)) * np.array([1.0, 0.7, 0.4])
-    p = np.concatenate([p, p * np.array([-1.0, 1.0, 1.0])])  # an ellipsoid and its mirror image
-    f = ConvexHull(p).simplices
+    v, f = irregular_ellipsoid(3000, seed=4)
+    v = v + np.array([2.0, 0.0, 0.0])
+    p = np.concatenate([v, v * np.array([-1.0, 1.0, 1.0])])  # a shape and its mirror image
+    f = np.concatenate([f, f[:, ::-1] + len(v)])
     ch = RadialChannel(min_order=0.0)  # the distances' order alone would refuse an unmarked mesh: test the votes
     names = ch.carriers(f, len(p), 0)[1]
-    assert len(np.unique(names)) < 0.7 * len(names)  # most names pair up
+    assert len(np.unique(names)) == len(names) // 2  # the names pair up
     assert all(ch.read(p, f, salt) is None for salt in range(8))
 
 
@@ -110,3 +107,14 @@ def test_the_default_pipeline_reads_a_moved_copy_with_this_channel_alone():
     assert res.report["coherence"] is None  # the invariant channel's eigensolve was not needed
     assert wm.extract(moved, key="other").message is None
     assert wm.extract(result.mesh, key="k").channel == "lattice"  # as written: the lattice alone
+
+
+def test_a_regular_grid_whose_vertices_share_one_name_is_not_written():
+    from lit_meshwm.evaluation.bench import torus_grid
+
+    v, f = torus_grid(10000)
+    ch = RadialChannel()
+    shares = [len(ch.carriers(f, len(v), salt)[0]) / len(v) for salt in range(40)]
+    assert set(shares) <= {0.0, 1.0} and 1.0 in shares  # all of them or none
+    salt = shares.index(1.0)
+    assert ch.embed(v, v, f, np.zeros(64, dtype=np.int64), salt) is None

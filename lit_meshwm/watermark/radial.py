@@ -76,11 +76,14 @@ class RadialChannel:
         cell: Length of a cell in steps (at least 2: both bits' points in it).
         every: One vertex (by its connectivity name) in this many carries the channel.
         min_carriers: Fewest carriers the channel is written on (a few votes a bit at least).
+        max_share: Largest fraction of the vertices the carriers may be (a regular grid's vertices share
+            one name: all of them or none would carry it).
         search: Exponents tried on either side of the reader's estimate.
         min_coherence: ``z`` needed to read the channel.
         min_each: Fewest bits of each sign a read must have.
         min_order: Smallest ``|mean exp(4 pi i t)|`` of the carriers (1: all on the half-step lattice).
-        name_rounds: Weisfeiler-Lehman rounds of the names.
+        name_rounds: Weisfeiler-Lehman rounds of the names (measured: after 3 rounds a key's carriers were
+            6-41 % of the real remeshed armadillo, after 8 rounds 12-13 %).
     """
 
     num_bits: int = 64
@@ -89,11 +92,12 @@ class RadialChannel:
     cell: int = 2
     every: int = 8
     min_carriers: int = 512
+    max_share: float = 0.25
     search: int = 2
     min_coherence: float = 7.0
     min_each: int = 12
     min_order: float = 0.5
-    name_rounds: int = 3
+    name_rounds: int = 8
 
     def __post_init__(self):
         if int(self.cell) < 2 or int(self.every) < 1 or not min(float(self.radius_steps), float(self.edge_steps)) > 0:
@@ -131,7 +135,7 @@ class RadialChannel:
         """The vertices ``x (N, 3)`` with the carriers moved from ``start (N, 3)`` (where they would be
         without this channel) onto the distances of ``bits (L,)``, or ``None`` (too few carriers, no step)."""
         index, names = self.carriers(faces, len(x), salt)
-        if len(index) < int(self.min_carriers):
+        if not int(self.min_carriers) <= len(index) <= float(self.max_share) * len(x):
             return None
         y = np.array(x, dtype=np.float64)
         y[index] = start[index]
