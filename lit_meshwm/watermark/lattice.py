@@ -90,6 +90,24 @@ def short_edge(x: np.ndarray, faces: np.ndarray) -> Optional[float]:
 
 
 
+def coherent_votes(index: np.ndarray, votes: np.ndarray, num_bits: int, min_coherence: float, min_each: int
+                   ) -> Optional[tuple[np.ndarray, float]]:
+    """``(logits (L,), coherence z)`` of ``votes (M,)`` (+1: bit 0, -1: bit 1, independent without the
+    mark) for the bits ``index (M,)``: the logits ``-S_b / sqrt(Q_b)`` and the key-free agreement of the
+    votes within each bit (the module docstring's ``z``); ``None`` below ``min_coherence`` or with fewer than
+    ``min_each`` bits of either sign."""
+    s = np.bincount(index, votes, minlength=num_bits)  # (L,)
+    q = np.bincount(index, votes * votes, minlength=num_bits)
+    r = np.bincount(index, votes**4, minlength=num_bits)
+    var = float((q * q - r).sum()) / 2.0
+    if not var > 0:
+        return None
+    z = float((s * s - q).sum()) / 2.0 / np.sqrt(var)
+    if z < min_coherence or min((s > 0).sum(), (s < 0).sum()) < min_each:
+        return None
+    return -s / np.sqrt(np.maximum(q, 1e-12)), z
+
+
 @dataclass(frozen=True)
 class LatticeChannel:
     """QIM of ``num_bits`` bits on the vertex coordinates (see the module docstring).
@@ -248,16 +266,5 @@ class LatticeChannel:
             _, idx, sign, pilot = self._cells_and_bits(t, salt)
             votes = np.cos(2.0 * np.pi * t) * sign
         data = ~pilot
-        v = votes[data]  # (M,) +1: bit 0, -1: bit 1
-        idx = idx[data]
-        s = np.bincount(idx, v, minlength=L)  # (L,)
-        q = np.bincount(idx, v * v, minlength=L)
-        r = np.bincount(idx, v**4, minlength=L)
-        var = float((q * q - r).sum()) / 2.0
-        if not var > 0:
-            return None
-        z = float((s * s - q).sum()) / 2.0 / np.sqrt(var)
-        balanced = min((s > 0).sum(), (s < 0).sum()) >= int(self.min_each)
-        if z >= float(self.min_coherence) and balanced:
-            return LatticeRead(-s / np.sqrt(np.maximum(q, 1e-12)), z, k)
-        return None
+        found = coherent_votes(idx[data], votes[data], L, float(self.min_coherence), int(self.min_each))
+        return None if found is None else LatticeRead(found[0], found[1], k)

@@ -1,4 +1,4 @@
-"""A fourth carrier of the same code word: QIM of a few vertices' distances from the centroid, read at any pose.
+"""Another carrier of the same code word: QIM of a few vertices' distances from the centroid, read at any pose.
 
 The coordinate lattice (:mod:`lit_meshwm.watermark.lattice`) is written in the file's own axes and
 units, so that a crop or a simplification, which leave most vertices where they were, still reads it.
@@ -10,7 +10,8 @@ This channel reads such a copy in linear time:
 
 - **carriers**: one vertex in ``every`` carries this channel instead of the lattice, chosen by a keyed
   hash of its connectivity name (:func:`lit_meshwm.geometry.coarsen.vertex_names`, Weisfeiler-Lehman
-  colours: the same for any pose and vertex order);
+  colours: the same for any pose and vertex order); written when there are at least ``min_carriers``
+  of them (about 4k vertices) and at most ``max_share`` of the vertices;
 - **frame**: the centroid ``c`` of the merged vertices and their RMS distance ``R`` from it, both
   similarity-covariant; the step is ``s = R 2^-j``, ``j`` the smallest integer with ``s`` below both
   ``R / radius_steps`` and the 10th-percentile edge length over ``edge_steps`` (about the lattice's step,
@@ -18,7 +19,8 @@ This channel reads such a copy in linear time:
 - **bits**: a carrier's distance ``t = |x - c| / s`` goes to the nearest point of ``j + b / 2`` in its
   cell (``[cell m + 1/4, cell (m + 1) + 1/4)``), along its own direction from ``c``; the cell, the name
   and a salt from the key pick the bit and a sign, as on the lattice. The frame is computed again from
-  the marked vertices and the carriers placed again, until the reader's frame is the writer's;
+  the marked vertices and the carriers placed again (``FRAME_ROUNDS``), so that the reader's frame is
+  the writer's;
 - **reading** (blind): the votes ``sign cos(2 pi t)`` of the carriers with the same cell and name are
   one vote (a mirror-symmetric mesh has pairs of equal names at equal distances, whose votes would
   agree on any mesh); the logits and the key-free presence statistic ``z`` are the lattice's, over
@@ -37,7 +39,7 @@ import numpy as np
 
 from lit_meshwm.geometry.coarsen import splitmix64_finalize as _mix
 from lit_meshwm.geometry.coarsen import vertex_names
-from lit_meshwm.watermark.lattice import short_edge
+from lit_meshwm.watermark.lattice import coherent_votes, short_edge
 from lit_meshwm.watermark.messages import Key, key_seed
 
 if TYPE_CHECKING:
@@ -184,21 +186,10 @@ class RadialChannel:
         if abs(np.exp(4j * np.pi * t).mean()) < float(self.min_order):
             return None
         _, group, idx, sign = self._cells_and_bits(t, names, salt)
-        words, first, inverse = np.unique(group, return_index=True, return_inverse=True)
+        _, first, inverse = np.unique(group, return_index=True, return_inverse=True)
         v = np.bincount(inverse, np.cos(2.0 * np.pi * t) * sign) / np.bincount(inverse)  # one vote a group
-        idx = idx[first]
-        L = int(self.num_bits)
-        s = np.bincount(idx, v, minlength=L)
-        q = np.bincount(idx, v * v, minlength=L)
-        r4 = np.bincount(idx, v**4, minlength=L)
-        var = float((q * q - r4).sum()) / 2.0
-        if not var > 0:
-            return None
-        z = float((s * s - q).sum()) / 2.0 / np.sqrt(var)
-        balanced = min((s > 0).sum(), (s < 0).sum()) >= int(self.min_each)
-        if z >= float(self.min_coherence) and balanced:
-            return RadialRead(-s / np.sqrt(np.maximum(q, 1e-12)), z, j)
-        return None
+        found = coherent_votes(idx[first], v, int(self.num_bits), float(self.min_coherence), int(self.min_each))
+        return None if found is None else RadialRead(found[0], found[1], j)
 
     # ---- the pipeline's interface: a prepared mesh and a key ------------------------------------
 
