@@ -398,11 +398,11 @@ class InvariantChannel:
             return None  # no stable frame
         meter = DistortionMeter(x, faces, diag) if meter is None else meter
         places = [None, *surface_placements(lay.vectors, x, faces, self.placements)]
-        measured: dict = {}  # (bits, key) -> per placement, its marks measured so far: a smaller budget's retry
+        memo: dict = {}  # (bits, key) -> per placement, its marks measured so far: a smaller budget's retry
         # (the pipeline's, when the lattice's share does not fit) reuses them, as a step's mark does not depend on it
 
         def fit(bits: np.ndarray, key: Key, budget: Budget) -> Optional[tuple[np.ndarray, int]]:
-            seen = measured.setdefault((np.asarray(bits).tobytes(), key), [{} for _ in places])
+            seen = memo.setdefault((np.asarray(bits).tobytes(), key), [{} for _ in places])
             best: Optional[tuple[np.ndarray, int]] = None
             for place, marks in zip(places, seen):
                 found = self._largest_step(lay, x, parts, bits, key, budget, meter, place,

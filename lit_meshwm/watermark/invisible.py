@@ -58,6 +58,12 @@ RADIAL_ALONE = 30.0
 SUBDIVISION_MAX_VERTICES = 400_000
 
 
+def _intact(lattice: Optional[LatticeRead], radial: Optional[RadialRead]) -> bool:
+    """Whether the lattice or the radial channel reads nearly intact (the invariant channel is not read)."""
+    return ((lattice is not None and lattice.coherence >= LATTICE_ALONE)
+            or (radial is not None and radial.coherence >= RADIAL_ALONE))
+
+
 def best_of_two(a: Optional[InvariantRead], b: Optional[InvariantRead]) -> Optional[InvariantRead]:
     """The more significant of two invariant reads, its p-value doubled (two tries, Bonferroni)."""
     found = [r for r in (a, b) if r is not None]
@@ -204,17 +210,13 @@ class InvisiblePipeline:
         invariant channel's unless either reads nearly intact. Above ``2 QUICK_SAMPLE`` vertices the
         lattice's full step search waits until the radial channel is not intact (a moved copy)."""
         lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, v, key, "quick")
-        if lattice is not None and lattice.coherence >= LATTICE_ALONE:
-            stages.step("lattice")
-            return lattice, None, None
-        radial = None if self.radial is None else self.radial.read_mesh(mesh, v, key)
-        if radial is not None and radial.coherence >= RADIAL_ALONE:
-            stages.step("lattice")
-            return lattice, radial, None
-        if lattice is None and self.lattice is not None and mesh.num_merged > 2 * QUICK_SAMPLE:
-            lattice = self.lattice.read_mesh(mesh, v, key, "full")
+        radial = None
+        if not _intact(lattice, None):
+            radial = None if self.radial is None else self.radial.read_mesh(mesh, v, key)
+            if lattice is None and not _intact(None, radial) and mesh.num_merged > 2 * QUICK_SAMPLE:
+                lattice = None if self.lattice is None else self.lattice.read_mesh(mesh, v, key, "full")
         stages.step("lattice")
-        if lattice is not None and lattice.coherence >= LATTICE_ALONE:
+        if _intact(lattice, radial):
             return lattice, radial, None
         invariant = self.read_invariant(mesh, v, f, key)
         stages.step("invariant")
@@ -227,7 +229,6 @@ class InvisiblePipeline:
         quiet = Stages(0, False, "")
         mesh = self.prepare(x, faces, quiet, doing="reading", warn=False, inspect=False)
         lattice, radial, invariant = self.read_channels(mesh, x, faces, key, quiet)
-        if ((lattice is not None and lattice.coherence >= LATTICE_ALONE)
-                or (radial is not None and radial.coherence >= RADIAL_ALONE)):  # the invariant channel was not read
+        if _intact(lattice, radial):  # the invariant channel was not read
             return lattice, radial, fine
         return lattice, radial, best_of_two(fine, invariant)
