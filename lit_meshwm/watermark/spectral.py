@@ -211,22 +211,20 @@ def _factor(matrix):
                     options={"SymmetricMode": True})
 
 
-def _shift_invert(lap, k: int, mass=None, ncv: Optional[int] = None) -> tuple[np.ndarray, np.ndarray]:
-    """The ``k`` smallest eigenpairs of ``lap x = w mass x`` (``mass`` the identity when ``None``), both
-    sparse CSC and symmetric, ``lap`` semi-definite: ascending ``w``, ``mass``-orthonormal ``x``.
-    ``ncv``: Lanczos vectors (default ``1.5 k``: ARPACK's ``2 k + 1`` took 2.2 s instead of 1.8 s for the
-    228 of the 6890-vertex SMPL body, as long for 110 at 3k-10k vertices)."""
+def _shift_invert(lap, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` smallest eigenpairs of ``lap`` (sparse CSC, symmetric, semi-definite): ascending ``w``,
+    orthonormal ``x``. ARPACK gets ``1.5 k`` Lanczos vectors (its ``2 k + 1`` took 2.2 s instead of 1.8 s
+    for the 228 of the 6890-vertex SMPL body, as long for 110 at 3k-10k vertices)."""
     import scipy.sparse as sp
     import scipy.sparse.linalg as sla
 
     n = lap.shape[0]
-    # shift-invert with our own factorisation of the SPD ``L + shift M`` (half the fill of eigsh's, so
+    # shift-invert with our own factorisation of the SPD ``L + shift I`` (half the fill of eigsh's, so
     # both the factorisation and each of the ~2.5 k solves cost about half)
-    lu = _factor(lap + SHIFT * (sp.eye(n, format="csc") if mass is None else mass))
+    lu = _factor(lap + SHIFT * sp.eye(n, format="csc"))
     op = sla.LinearOperator((n, n), matvec=lu.solve, dtype=np.float64)
-    ncv = min(n, max(k + k // 2, 20)) if ncv is None else ncv
     v0 = 1.0 + np.sin(np.arange(n, dtype=np.float64))  # deterministic start (not the constant vector)
-    w, u = sla.eigsh(lap, k=k, M=mass, sigma=-SHIFT, which="LM", v0=v0, OPinv=op, ncv=ncv)
+    w, u = sla.eigsh(lap, k=k, sigma=-SHIFT, which="LM", v0=v0, OPinv=op, ncv=min(n, max(k + k // 2, 20)))
     order = np.argsort(w)
     return w[order], u[:, order]
 
