@@ -67,3 +67,18 @@ def test_small_meshes_and_many_components():
     two = np.concatenate([f, f + len(v)])  # two disjoint spheres: clusters never cross components
     labels = coarsen_labels(two, 2 * len(v), 40)
     assert len(np.unique(labels)) == 40 and not set(labels[: len(v)]) & set(labels[len(v):])
+
+
+def test_names_are_cached_read_only_and_cleared_with_every_cache():
+    from lit_meshwm.geometry.cache import ConnectivityCache
+    from lit_meshwm.geometry.coarsen import _NAMES, _unique_edges
+
+    v, f = irregular_sphere()
+    ConnectivityCache.clear_all()
+    names = vertex_names(f, len(v))
+    assert vertex_names(f.copy(), len(v)) is names  # the same connectivity: the cached array
+    assert np.array_equal(names, vertex_names(f, len(v), edges=_unique_edges(f, len(v))))  # what it computes
+    assert not names.flags.writeable
+    assert not np.array_equal(vertex_names(f, len(v), rounds=2), names)  # the rounds are part of the key
+    ConnectivityCache.clear_all()
+    assert len(_NAMES._items) == 0 and vertex_names(f, len(v)) is not names

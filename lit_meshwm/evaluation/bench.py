@@ -183,9 +183,9 @@ def _default_child(num_vertices: int) -> dict:
     row["extract_channel"] = res.channel
     # a copy moved by a similarity (46 deg about an oblique axis, scaled by 1.7, translated), read as a new
     # process would (nothing cached)
-    from lit_meshwm.watermark.invariant import _LAYOUTS
+    from lit_meshwm.geometry.cache import ConnectivityCache
 
-    _LAYOUTS.clear()
+    ConnectivityCache.clear_all()
     turned = marked[0] @ (1.7 * _rotation((1.0, 2.0, 3.0), 0.8)).T + np.array([3.0, -2.0, 5.0]), marked[1]
     t0 = time.perf_counter()
     res = wm.extract(turned, key="k")

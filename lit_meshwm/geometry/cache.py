@@ -15,9 +15,12 @@ class ConnectivityCache:
     of a mesh whose faces and vertex count are unchanged (another key, noise, quantisation, a rotation)
     reuses them instead of solving again."""
 
+    _every: list["ConnectivityCache"] = []  # each cache made (module-level ones: :meth:`clear_all`)
+
     def __init__(self, size: int):
         self.size = int(size)
         self._items: OrderedDict = OrderedDict()
+        ConnectivityCache._every.append(self)
 
     def get(self, faces: np.ndarray, num_vertices: int, params: Hashable, compute: Callable[[], Any]) -> Any:
         """The value for ``(faces, num_vertices, params)``, from ``compute()`` the first time."""
@@ -34,3 +37,9 @@ class ConnectivityCache:
     def clear(self) -> None:
         """Forget every value (the next read solves again, as a new process would)."""
         self._items.clear()
+
+    @classmethod
+    def clear_all(cls) -> None:
+        """Forget the values of every cache (a read then costs what it would in a new process)."""
+        for cache in cls._every:
+            cache.clear()

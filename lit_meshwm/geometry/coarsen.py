@@ -25,11 +25,14 @@ from typing import Optional
 
 import numpy as np
 
+from lit_meshwm.geometry.cache import ConnectivityCache
+
 __all__ = ["cluster_faces", "cluster_mean", "coarsen_labels", "coarsen_mesh", "vertex_names"]
 
 _HASH_BITS = 40  # integer hashes below 2^40: sums over a vertex's neighbours stay exact in float64
 _NAME_ROUNDS = 8  # Weisfeiler-Lehman rounds (measured: 93-100 % of the vertices of the real meshes are named
 # uniquely after 6 rounds, except mirror-symmetric ones)
+_NAMES = ConnectivityCache(2)  # the last connectivities' names: the spectral basis and the radial channel share them
 
 
 def splitmix64_finalize(x: np.ndarray) -> np.ndarray:
@@ -72,15 +75,24 @@ def _unique_edges(faces: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
 def vertex_names(faces: np.ndarray, num_vertices: int, rounds: int = _NAME_ROUNDS, edges=None) -> np.ndarray:
     """Weisfeiler-Lehman colours ``(N,)`` int64 of the vertices of ``faces (F, 3)``: the degree, then
     ``rounds`` times a hash of the own colour and the sum of the neighbours' hashed colours (exact integer
-    sums, so the same for any vertex order). ``edges``: ``(u, v)`` of :func:`_unique_edges` if known."""
+    sums, so the same for any vertex order). ``edges``: ``(u, v)`` of :func:`_unique_edges` if known;
+    without them the names are cached (read-only: the basis and the radial channel of one mesh share them)."""
+    if edges is None:
+        return _NAMES.get(faces, num_vertices, int(rounds), lambda: _read_only(
+            vertex_names(faces, num_vertices, rounds, _unique_edges(np.asarray(faces), int(num_vertices)))))
     n = int(num_vertices)
-    u, v = _unique_edges(np.asarray(faces), n) if edges is None else edges
+    u, v = edges
     col = np.bincount(np.concatenate([u, v]), minlength=n).astype(np.int64)
     for _ in range(int(rounds)):
         h = _hash_int(col).astype(np.float64)  # (N,) < 2^40
         s = np.bincount(u, weights=h[v], minlength=n) + np.bincount(v, weights=h[u], minlength=n)  # exact
         col = _hash_int(_mix(col) ^ s.astype(np.uint64))
     return col
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
 
 
 def coarsen_labels(

@@ -190,6 +190,22 @@ def _placement(vectors: np.ndarray, u32: np.ndarray, m: np.ndarray) -> Callable[
     return place
 
 
+def _cube_sums(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(sum_i u_ik^3, sum_i |u_ik|^3)`` per column of ``u (N, K)``, a chunk of rows at a time (a whole
+    ``(N, K)`` temporary is a pass over memory and its page faults: 0.12 -> 0.03 s at 100k vertices)."""
+    n, k = u.shape
+    skew, size = np.zeros(k), np.zeros(k)
+    buf = np.empty((min(n, _ROWS), k))
+    for s in range(0, n, _ROWS):
+        part = u[s:s + _ROWS]
+        cubes = buf[:len(part)]
+        np.multiply(part, part, out=cubes)
+        cubes *= part  # (u**3 would call pow: ten times slower)
+        skew += cubes.sum(0)
+        size += np.abs(cubes, out=cubes).sum(0)
+    return skew, size
+
+
 def bernstein_pvalue(z: float, m: int) -> float:
     """Upper bound of ``P(sum of m i.i.d. terms in [-1, 1], mean 0, variance 1/2 >= z sqrt(m / 2))``."""
     t = float(z) * math.sqrt(m / 2.0)
@@ -298,11 +314,8 @@ class InvariantChannel:
             return None, 0, 0
         basis = laplacian_basis(faces, num_vertices, k, coarse=True)
         u, w = basis.vectors, basis.eigvals
-        cubes = u * u
-        cubes *= u  # (u**3 would call pow: ten times slower)
-        skew = cubes.sum(0)  # (K,)
-        signed = np.abs(skew) >= float(self.min_skew) * np.abs(cubes, out=cubes).sum(0)
-        del cubes
+        skew, size = _cube_sums(u)
+        signed = np.abs(skew) >= float(self.min_skew) * size
         sign = np.where(skew < 0, -1.0, 1.0)
         u *= sign[None, :]  # (the basis is this layout's own)
         tol = float(self.gap) * max(float(w[-1]), 1e-12)
