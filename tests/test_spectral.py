@@ -133,6 +133,26 @@ def test_coarse_basis_is_orthonormal_close_to_the_exact_one_and_ignores_vertex_o
     np.testing.assert_allclose(cos[apart], 1.0, atol=1e-6)
 
 
+def test_the_two_level_start_gives_the_same_coarse_basis_and_ignores_vertex_order(monkeypatch):
+    import lit_meshwm.watermark.spectral as spectral
+
+    v, f = irregular(n=20000)  # 6875 vertices: 859 clusters, of which the start makes 360 for 60 vectors
+    arpack = laplacian_basis(f, len(v), 40, coarse=True)
+    calls = []
+    start = spectral._two_level_start
+    monkeypatch.setattr(spectral, "START_ABOVE", 2)  # (the default takes it from 37k vertices up)
+    monkeypatch.setattr(spectral, "_two_level_start", lambda *a: calls.append(1) or start(*a))
+    two = laplacian_basis(f, len(v), 40, coarse=True)
+    assert calls and two.coarse
+    np.testing.assert_allclose(two.vectors.T @ two.vectors, np.eye(40), atol=1e-8)
+    np.testing.assert_allclose(two.eigvals, arpack.eigvals, rtol=1e-2, atol=1e-12)  # the same basis, nearly
+    perm = np.random.default_rng(0).permutation(len(v))
+    moved = laplacian_basis(np.argsort(perm)[f], len(v), 40, coarse=True)
+    np.testing.assert_allclose(moved.eigvals, two.eigvals, rtol=1e-8, atol=1e-12)
+    apart = np.flatnonzero(np.minimum(np.diff(two.eigvals)[:-1], np.diff(two.eigvals)[1:]) > 1e-6) + 1
+    np.testing.assert_allclose(np.abs((two.vectors[perm].T @ moved.vectors).diagonal())[apart], 1.0, atol=1e-6)
+
+
 def test_a_symmetric_mesh_gets_the_exact_basis():
     sphere = trimesh.creation.icosphere(5)  # 10242 vertices the connectivity cannot tell apart
     b = laplacian_basis(np.asarray(sphere.faces), len(sphere.vertices), 20, coarse=True)

@@ -50,6 +50,8 @@ COARSE_SMOOTHING = 3  # damped Jacobi steps on the clusters' indicators
 COARSE_DROP = 0.01  # entries of the smoothed indicators below this are dropped (eigenvalues +0.3-0.6 %)
 COARSE_EXTRA = 20  # eigenvectors of the clusters' graph beyond k, the start of the smoothed problem's step
 COARSE_NAMED = 0.9  # a coarse basis needs this share of vertices named uniquely by the connectivity
+START_CLUSTERS = 6  # clusters of the clusters' graph per eigenvector wanted, for the start (_two_level_start) ...
+START_ABOVE = 6  # ... which is used when the clusters' graph has at least this many times as many clusters
 
 
 @dataclass
@@ -169,7 +171,9 @@ def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarr
     clusters is not solved by Lanczos itself (its matrices are dense-ish: 40-60 entries a row): the
     clusters' own graph (unsmoothed, 7 entries a row) is, for ``k + COARSE_EXTRA`` eigenvectors, and one
     step of inverse iteration of the smoothed problem and a Rayleigh-Ritz step on them follow (measured:
-    the eigenvalues within 1-4 % of the smoothed problem's own, in half its time)."""
+    the eigenvalues within 1-4 % of the smoothed problem's own, in half its time). A large clusters' graph
+    (at least ``START_ABOVE * START_CLUSTERS`` clusters per eigenvector: from about 37k vertices) is not
+    solved by Lanczos either but approximated the same way once more (:func:`_two_level_start`)."""
     import scipy.linalg as dense
     import scipy.sparse as sp
 
@@ -182,8 +186,12 @@ def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarr
     p = sp.csr_matrix((np.ones(n), (np.arange(n), labels)), shape=(n, c))
     # the clusters' graph: P0^T L P0 on the mass P0^T P0 = diag(sizes), as a standard problem
     scale = sp.diags(1.0 / np.sqrt(np.bincount(labels, minlength=c).astype(np.float64)))
-    # (1.5 k Lanczos vectors instead of ARPACK's 2 k + 1: measured 0.66 -> 0.48 s at 6000 clusters)
-    _, y = _shift_invert((scale @ (p.T @ lap @ p) @ scale).tocsc(), min(k + COARSE_EXTRA, c - 1))
+    graph = (scale @ (p.T @ lap @ p) @ scale).tocsc()
+    size = min(k + COARSE_EXTRA, c - 1)
+    if c >= START_ABOVE * START_CLUSTERS * size:
+        y = _two_level_start(faces, labels, graph, size)
+    else:  # (1.5 k Lanczos vectors instead of ARPACK's 2 k + 1: measured 0.66 -> 0.48 s at 6000 clusters)
+        _, y = _shift_invert(graph, size)
     jacobi = (sp.eye(n, format="csr") - (2.0 / 3.0) * sp.diags(1.0 / np.maximum(degrees, 1.0)) @ lap).tocsr()
     for _ in range(COARSE_SMOOTHING):
         p = jacobi @ p
@@ -200,6 +208,35 @@ def _galerkin_basis(faces: np.ndarray, names: np.ndarray, lap, degrees: np.ndarr
     v = np.ascontiguousarray(v @ z[:, :k])  # (C-ordered: sparse products with it are several times faster)
     walk = v.T @ ((pt @ sp.diags(1.0 / np.maximum(degrees, 1.0)) @ lp) @ v)  # V^T P^T D^-1 L P V on the clusters
     return SpectralBasis(w[:k], p @ v, degrees, walk, coarse=True)
+
+
+def _two_level_start(faces: np.ndarray, labels: np.ndarray, graph, size: int) -> np.ndarray:
+    """``size`` orthonormal columns ``(C, size)`` close to the smallest eigenvectors of the clusters' graph
+    ``graph (C, C)`` (a standard problem), for :func:`_galerkin_basis`'s inverse iteration to start from:
+    the clusters (``labels`` of the vertices of ``faces``) are clustered again by connectivity, into
+    ``START_CLUSTERS * size``; that graph's Galerkin problem (its indicators smoothed by ``COARSE_SMOOTHING``
+    Jacobi steps of ``graph``) is solved densely, and one step of inverse iteration on ``graph`` and a
+    Rayleigh-Ritz step follow. Measured against ARPACK's eigenvectors of ``graph`` as the start (procedural
+    meshes of 40k and 100k vertices, the real 50k-vertex skull; 130 vectors of 5000-6000 clusters): the
+    basis's eigenvalues within 0.3-0.4 % (0.03-0.04 % on average), the start in 0.19-0.21 s instead of
+    0.34-0.45 s. It depends on the connectivity alone, like the clusters."""
+    import scipy.linalg as dense
+    import scipy.sparse as sp
+
+    from lit_meshwm.geometry.coarsen import cluster_faces, coarsen_labels
+
+    c = graph.shape[0]
+    groups = coarsen_labels(cluster_faces(faces, labels, c), c, START_CLUSTERS * size)
+    q = sp.csr_matrix((np.ones(c), (np.arange(c), groups)), shape=(c, int(groups.max()) + 1))
+    jacobi = (sp.eye(c, format="csr") - (2.0 / 3.0) * sp.diags(1.0 / graph.diagonal()) @ graph).tocsr()
+    for _ in range(COARSE_SMOOTHING):
+        q = jacobi @ q
+    qt = q.T.tocsr()
+    _, z = dense.eigh((qt @ graph @ q).toarray(), (qt @ q).toarray(), subset_by_index=[0, size - 1])
+    y = _factor(graph + SHIFT * sp.eye(c, format="csc")).solve(np.asfortranarray(q @ z))  # one inverse iteration
+    ritz_a, ritz_b = y.T @ (graph @ y), y.T @ y
+    _, z = dense.eigh((ritz_a + ritz_a.T) / 2.0, (ritz_b + ritz_b.T) / 2.0)
+    return y @ z
 
 
 def _factor(matrix):
