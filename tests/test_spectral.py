@@ -1,4 +1,6 @@
 """The spectral QIM channel: basis, layout, round trip, what it reads through and what it does not."""
+import warnings
+
 import numpy as np
 import pytest
 import trimesh
@@ -151,6 +153,27 @@ def test_the_two_level_start_gives_the_same_coarse_basis_and_ignores_vertex_orde
     np.testing.assert_allclose(moved.eigvals, two.eigvals, rtol=1e-8, atol=1e-12)
     apart = np.flatnonzero(np.minimum(np.diff(two.eigvals)[:-1], np.diff(two.eigvals)[1:]) > 1e-6) + 1
     np.testing.assert_allclose(np.abs((two.vectors[perm].T @ moved.vectors).diagonal())[apart], 1.0, atol=1e-6)
+
+
+def test_the_two_level_start_takes_separate_small_parts(monkeypatch):
+    import lit_meshwm.watermark.spectral as spectral
+
+    v, f = irregular(n=20000)
+    tet = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])  # 10 separate tetrahedra: clusters of their own
+    f = np.concatenate([f, *(tet + len(v) + 4 * i for i in range(10))])
+    seen = []
+    start = spectral._two_level_start
+    monkeypatch.setattr(spectral, "START_ABOVE", 2)
+    monkeypatch.setattr(spectral, "_two_level_start",
+                        lambda faces, labels, graph, size: seen.append(graph.diagonal()) or start(faces, labels, graph,
+                                                                                                  size))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # (no division by a zero degree)
+        basis = laplacian_basis(f, len(v) + 40, 40, coarse=True)
+    assert seen and (seen[0] == 0).sum() >= 1  # a part that is one cluster: a zero row of the clusters' graph
+    assert basis.coarse and np.isfinite(basis.vectors).all()
+    np.testing.assert_allclose(basis.vectors.T @ basis.vectors, np.eye(40), atol=1e-8)
+    assert np.sum(basis.eigvals < 1e-9) == 11  # a constant vector per part
 
 
 def test_a_symmetric_mesh_gets_the_exact_basis():
