@@ -163,10 +163,13 @@ def test_the_two_level_start_takes_separate_small_parts(monkeypatch):
     f = np.concatenate([f, *(tet + len(v) + 4 * i for i in range(10))])
     seen = []
     start = spectral._two_level_start
+
+    def spy(faces, labels, graph, size):
+        seen.append(graph.diagonal())
+        return start(faces, labels, graph, size)
+
     monkeypatch.setattr(spectral, "START_ABOVE", 2)
-    monkeypatch.setattr(spectral, "_two_level_start",
-                        lambda faces, labels, graph, size: seen.append(graph.diagonal()) or start(faces, labels, graph,
-                                                                                                  size))
+    monkeypatch.setattr(spectral, "_two_level_start", spy)
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)  # (no division by a zero degree)
         basis = laplacian_basis(f, len(v) + 40, 40, coarse=True)
