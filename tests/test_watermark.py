@@ -183,6 +183,28 @@ def test_a_step_that_only_folds_slivers_is_taken_with_their_corners_left_in_plac
     assert ch.embed(v, f, BITS, "owner", BUDGETS["invisible"])[1] < j  # a fold alone used to refuse the step
 
 
+def test_a_step_over_the_budget_is_not_unfolded_and_the_step_found_is_the_same(monkeypatch):
+    import lit_meshwm.watermark.invariant as invariant
+    from lit_meshwm.evaluation.bench import irregular_ellipsoid
+
+    v, f = irregular_ellipsoid(10000)  # slivers: most steps tried fold a few faces
+    ch = InvariantChannel(placements=())
+    calls = []
+    unfold = DistortionMeter.unfold
+    monkeypatch.setattr(DistortionMeter, "unfold", lambda self, *a, **k: calls.append(1) or unfold(self, *a, **k))
+    fit = ch.embedder(v, f)
+    small = fit(BITS, "owner", resolve_budget(2.0e-4))  # first a smaller budget: a larger step is not unfolded ...
+    skipped = len(calls)
+    found = fit(BITS, "owner", BUDGETS["invisible"])  # ... and unfolded when a larger budget needs them
+    monkeypatch.setattr(invariant, "UNFOLD_WITHIN", float("inf"))  # every step unfolded, as before
+    calls.clear()
+    every = ch.embedder(v, f)
+    assert every(BITS, "owner", resolve_budget(2.0e-4))[1] == small[1]
+    assert len(calls) > skipped
+    again = every(BITS, "owner", BUDGETS["invisible"])
+    assert again[1] == found[1] and np.array_equal(again[0], found[0])
+
+
 def test_a_smaller_budget_retry_reuses_the_marks_measured_and_finds_what_a_new_search_finds(marked):
     ch, v, f, _, _ = marked
     smaller = resolve_budget(2.0e-4)

@@ -78,6 +78,8 @@ __all__ = ["InvariantChannel", "InvariantRead"]
 SMOOTHING_ITERATIONS = (0, 1, 2, 3, 5, 7, 10, 14, 20, 30, 40, 50)  # hypotheses of the reader (lambda 0.1)
 SMOOTHING_LAMBDA = 0.1
 SEARCH_ABOVE = 2  # steps above the estimate the embedder also tries
+UNFOLD_WITHIN = 1.05  # a step whose MRMS is above this times the budget is not unfolded: putting the corners of
+# the few faces it folds back cannot bring it in (it moved the MRMS by under 0.05 % on the bench's 100k mesh)
 MAX_VERTICES = 100_000  # the channel's placements and step search grow with N: above this, no channel
 _LAYOUTS = ConnectivityCache(4)  # the last few connectivities' layouts
 
@@ -440,11 +442,15 @@ class InvariantChannel:
         def mark(j: int) -> tuple[np.ndarray, dict]:
             if j not in marks:
                 disp, m = marks["probe"] if j == 0 else measured(j)
-                if m["flipped"]:  # a sliver turned over: its corners stay put (a few vertices' share of the
-                    disp = meter.unfold(x + disp, x) - x  # coefficients is far below the QIM step)
-                    m = meter(x + disp)
-                marks[j] = disp, m
-            return marks[j]
+                marks[j] = disp, m, bool(m["flipped"])  # (the faces it folds not put back yet)
+            disp, m, folds = marks[j]
+            if folds and m["mrms_diag"] <= UNFOLD_WITHIN * float(budget.mrms):
+                # a sliver turned over: its corners stay put (a few vertices' share of the coefficients is far
+                # below the QIM step); not when the MRMS is over the budget anyway
+                disp = meter.unfold(x + disp, x) - x
+                m = meter(x + disp)
+                marks[j] = disp, m, False
+            return disp, m
 
         lo, hi = int(self.steps[0]), int(self.steps[1])
         lo = lo if floor is None else max(lo, int(floor))
