@@ -433,6 +433,8 @@ class InvariantChannel:
         """The largest ``j >= floor`` (default: the grid's lowest) whose mark, placed by ``place``, fits.
         ``marks``: the steps' displacements and distortions measured before for these bits and key (updated)."""
         marks = {} if marks is None else marks
+        assert budget.mrms is not None  # an invisible-channel budget
+        unfold_within = UNFOLD_WITHIN * float(budget.mrms)
 
         def measured(j: int) -> tuple[np.ndarray, dict]:
             disp = self.displacement(lay, x, bits, key, j, place, parts)
@@ -444,7 +446,7 @@ class InvariantChannel:
                 disp, m = marks["probe"] if j == 0 else measured(j)
                 marks[j] = disp, m, bool(m["flipped"])  # (the faces it folds not put back yet)
             disp, m, folds = marks[j]
-            if folds and m["mrms_diag"] <= UNFOLD_WITHIN * float(budget.mrms):
+            if folds and m["mrms_diag"] <= unfold_within:
                 # a sliver turned over: its corners stay put (a few vertices' share of the coefficients is far
                 # below the QIM step); not when the MRMS is over the budget anyway
                 disp = meter.unfold(x + disp, x) - x
@@ -457,7 +459,6 @@ class InvariantChannel:
         if "probe" not in marks:  # step 0 as is: its distortion estimates the largest step that fits
             marks["probe"] = measured(0)
         m = marks["probe"][1]
-        assert budget.mrms is not None  # an invisible-channel budget
         room = min(float(budget.mrms) / max(m["mrms_diag"], 1e-300),
                    float(budget.max_normal_deg) / max(m["ndev_p99"], 1e-300),
                    float(budget.max_mean_normal_deg) / max(m["ndev_mean"], 1e-300))
