@@ -26,6 +26,7 @@ STAGES = (
     ("  shift-invert solves", "'solve' of 'SuperLU'", None, "own"),
     ("  ARPACK's own work (dsaupd + dseupd)", "_wrap", None, "own"),
     ("factorisation (splu)", "splu", "linsolve", "cum"),
+    ("two-level start of the coarse basis (from ~37k vertices)", "_two_level_start", "spectral", "cum"),
     ("laplacian_basis", "laplacian_basis", "spectral", "cum"),
     ("layout (basis, signs, smoothing matrix)", "_layout", "invariant", "cum"),
     ("placements along the surface", ("surface_placements", "surface_placement"), "invariant", "cum"),  # (before 28)

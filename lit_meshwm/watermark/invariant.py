@@ -56,7 +56,7 @@ Like every spectral channel it needs the embedding's connectivity: simplificatio
 remeshing and cropping take it away (the coordinate lattice reads most of those). Its cost is one sparse
 eigensolve of 110 eigenpairs: exact up to ``spectral.COARSE_ABOVE`` vertices (0.06 s at 810 on one
 core), above it on a coarse space of the connectivity's own clusters (``laplacian_basis(coarse=True)``:
-1.2 s at 50k vertices instead of 7.2 s), so the smoothing model ``T`` comes with the basis (``walk``);
+0.7-0.8 s on the real 50k-vertex skull instead of 7.2 s), so the smoothing model ``T`` comes with the basis (``walk``);
 meshes of more than ``MAX_VERTICES`` merged vertices get none (the lattice alone).
 """
 from __future__ import annotations

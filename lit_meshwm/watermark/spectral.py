@@ -86,7 +86,8 @@ def laplacian_basis(faces: np.ndarray, num_vertices: int, k: int, coarse: bool =
     into a mirror (:func:`_involution`), from two half-size eigensolves (:func:`_mirrored_basis`; this
     is done below ``COARSE_ABOVE`` too). Measured on one thread (110 eigenpairs, exact -> coarse): 0.76
     -> 0.25 s at 10k vertices (procedural), 7.2 -> 1.2 s on the 50k-vertex real skull, 12.9 -> 1.5 s at
-    100k (procedural).
+    100k (procedural); with the two-level start (:func:`_two_level_start`) the coarse basis takes 0.72-0.81
+    s on the skull (1.00-1.08 s beside it without) and 1.05-1.09 s at 100k (1.27-1.43 s).
     """
     import scipy.sparse as sp
 
