@@ -194,7 +194,7 @@ def _placement(vectors: np.ndarray, u32: np.ndarray, m: np.ndarray) -> Callable[
 
 def _cube_sums(u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``(sum_i u_ik^3, sum_i |u_ik|^3)`` per column of ``u (N, K)``, a chunk of rows at a time (a whole
-    ``(N, K)`` temporary is a pass over memory and its page faults: 0.12 -> 0.03 s at 100k vertices)."""
+    ``(N, K)`` temporary is a pass over memory and its page faults: 0.12 -> 0.02 s at 100k vertices)."""
     n, k = u.shape
     skew, size = np.zeros(k), np.zeros(k)
     buf = np.empty((min(n, _ROWS), k))

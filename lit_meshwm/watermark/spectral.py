@@ -232,8 +232,8 @@ def _two_level_start(faces: np.ndarray, labels: np.ndarray, graph, size: int) ->
         return _shift_invert(graph, size)[1]
     q = sp.csr_matrix((np.ones(c), (np.arange(c), groups)), shape=(c, int(groups.max()) + 1))
     # (a cluster with no neighbour, a small separate part, has a zero row: its indicator stays as it is)
-    jacobi = (sp.eye(c, format="csr") - (2.0 / 3.0) * sp.diags(1.0 / np.maximum(graph.diagonal(), 1e-300)) @ graph)
-    jacobi = jacobi.tocsr()
+    inverse_degree = sp.diags(1.0 / np.maximum(graph.diagonal(), 1e-300))
+    jacobi = (sp.eye(c, format="csr") - (2.0 / 3.0) * inverse_degree @ graph).tocsr()
     for _ in range(COARSE_SMOOTHING):
         q = jacobi @ q
     qt = q.T.tocsr()
