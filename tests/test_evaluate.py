@@ -145,6 +145,35 @@ def test_evaluate_on_a_folder_of_mesh_files(debug_ckpt, tmp_path, capsys):
     assert 0.0 <= res["bit_acc"]["attack_layers"] <= 1.0 and res["mrms"] > 0
 
 
+def test_messages_per_mesh_are_the_mesh_listed_k_times(debug_ckpt, tmp_path, capsys):
+    import trimesh
+    from helpers import irregular_sphere
+
+    v, f = irregular_sphere(seed=0, n=300)
+    trimesh.Trimesh(v, f, process=False).export(tmp_path / "m.obj")
+    (tmp_path / "twice.txt").write_text(f"{tmp_path / 'm.obj'}\n{tmp_path / 'm.obj'}\n")
+    common = ["--ckpt_path", debug_ckpt, "--attacks", "rotation", "--num_samples", "500", "--no_progress"]
+    assert main(["evaluate", "--meshes", str(tmp_path / "m.obj"), "--messages", "2", "--out", str(tmp_path / "k2"),
+                 *common]) == 0
+    assert main(["evaluate", "--meshes", f"@{tmp_path / 'twice.txt'}", "--out", str(tmp_path / "list"), *common]) == 0
+    assert main(["evaluate", "--meshes", str(tmp_path / "m.obj"), "--out", str(tmp_path / "k1"), *common]) == 0
+    k2, listed, k1 = (json.loads((tmp_path / d / "metrics.json").read_text()) for d in ("k2", "list", "k1"))
+    assert (k2["num_meshes"], k2["messages_per_mesh"], listed["num_meshes"]) == (1, 2, 2)
+    same = ("bit_acc", "curves", "mrms", "l_cur")
+    assert [k2[k] for k in same] == [listed[k] for k in same]
+    assert k1["mrms"] != k2["mrms"]  # the mean over a second message
+    assert "1 test meshes x 2 messages" in (tmp_path / "k2/table.md").read_text()
+    (row,) = k2["per_file"]  # one row per file, the mean over its messages
+    n = k2["meshes"][0]["vertices"]
+    assert row["file"].endswith("m.obj") and row["vertices"] == n
+    assert row["mrms"] == pytest.approx(k2["mrms"])
+    assert row["attack_layers"] == pytest.approx(k2["bit_acc"]["attack_layers"])
+    assert len(listed["per_file"]) == 2 and f"| model | m.obj | {n} |" in (tmp_path / "k2/table.md").read_text()
+    assert main(["evaluate", "--meshes", str(tmp_path / "m.obj"), "--messages", "0", "--out", str(tmp_path / "z"),
+                 *common]) == 2
+    assert "--messages" in capsys.readouterr().err
+
+
 def test_evaluate_needs_a_config_or_meshes_not_both(tmp_path, capsys):
     assert main(["evaluate", "--out", str(tmp_path)]) == 2
     assert main(["evaluate", "--config", DEBUG, "--meshes", str(tmp_path), "--out", str(tmp_path)]) == 2

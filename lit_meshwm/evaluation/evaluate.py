@@ -85,7 +85,8 @@ def evaluate_method(
 
     Returns a dict with ``hd``, ``hd_vertex``, ``mrms``, ``mrms_relative``, ``l_cur``, ``snr_db``,
     ``bit_acc`` (``attack_layers``, ``identity`` and per family at its training strength), ``curves``,
-    ``embed_s``, ``extract_s`` (medians, batch of one).
+    ``embed_s``, ``extract_s`` (medians, batch of one) and ``per_sample`` (``attack_layers``, ``identity``,
+    ``mrms`` and ``l_cur`` of each mesh, in order).
     """
     from tqdm.auto import tqdm
 
@@ -122,6 +123,8 @@ def evaluate_method(
         values = [v for v in values if not math.isnan(v)]
         return float(np.mean(values)) if values else math.nan
 
+    per_sample = [{"attack_layers": a, "identity": b, "mrms": d.mrms, "l_cur": c}
+                  for a, b, d, c in zip(acc_layers, acc_id, dist, l_cur)]
     curves = {e.family: [[s, mean(curve_acc[(e.family, s)])] for s in e.strengths] for e in grid}
     bit_acc = {"attack_layers": mean(acc_layers), "identity": mean(acc_id)}
     for e in grid:
@@ -140,7 +143,18 @@ def evaluate_method(
         "curves": curves,
         "embed_s": statistics.median(t_embed),
         "extract_s": statistics.median(t_extract),
+        "per_sample": per_sample,
     }
+
+
+def per_file(samples: list[dict], records: list[dict], messages: int) -> list[dict]:
+    """The means of ``evaluate_method``'s ``per_sample`` over each file's ``messages`` consecutive samples."""
+    rows = []
+    for j, rec in enumerate(records):
+        chunk = samples[j * messages:(j + 1) * messages]
+        rows.append({"file": rec["file"], "vertices": rec["vertices"],
+                     **{k: float(np.mean([c[k] for c in chunk])) for k in chunk[0]}})
+    return rows
 
 
 def write_outputs(out: Path, results: list[dict], grid: Sequence[EvalAttack], common: dict) -> None:
@@ -192,8 +206,10 @@ def plot_curves(out: Path, results: list[dict], grid: Sequence[EvalAttack]) -> N
 
 def table_md(results: list[dict], common: dict) -> str:
     """A Markdown table laid out like the paper's Table 1, with the paper's rows for reference."""
+    k = common.get("messages_per_mesh", 1)
+    messages = f" x {k} messages" if k > 1 else ""
     lines = [
-        f"# {common['dataset']} ({common['data_source']}, {common['num_meshes']} test meshes, "
+        f"# {common['dataset']} ({common['data_source']}, {common['num_meshes']} test meshes{messages}, "
         f"L = {common['num_bits']})",
         "",
         "HD: symmetric surface Hausdorff (METRO-style, sampled); MRMS: max one-sided RMS surface distance; both on",
@@ -223,6 +239,13 @@ def table_md(results: list[dict], common: dict) -> str:
               "|---|" + "---|" * len(results[0]["bit_acc"])]
     for r in results:
         lines.append(f"| {r['method']} | " + " | ".join(f"{100 * v:.2f}" for v in r["bit_acc"].values()) + " |")
+    if results[0].get("per_file"):
+        lines += ["", "Per file (bit accuracy, %; MRMS and l_cur on its unit-cube mesh):", "",
+                  "| method | file | vertices | attack layers | identity | MRMS | l_cur |",
+                  "|---|---|---|---|---|---|---|"]
+        for r in results:
+            lines += [f"| {r['method']} | {Path(f['file']).name} | {f['vertices']} | {100 * f['attack_layers']:.2f} | "
+                      f"{100 * f['identity']:.2f} | {f['mrms']:.4f} | {f['l_cur']:.5f} |" for f in r["per_file"]]
     return "\n".join(lines) + "\n"
 
 
@@ -297,6 +320,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--attacks", default="all", help="grid families or groups (paper, benchmark, all), comma-separated")
     p.add_argument("--limit", type=int, default=None, help="evaluate only the first N test meshes")
+    p.add_argument("--messages", type=int, default=1, metavar="K",
+                   help="messages per mesh, each with its own attack draws (default 1, as in the paper; "
+                        "more give a tighter figure on a few meshes)")
     p.add_argument("--strength", type=float, default=None,
                    help="embed at this vertex RMS displacement instead of the model's (models trained with "
                         "displacement_rms: trades imperceptibility for robustness without retraining)")
@@ -354,15 +380,25 @@ def main(argv: Optional[list[str]] = None) -> int:
         meshes, records = meshes[: args.limit], None if records is None else records[: args.limit]
     if not meshes:
         raise MeshWMError(f"{args.config}: the test split is empty")
+    if args.messages < 1:
+        raise MeshWMError(f"--messages: expected a count >= 1, got {args.messages}")
+    # K messages per mesh: each mesh K times in a row, so that evaluation index i * K + k seeds message k
+    # of mesh i and its attack draws (K = 1 keeps the seeds of one message per mesh)
+    meshes = [m for m in meshes for _ in range(args.messages)]
     torch.manual_seed(args.seed)
     results = [evaluate_method(m, meshes, grid, args.seed, args.num_samples, not args.no_progress) for m in methods]
+    for r in results:  # one row per file for --meshes; a config's test split keeps only the means
+        samples = r.pop("per_sample")
+        if records is not None:
+            r["per_file"] = per_file(samples, records, args.messages)
     common = {
         "dataset": dataset,
         "data_source": data_source,
         "config": args.config,
         "meshes": records,
         "ckpt_path": args.ckpt_path,
-        "num_meshes": len(meshes),
+        "num_meshes": len(meshes) // args.messages,
+        "messages_per_mesh": args.messages,
         "num_bits": results[0]["num_bits"],
         "threads": torch.get_num_threads(),
         "seed": args.seed,
