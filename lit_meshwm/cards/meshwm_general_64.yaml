@@ -150,6 +150,27 @@ metrics:
       gaussian_noise: 0.5500
       smoothing: 0.8781
       crop: 0.8500
+    more_messages:
+    # the same with --messages K: K messages per file, each with its own attack draws (one message is one
+    # 64-bit draw per file, a noisy figure on five files)
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes --messages 4 --ckpt_path meshwm_general_64
+        --attacks paper --out results/real5_k4_general_64
+      messages_per_mesh: 4
+      hd: 0.0541
+      mrms: 0.0165
+      l_cur: 0.0479
+      bit_acc: {attack_layers: 0.8331, identity: 0.8977, rotation: 0.6781, gaussian_noise: 0.5461, smoothing: 0.8750,
+        crop: 0.8656}
+      attack_layers_per_file: {armadillo_remeshed: 0.8039, skull: 0.7758, smpl_hand_lowres: 0.9211,
+        smpl_human_man: 0.8117, spot: 0.8531}
+    smpl_hand_lowres_10_messages:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes/smpl_hand_lowres.obj --messages 10 --ckpt_path
+        meshwm_general_64 --attacks paper --out results/smpl_hand_k10_meshwm_general_64
+      hd: 0.0490
+      mrms: 0.0149
+      l_cur: 0.0976
+      bit_acc: {attack_layers: 0.9219, identity: 0.9672, rotation: 0.7859, gaussian_noise: 0.6156, smoothing: 0.9531,
+        crop: 0.9141}
 source:
   checkpoint: reframe_step20k.ckpt
   epoch: 165

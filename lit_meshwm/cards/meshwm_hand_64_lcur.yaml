@@ -128,6 +128,15 @@ metrics:
       gaussian_noise: 0.5000
       smoothing: 0.5625
       crop: 0.5625
+    more_messages:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes/smpl_hand_lowres.obj --messages 10 --ckpt_path
+        meshwm_hand_64_lcur --attacks paper --out results/smpl_hand_k10_meshwm_hand_64_lcur
+      messages_per_mesh: 10
+      hd: 0.0626
+      mrms: 0.0168
+      l_cur: 0.0067
+      bit_acc: {attack_layers: 0.5903, identity: 0.5969, rotation: 0.5484, gaussian_noise: 0.5484, smoothing: 0.5813,
+        crop: 0.5719}
 source:
   checkpoint: last.ckpt
   epoch: 17
