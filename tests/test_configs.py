@@ -31,7 +31,8 @@ def test_demo_overlay_composes_with_hand(tmp_path):
     assert not any(type(c).__name__ == 'Timer' for c in cli.trainer.callbacks)
 
 
-@pytest.mark.parametrize("overlay", ["principal_frame.yaml", "hand_curvature.yaml", "reframe.yaml"])
+@pytest.mark.parametrize("overlay", ["principal_frame.yaml", "hand_curvature.yaml", "reframe.yaml",
+                                     "band_readout.yaml"])
 def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
     cli = lightning_main(["--config", str(ROOT / "conf/hand.yaml"),
                           "--config", str(ROOT / "conf/recipes/hand_fast.yaml"),
@@ -44,6 +45,8 @@ def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
         assert model.warmup_steps == 0
     elif overlay == "reframe.yaml":
         assert model.watermarker.reframe_attacked
+    elif overlay == "band_readout.yaml":
+        assert model.extractor.correlate == "laplacian+band" and model.extractor.band_steps == ((1, 4), (4, 16))
     else:
         assert model.embedder.frame == model.extractor.frame == "principal"
 

@@ -1,14 +1,17 @@
 """Watermark extracting sub-network (the paper's Fig. 3, bottom)."""
 from __future__ import annotations
 
-from typing import Optional
+from typing import Optional, Sequence
 
 import torch
 from torch import Tensor, nn
 from torch_geometric.nn import global_mean_pool
 
+from lit_meshwm.geometry import mean_adjacency
 from lit_meshwm.geometry.adjacency import neighbour_mean
 from lit_meshwm.models.features import LAPLACIAN_SCALE, MeshNetwork
+
+CORRELATE = ("laplacian", "laplacian+xyz", "laplacian+band")
 
 
 class MeshExtractor(MeshNetwork):
@@ -30,13 +33,29 @@ class MeshExtractor(MeshNetwork):
             A displacement-carried bit is a correlation; pooling followed by an MLP has to discover that
             product, the readout has it built in (measured: much faster training, docs/training.md).
         correlate (str): the signal ``r``: ``"laplacian"`` (the uniform Laplacian coordinates, where a
-            small displacement stands out of the shape) or ``"laplacian+xyz"`` (plus the centred
-            coordinates, for smooth displacements). (default: ``"laplacian"``)
+            small displacement stands out of the shape), ``"laplacian+xyz"`` (plus the centred
+            coordinates, for smooth displacements) or ``"laplacian+band"``: plus a second matched filter,
+            with its own weights and normalisation, against the band-pass coordinates
+            :math:`S^a x - S^b x` of every ``(a, b)`` in ``band_steps`` (:math:`S`: the neighbour mean).
+            Gaussian noise is white and mostly lands in the Laplacian band, while the displacements the
+            models learn are smooth: measured on real meshes with ``meshwm_general_64``, noise of
+            sigma 0.03 is 12-141x the displacement in the Laplacian band and 0.8-4.8x in
+            :math:`S^4 - S^{16}` (``scripts/band_probe.py``). The band filter's normalisation starts
+            with zero gain, so a card trained without it reads exactly as before until it is trained
+            (``init_from`` such a card starts the band weights from its Laplacian ones:
+            :meth:`band_from_laplacian`). A recipe option; measured, it does not close the real-mesh gap
+            by itself (+0.9 points with the card frozen: ``docs/training.md``). (default: ``"laplacian"``)
+        band_steps (list of (int, int)): the smoothing steps ``(a, b)``, ``a < b``, of each band of
+            ``"laplacian+band"``. (default: ``((1, 4), (4, 16))``)
 
     Shapes:
         - **input:** ``pos (N, 3)``, ``edge_index (2, E)``, ``batch (N,)``
         - **output:** ``msg_logits (B, L)``
     """
+
+    NEUTRAL_AT_INIT = ("band_probe.", "band_norm.")
+    """State-dict prefixes that start with no effect on the logits: ``init_from`` a card without them
+    (``correlate="laplacian"``) starts them fresh."""
 
     def __init__(
         self,
@@ -51,6 +70,7 @@ class MeshExtractor(MeshNetwork):
         readout: str = "mean",
         correlate: str = "laplacian",
         frame: str = "world",
+        band_steps: Sequence[Sequence[int]] = ((1, 4), (4, 16)),
     ):
         super().__init__()
         self._init_mesh_network(input_features, hidden_channels, num_blocks, degree_norm, batch_norm, sparse, frame)
@@ -61,13 +81,22 @@ class MeshExtractor(MeshNetwork):
         )
         if readout not in ("mean", "correlation"):
             raise ValueError(f"readout must be 'mean' or 'correlation', got {readout!r}")
-        if correlate not in ("laplacian", "laplacian+xyz"):
-            raise ValueError(f"correlate must be 'laplacian' or 'laplacian+xyz', got {correlate!r}")
+        if correlate not in CORRELATE:
+            raise ValueError(f"correlate must be one of {CORRELATE}, got {correlate!r}")
+        if correlate == "laplacian+band" and readout != "correlation":
+            raise ValueError("correlate='laplacian+band' needs readout='correlation'")
         self.readout, self.correlate = readout, correlate
-        self.num_signals = 3 if correlate == "laplacian" else 6
+        self.num_signals = 6 if correlate == "laplacian+xyz" else 3
         if readout == "correlation":
             self.probe = nn.Linear(hidden_channels, self.num_signals * num_bits)
             self.corr_norm = nn.BatchNorm1d(num_bits)
+        self.band_steps = tuple((int(a), int(b)) for a, b in band_steps)
+        if correlate == "laplacian+band":
+            if not self.band_steps or any(not 0 <= a < b for a, b in self.band_steps):
+                raise ValueError(f"band_steps must be pairs (a, b) with 0 <= a < b, got {band_steps!r}")
+            self.band_probe = nn.Linear(hidden_channels, 3 * len(self.band_steps) * num_bits)
+            self.band_norm = nn.BatchNorm1d(num_bits)
+            nn.init.zeros_(self.band_norm.weight)  # zero gain: the band filter adds nothing until trained
 
     def forward(
         self,
@@ -94,7 +123,39 @@ class MeshExtractor(MeshNetwork):
             if self.correlate == "laplacian+xyz":
                 centred = pos - global_mean_pool(pos, batch, size=num_graphs)[batch]  # (N, 3)
                 signal = torch.cat([signal, centred], dim=-1)  # (N, 6)
-            weights = self.probe(feat).view(-1, self.num_bits, self.num_signals)  # (N, L, S)
-            corr = torch.einsum("nls,ns->nl", weights, signal)  # (N, L)
-            logits = logits + self.corr_norm(global_mean_pool(corr, batch, size=num_graphs))
+            logits = logits + self.corr_norm(self._correlate(self.probe, feat, signal, batch, num_graphs))
+        if self.correlate == "laplacian+band":
+            band = LAPLACIAN_SCALE * band_coordinates(pos, edge_index, self.band_steps, mean_adj)  # (N, 3 K)
+            logits = logits + self.band_norm(self._correlate(self.band_probe, feat, band, batch, num_graphs))
         return logits
+
+    @torch.no_grad()
+    def band_from_laplacian(self) -> None:
+        """Start every band's weights as the Laplacian filter's (the same per-vertex carriers, read in the
+        lower bands), so a band filter added to a trained card is informative from its first step; its
+        zero gain still leaves the logits as they were."""
+        k = len(self.band_steps)
+        weight = self.probe.weight.view(self.num_bits, 1, 3, -1).expand(-1, k, -1, -1)  # (L, K, 3, H)
+        self.band_probe.weight.copy_(weight.reshape_as(self.band_probe.weight))
+        self.band_probe.bias.copy_(self.probe.bias.view(self.num_bits, 1, 3).expand(-1, k, -1).reshape(-1))
+
+    def _correlate(self, probe: nn.Linear, feat: Tensor, signal: Tensor, batch: Tensor, num_graphs: int) -> Tensor:
+        """Per bit, the mean over each mesh's vertices of the learned weights ``probe(feat)`` against
+        ``signal (N, S)``: ``(B, L)``."""
+        weights = probe(feat).view(-1, self.num_bits, signal.size(1))  # (N, L, S)
+        corr = torch.einsum("nls,ns->nl", weights, signal)  # (N, L)
+        return global_mean_pool(corr, batch, size=num_graphs)
+
+
+def band_coordinates(pos: Tensor, edge_index: Tensor, steps: Sequence[tuple[int, int]],
+                     mean_adj: Optional[Tensor] = None) -> Tensor:
+    """``[S^a pos - S^b pos for (a, b) in steps]`` ``(N, 3 K)``, ``S`` the neighbour mean (isolated vertices
+    go to 0 after one step). ``(0, 1)`` is the uniform Laplacian coordinates."""
+    if mean_adj is None:
+        mean_adj = mean_adjacency(edge_index, pos.size(0), dtype=pos.dtype)
+    smoothed, out = [pos], []
+    for _ in range(max(b for _, b in steps)):
+        smoothed.append(neighbour_mean(smoothed[-1], edge_index, mean_adj))
+    for a, b in steps:
+        out.append(smoothed[a] - smoothed[b])
+    return torch.cat(out, dim=-1)

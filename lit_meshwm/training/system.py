@@ -92,10 +92,17 @@ class LitMeshWatermark(pl.LightningModule):
         embedder, extractor = load_card(source).build()
         try:
             self.embedder.load_state_dict(embedder.state_dict())
-            self.extractor.load_state_dict(extractor.state_dict())
+            keys = self.extractor.load_state_dict(extractor.state_dict(), strict=False)
         except RuntimeError as exc:
             raise MeshWMError(f"init_from {source}: a different architecture ({str(exc).splitlines()[0]})") from None
-        log.info("initialised the embedder and extractor from %s", source)
+        fresh = [k for k in keys.missing_keys if k.startswith(MeshExtractor.NEUTRAL_AT_INIT)]
+        other = [k for k in keys.missing_keys if k not in fresh] + list(keys.unexpected_keys)
+        if other:
+            raise MeshWMError(f"init_from {source}: a different architecture (keys {', '.join(other[:4])})")
+        if fresh:
+            self.extractor.band_from_laplacian()
+        log.info("initialised the embedder and extractor from %s%s", source,
+                 " (the band filter starts from the Laplacian one's weights, at zero gain)" if fresh else "")
 
     @property
     def embedder(self) -> MeshEmbedder:

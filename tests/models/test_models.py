@@ -188,3 +188,57 @@ def test_principal_frame_makes_embedding_and_extraction_pose_invariant(icosphere
     with torch.no_grad():
         assert not torch.allclose(ext_world(moved.pos, moved.edge_index), ext_world(mesh.pos, mesh.edge_index),
                                   atol=1e-3)
+
+
+def test_band_coordinates_are_differences_of_neighbour_means(torus):
+    from lit_meshwm.geometry.adjacency import neighbour_mean
+    from lit_meshwm.models.extractor import band_coordinates
+
+    pos, ei = torus.pos, torus.edge_index
+    s1 = neighbour_mean(pos, ei)
+    s3 = neighbour_mean(neighbour_mean(s1, ei), ei)
+    assert_close(band_coordinates(pos, ei, [(0, 1), (1, 3)]), torch.cat([pos - s1, s1 - s3], dim=-1))
+    assert_close(band_coordinates(torch.ones_like(pos), ei, [(1, 4)]), torch.zeros_like(pos))  # a constant: no band
+
+
+def test_band_filter_starts_with_zero_gain_and_reads_once_trained(torus):
+    _, plain = _nets(readout="correlation", input_features="xyz+laplacian")
+    _, band = _nets(readout="correlation", correlate="laplacian+band", input_features="xyz+laplacian")
+    missing = plain.load_state_dict(band.state_dict(), strict=False)
+    assert sorted({k.split(".")[0] for k in missing.unexpected_keys}) == ["band_norm", "band_probe"]
+    pos = torus.pos + 0.01 * torch.randn_like(torus.pos)
+    with torch.no_grad():
+        assert_close(band(pos, torus.edge_index), plain(pos, torus.edge_index))  # zero gain: the same logits
+        band.band_norm.weight.fill_(1.0)
+        logits = band(pos, torus.edge_index)
+        assert not torch.allclose(logits, plain(pos, torus.edge_index), atol=1e-3)
+        perm = torch.randperm(torus.num_nodes, generator=torch.Generator().manual_seed(0))
+        other = permute_vertices(torus, perm)
+        assert_close(band(pos[perm], other.edge_index), logits, atol=1e-5)  # still a symmetric readout
+
+
+def test_band_readout_refuses_bad_settings():
+    with pytest.raises(ValueError, match="needs readout='correlation'"):
+        MeshExtractor(correlate="laplacian+band")
+    with pytest.raises(ValueError, match="band_steps"):
+        MeshExtractor(readout="correlation", correlate="laplacian+band", band_steps=[(4, 2)])
+    with pytest.raises(ValueError, match="correlate must be one of"):
+        MeshExtractor(readout="correlation", correlate="band")
+
+
+def test_band_filter_can_start_as_the_laplacian_filter(torus):
+    from lit_meshwm.models.features import LAPLACIAN_SCALE
+
+    _, ext = _nets(readout="correlation", correlate="laplacian+band", input_features="xyz+laplacian")
+    ext.band_steps = ((0, 1), (0, 1))  # two copies of the Laplacian band itself
+    ext.band_probe = torch.nn.Linear(16, 6 * 8)
+    ext.band_from_laplacian()
+    pos, ei = torus.pos, torus.edge_index
+    batch = torch.zeros(pos.size(0), dtype=torch.long)
+    with torch.no_grad():
+        feat = ext.vertex_features(pos, ei, ext.adjacency(ei, pos.size(0), pos.dtype))
+        from lit_meshwm.models.extractor import band_coordinates
+        lap = LAPLACIAN_SCALE * band_coordinates(pos, ei, [(0, 1)])
+        one = ext._correlate(ext.probe, feat, lap, batch, 1)
+        both = ext._correlate(ext.band_probe, feat, torch.cat([lap, lap], dim=-1), batch, 1)
+    assert_close(both, 2 * one, atol=1e-5)
