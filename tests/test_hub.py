@@ -203,6 +203,27 @@ def test_init_from_starts_a_system_from_a_card_or_checkpoint_and_refuses_other_a
                          MeshExtractor(num_bits=64, hidden_channels=16, num_blocks=1), init_from=str(card))
 
 
+def test_init_from_a_card_without_the_band_filter_starts_it_fresh_and_reads_as_the_card(icosphere):
+    import torch
+
+    from lit_meshwm.errors import MeshWMError
+    from lit_meshwm.models import MeshEmbedder, MeshExtractor
+    from lit_meshwm.training.system import LitMeshWatermark
+
+    card = load_card("meshwm_general_64")
+    _, ext = card.build()
+    args = {**card.model["extractor"]["init_args"], "correlate": "laplacian+band"}
+    system = LitMeshWatermark(MeshEmbedder(**card.model["embedder"]["init_args"]), MeshExtractor(**args),
+                              init_from="meshwm_general_64").eval()
+    assert torch.count_nonzero(system.extractor.band_norm.weight) == 0
+    with torch.no_grad():
+        torch.testing.assert_close(system.extractor(icosphere.pos, icosphere.edge_index),
+                                   ext.eval()(icosphere.pos, icosphere.edge_index))
+    with pytest.raises(MeshWMError, match="different architecture"):  # missing blocks are not a fresh filter
+        LitMeshWatermark(MeshEmbedder(**card.model["embedder"]["init_args"]),
+                         MeshExtractor(**{**args, "num_blocks": 4}), init_from="meshwm_general_64")
+
+
 @pytest.mark.parametrize("name", hub.available_cards())
 def test_every_shipped_card_is_small_verified_and_documented(name):
     card = load_card(name)  # verifies the weights' sha256
@@ -212,5 +233,13 @@ def test_every_shipped_card_is_small_verified_and_documented(name):
         assert raw["training"].get(key), f"{name}: training.{key} missing"
     assert (ROOT / raw["training"]["per_epoch_metrics"]).is_file()
     assert 0.5 < raw["metrics"]["bit_acc"]["attack_layers"] <= 1 and raw["metrics"]["mrms"] > 0
+    real = raw["metrics"].get("real_meshes")  # issue 23: every card says how it reads real meshes, with the command
+    assert isinstance(real, dict), f"{name}: metrics.real_meshes missing"
+    runs = [real] + [v for v in real.values() if isinstance(v, dict)]
+    runs = [r for r in runs if "command" in r]
+    assert runs, f"{name}: metrics.real_meshes has no run"
+    for run in runs:
+        assert "evaluate --meshes ../shared/meshes" in run["command"] and f"--ckpt_path {name}" in run["command"]
+        assert 0 <= run["bit_acc"]["attack_layers"] <= 1 and run["l_cur"] >= 0
     embedder, extractor = card.build()
     assert embedder.num_bits == extractor.num_bits == card.num_bits == 64

@@ -93,6 +93,27 @@ metrics:
     crop: 0.945
   evaluated_on: conf/asiadragon.yaml test split (100 fem meshes), python -m lit_meshwm
     evaluate, seed 0
+  real_meshes:
+  # network alone, one pass, the paper's protocol, on real meshes (armadillo_remeshed.obj, skull.obj,
+  # smpl_hand_lowres.obj, smpl_human_man.obj, spot.obj); not stand-in data. Trained on FEM frames
+  # of the one real Asiadragon tet mesh, this card reads at chance on other shapes (docs/training.md)
+    smpl_hand_lowres_10_messages:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes/smpl_hand_lowres.obj --messages 10 --ckpt_path meshwm_asiadragon_64_fem --attacks paper --out results/smpl_hand_k10_meshwm_asiadragon_64_fem
+      num_meshes: 1
+      messages_per_mesh: 10
+      hd: 0.0407
+      mrms: 0.0149
+      l_cur: 0.0034
+      bit_acc: {attack_layers: 0.5147, identity: 0.5125, rotation: 0.5062, gaussian_noise: 0.5188, smoothing: 0.5125, crop: 0.5078}
+    five_meshes_4_messages:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes --messages 4 --ckpt_path meshwm_asiadragon_64_fem --attacks paper --out results/real5_k4_meshwm_asiadragon_64_fem
+      num_meshes: 5
+      messages_per_mesh: 4
+      hd: 0.0407
+      mrms: 0.0159
+      l_cur: 0.0026
+      bit_acc: {attack_layers: 0.4895, identity: 0.4922, rotation: 0.4977, gaussian_noise: 0.4914, smoothing: 0.4906, crop: 0.4938}
+      attack_layers_per_file: {armadillo_remeshed: 0.5281, skull: 0.5359, smpl_hand_lowres: 0.4367, smpl_human_man: 0.4461, spot: 0.5008}
 source:
   checkpoint: last.ckpt
   epoch: 2

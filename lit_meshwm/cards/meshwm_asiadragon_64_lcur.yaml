@@ -114,6 +114,27 @@ metrics:
       crop_0.3: 0.645625
     embed_s: 2.943
     embed_s_note: median per mesh, one torch thread, the other core busy (one pass 0.01 s)
+  real_meshes:
+  # network alone, one pass, the paper's protocol, on real meshes (armadillo_remeshed.obj, skull.obj,
+  # smpl_hand_lowres.obj, smpl_human_man.obj, spot.obj); not stand-in data. Trained on the
+  # Asiadragon stand-in only, this card reads at chance on them (docs/training.md)
+    smpl_hand_lowres_10_messages:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes/smpl_hand_lowres.obj --messages 10 --ckpt_path meshwm_asiadragon_64_lcur --attacks paper --out results/smpl_hand_k10_meshwm_asiadragon_64_lcur
+      num_meshes: 1
+      messages_per_mesh: 10
+      hd: 0.0397
+      mrms: 0.0160
+      l_cur: 0.0098
+      bit_acc: {attack_layers: 0.5019, identity: 0.5016, rotation: 0.4922, gaussian_noise: 0.5094, smoothing: 0.4969, crop: 0.5375}
+    five_meshes_4_messages:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes --messages 4 --ckpt_path meshwm_asiadragon_64_lcur --attacks paper --out results/real5_k4_meshwm_asiadragon_64_lcur
+      num_meshes: 5
+      messages_per_mesh: 4
+      hd: 0.0429
+      mrms: 0.0164
+      l_cur: 0.0077
+      bit_acc: {attack_layers: 0.5128, identity: 0.5117, rotation: 0.5102, gaussian_noise: 0.5492, smoothing: 0.5117, crop: 0.5094}
+      attack_layers_per_file: {armadillo_remeshed: 0.5211, skull: 0.4805, smpl_hand_lowres: 0.5086, smpl_human_man: 0.5062, spot: 0.5477}
 source:
   checkpoint: last.ckpt
   epoch: 2

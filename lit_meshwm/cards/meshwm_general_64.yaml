@@ -171,6 +171,25 @@ metrics:
       l_cur: 0.0976
       bit_acc: {attack_layers: 0.9219, identity: 0.9672, rotation: 0.7859, gaussian_noise: 0.6156, smoothing: 0.9531,
         crop: 0.9141}
+    # the same card embedded at a lower displacement budget (no retraining): the accuracy at the paper's l_cur
+    strength_0.015:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes --messages 4 --ckpt_path meshwm_general_64 --strength 0.015 --attacks paper --out results/real5_k4_general_64_s0.015
+      num_meshes: 5
+      messages_per_mesh: 4
+      hd: 0.0275
+      mrms: 0.0084
+      l_cur: 0.0128
+      bit_acc: {attack_layers: 0.7428, identity: 0.7937, rotation: 0.6320, gaussian_noise: 0.5289, smoothing: 0.7781, crop: 0.7602}
+      attack_layers_per_file: {armadillo_remeshed: 0.7109, skull: 0.7094, smpl_hand_lowres: 0.8180, smpl_human_man: 0.7273, spot: 0.7484}
+    strength_0.0075:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes --messages 4 --ckpt_path meshwm_general_64 --strength 0.0075 --attacks paper --out results/real5_k4_general_64_s0.0075
+      num_meshes: 5
+      messages_per_mesh: 4
+      hd: 0.0138
+      mrms: 0.0042
+      l_cur: 0.0033
+      bit_acc: {attack_layers: 0.6384, identity: 0.6625, rotation: 0.5867, gaussian_noise: 0.5172, smoothing: 0.6672, crop: 0.6609}
+      attack_layers_per_file: {armadillo_remeshed: 0.6305, skull: 0.6125, smpl_hand_lowres: 0.6703, smpl_human_man: 0.6398, spot: 0.6391}
 source:
   checkpoint: reframe_step20k.ckpt
   epoch: 165

@@ -84,6 +84,27 @@ metrics:
     crop: 0.925625
   evaluated_on: conf/hand.yaml test split (50 stand-in meshes), python -m lit_meshwm
     evaluate, seed 0
+  real_meshes:
+  # network alone, one pass, the paper's protocol, on real meshes (armadillo_remeshed.obj, skull.obj,
+  # smpl_hand_lowres.obj, smpl_human_man.obj, spot.obj); not stand-in data. Trained on the Hand
+  # stand-in only, this card reads at chance on them (docs/training.md)
+    smpl_hand_lowres_10_messages:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes/smpl_hand_lowres.obj --messages 10 --ckpt_path meshwm_hand_64 --attacks paper --out results/smpl_hand_k10_meshwm_hand_64
+      num_meshes: 1
+      messages_per_mesh: 10
+      hd: 0.0747
+      mrms: 0.0175
+      l_cur: 0.0290
+      bit_acc: {attack_layers: 0.6325, identity: 0.6438, rotation: 0.5703, gaussian_noise: 0.6234, smoothing: 0.6250, crop: 0.6328}
+    five_meshes_4_messages:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes --messages 4 --ckpt_path meshwm_hand_64 --attacks paper --out results/real5_k4_meshwm_hand_64
+      num_meshes: 5
+      messages_per_mesh: 4
+      hd: 0.0689
+      mrms: 0.0169
+      l_cur: 0.0630
+      bit_acc: {attack_layers: 0.5347, identity: 0.5352, rotation: 0.5211, gaussian_noise: 0.5500, smoothing: 0.5312, crop: 0.5383}
+      attack_layers_per_file: {armadillo_remeshed: 0.4789, skull: 0.5000, smpl_hand_lowres: 0.6281, smpl_human_man: 0.5086, spot: 0.5578}
 source:
   checkpoint: best-epoch=52-step=5141.ckpt
   epoch: 52
