@@ -33,11 +33,11 @@ from lit_meshwm.io.load import mesh_to_data
 from lit_meshwm.models import MeshExtractor
 
 
-def build(card_name: str, band_steps):
+def build(card_name: str):
+    """The card's networks, and its extractor with a band filter (default bands) started as ``init_from`` starts it."""
     card = load_card(card_name)
     embedder, extractor = card.build()
-    band = MeshExtractor(**{**card.model["extractor"]["init_args"], "correlate": "laplacian+band",
-                            "band_steps": band_steps})
+    band = MeshExtractor(**{**card.model["extractor"]["init_args"], "correlate": "laplacian+band"})
     band.load_state_dict(extractor.state_dict(), strict=False)
     band.band_from_laplacian()
     for module in (embedder, extractor, band):
@@ -65,8 +65,7 @@ def main() -> int:
     p.add_argument("--out", type=Path, default=Path("results/band_head_probe.json"))
     args = p.parse_args()
     torch.manual_seed(args.seed)
-    band_steps = ((1, 4), (4, 16))
-    embedder, extractor, band = build(args.ckpt_path, band_steps)
+    embedder, extractor, band = build(args.ckpt_path)
     dm = GeneralMeshDataModule(num_train=2000, num_val=100, num_test=100, batch_size=args.batch_size, seed=0)
     dm.setup("fit")
     layers = RandomAttack(paper_attacks())
@@ -119,8 +118,8 @@ def main() -> int:
         print(f"| {r['file']} | " + " | ".join(f"{r[n]['card']:.3f} / {r[n]['card+band']:.3f}" for n in names) + " |")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"ckpt_path": args.ckpt_path, "steps": args.steps, "lr": args.lr,
-                                    "band_steps": band_steps, "band_gain": band.band_norm.weight.abs().mean().item(),
-                                    "messages": args.messages, "rows": rows}, indent=1))
+                                    "band_steps": band.band_steps, "messages": args.messages,
+                                    "band_gain": band.band_norm.weight.abs().mean().item(), "rows": rows}, indent=1))
     return 0
 
 

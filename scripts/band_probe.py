@@ -24,6 +24,7 @@ import torch
 
 from lit_meshwm.cards.hub import load_card
 from lit_meshwm.evaluation.cases import load_mesh_files
+from lit_meshwm.geometry import mean_adjacency
 from lit_meshwm.io.load import mesh_to_data
 from lit_meshwm.losses.curvature import curvature_consistency
 from lit_meshwm.models.extractor import band_coordinates
@@ -32,8 +33,8 @@ BANDS = [(0, 1), (1, 2), (1, 4), (2, 8), (4, 16)]
 
 
 def rms(x: torch.Tensor) -> float:
-    """Vertex RMS of ``(N, 3 K)`` band coordinates, per band of 3 columns, averaged over the bands."""
-    return float(x.view(x.size(0), -1, 3).norm(dim=-1).pow(2).mean().sqrt())
+    """Vertex RMS of ``(N, 3)`` vectors."""
+    return float(x.norm(dim=-1).pow(2).mean().sqrt())
 
 
 def main() -> int:
@@ -54,18 +55,19 @@ def main() -> int:
     for case in load_mesh_files([args.meshes]):
         m = mesh_to_data(case.vertices, case.faces)
         ei, k = m.edge_index, args.smooth_steps
+        adj = mean_adjacency(ei, m.num_nodes)  # the neighbour mean S, built once per mesh
         acc: dict[str, list[float]] = {}
         band = {"watermark": [0.0] * len(BANDS), "noise": [0.0] * len(BANDS)}
         with torch.no_grad():
-            host = [rms(band_coordinates(m.pos, ei, [b])) for b in BANDS]
+            host = [rms(band_coordinates(m.pos, ei, [b], adj)) for b in BANDS]
             for _ in range(args.messages):
                 msg = torch.randint(0, 2, (1, embedder.num_bits), generator=g).float()
                 d = embedder(m.pos, ei, msg) - m.pos
                 noise = torch.randn(d.shape, generator=g) * args.sigma
                 for i, b in enumerate(BANDS):
-                    band["watermark"][i] += rms(band_coordinates(d, ei, [b])) / args.messages
-                    band["noise"][i] += rms(band_coordinates(noise, ei, [b])) / args.messages
-                rest = band_coordinates(d, ei, [(0, k)])  # d - S^k d
+                    band["watermark"][i] += rms(band_coordinates(d, ei, [b], adj)) / args.messages
+                    band["noise"][i] += rms(band_coordinates(noise, ei, [b], adj)) / args.messages
+                rest = band_coordinates(d, ei, [(0, k)], adj)  # d - S^k d
                 for name, delta in (("full", d), ("rest", rest), ("2 rest", 2 * rest)):
                     pos_w = m.pos + delta
                     bits = float(((extractor(pos_w, ei) > 0).float() == msg).float().mean())
