@@ -32,19 +32,22 @@ def test_demo_overlay_composes_with_hand(tmp_path):
 
 
 @pytest.mark.parametrize("overlay", ["principal_frame.yaml", "hand_curvature.yaml", "reframe.yaml",
-                                     "band_readout.yaml"])
+                                     "band_readout.yaml", "matched_readout.yaml"])
 def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
     cli = lightning_main(["--config", str(ROOT / "conf/hand.yaml"),
                           "--config", str(ROOT / "conf/recipes/hand_fast.yaml"),
                           "--config", str(ROOT / "conf/recipes" / overlay), "--trainer.logger=false",
                           f"--trainer.default_root_dir={tmp_path}"], run=False)
     model = cli.model
-    assert model.embedder.message_mode == "carrier" and model.extractor.readout == "correlation"  # recipe kept
+    assert model.embedder.message_mode == "carrier"  # the recipe kept
+    assert model.extractor.readout == ("matched" if overlay == "matched_readout.yaml" else "correlation")
     if overlay == "hand_curvature.yaml":
         assert model.loss.w_curvature == 20.0 and model.loss.curvature_budget == 0.002
         assert model.warmup_steps == 0
     elif overlay == "reframe.yaml":
         assert model.watermarker.reframe_attacked
+    elif overlay == "matched_readout.yaml":
+        assert model.extractor.correlate == "laplacian" and model.embedder.displacement_rms == 0.03
     elif overlay == "band_readout.yaml":
         assert model.extractor.correlate == "laplacian+band" and model.extractor.band_steps == ((1, 4), (4, 16))
     else:

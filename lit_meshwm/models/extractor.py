@@ -11,6 +11,7 @@ from lit_meshwm.geometry import mean_adjacency
 from lit_meshwm.geometry.adjacency import neighbour_mean
 from lit_meshwm.models.features import LAPLACIAN_SCALE, MeshNetwork
 
+READOUTS = ("mean", "correlation", "matched")
 CORRELATE = ("laplacian", "laplacian+xyz", "laplacian+band")
 
 
@@ -32,6 +33,13 @@ class MeshExtractor(MeshNetwork):
             ``w_k`` (a linear head on the features) against a fixed per-vertex signal ``r``, batch-normalised.
             A displacement-carried bit is a correlation; pooling followed by an MLP has to discover that
             product, the readout has it built in (measured: much faster training, docs/training.md).
+            ``"matched"``: the same matched filters (the same weights, so a ``"correlation"`` card loads
+            into it) and nothing else: no MLP term and no shift, each bit's correlation only scaled by
+            its normalisation's gain over its running standard deviation, so a logit has the sign of its
+            correlation. The correlation of a smooth displacement shrinks with the mesh's resolution
+            (about 5x from 800 to 7k-50k vertices, measured on the real meshes), while the
+            normalisation's per-bit shift and the MLP term do not: on dense meshes they decide bits the
+            correlation alone gets right (``docs/training.md``, "Density").
         correlate (str): the signal ``r``: ``"laplacian"`` (the uniform Laplacian coordinates, where a
             small displacement stands out of the shape), ``"laplacian+xyz"`` (plus the centred
             coordinates, for smooth displacements) or ``"laplacian+band"``: plus a second matched filter,
@@ -79,15 +87,15 @@ class MeshExtractor(MeshNetwork):
         self.mlp = nn.Sequential(
             nn.Linear(hidden_channels, mlp_channels), nn.ReLU(), nn.Linear(mlp_channels, num_bits)
         )
-        if readout not in ("mean", "correlation"):
-            raise ValueError(f"readout must be 'mean' or 'correlation', got {readout!r}")
+        if readout not in READOUTS:
+            raise ValueError(f"readout must be one of {READOUTS}, got {readout!r}")
         if correlate not in CORRELATE:
             raise ValueError(f"correlate must be one of {CORRELATE}, got {correlate!r}")
-        if correlate == "laplacian+band" and readout != "correlation":
-            raise ValueError("correlate='laplacian+band' needs readout='correlation'")
+        if correlate == "laplacian+band" and readout == "mean":
+            raise ValueError("correlate='laplacian+band' needs a correlation readout")
         self.readout, self.correlate = readout, correlate
         self.num_signals = 6 if correlate == "laplacian+xyz" else 3
-        if readout == "correlation":
+        if readout != "mean":
             self.probe = nn.Linear(hidden_channels, self.num_signals * num_bits)
             self.corr_norm = nn.BatchNorm1d(num_bits)
         self.band_steps = tuple((int(a), int(b)) for a, b in band_steps)
@@ -115,19 +123,33 @@ class MeshExtractor(MeshNetwork):
             num_graphs = int(batch.max()) + 1 if batch.numel() else 1
         pos, _ = self.canonical(pos, batch, num_graphs)
         feat = self.vertex_features(pos, edge_index, adj)  # (N, H)
-        pooled = global_mean_pool(feat, batch, size=num_graphs)  # (B, H)
-        logits = self.mlp(pooled)  # (B, L)
+        if self.readout == "mean":
+            return self.mlp(global_mean_pool(feat, batch, size=num_graphs))  # (B, L)
+        mean_adj = adj if self.sparse and self.degree_norm else None
+        signal = LAPLACIAN_SCALE * (pos - neighbour_mean(pos, edge_index, mean_adj))  # (N, 3)
+        if self.correlate == "laplacian+xyz":
+            centred = pos - global_mean_pool(pos, batch, size=num_graphs)[batch]  # (N, 3)
+            signal = torch.cat([signal, centred], dim=-1)  # (N, 6)
+        logits = self._normalise(self._correlate(self.probe, feat, signal, batch, num_graphs), self.corr_norm)
         if self.readout == "correlation":
-            mean_adj = adj if self.sparse and self.degree_norm else None
-            signal = LAPLACIAN_SCALE * (pos - neighbour_mean(pos, edge_index, mean_adj))  # (N, 3)
-            if self.correlate == "laplacian+xyz":
-                centred = pos - global_mean_pool(pos, batch, size=num_graphs)[batch]  # (N, 3)
-                signal = torch.cat([signal, centred], dim=-1)  # (N, 6)
-            logits = logits + self.corr_norm(self._correlate(self.probe, feat, signal, batch, num_graphs))
+            logits = logits + self.mlp(global_mean_pool(feat, batch, size=num_graphs))
         if self.correlate == "laplacian+band":
             band = LAPLACIAN_SCALE * band_coordinates(pos, edge_index, self.band_steps, mean_adj)  # (N, 3 K)
-            logits = logits + self.band_norm(self._correlate(self.band_probe, feat, band, batch, num_graphs))
+            logits = logits + self._normalise(self._correlate(self.band_probe, feat, band, batch, num_graphs),
+                                              self.band_norm)
         return logits
+
+    def _normalise(self, corr: Tensor, bn: nn.BatchNorm1d) -> Tensor:
+        """``corr (B, L)`` through ``bn`` (``"correlation"``), or (``"matched"``) times its gain over its
+        running standard deviation, with no shift; training then updates the running variance from the
+        batch's second moment, so training and inference compute the same function."""
+        if self.readout == "correlation":
+            return bn(corr)
+        if self.training and bn.track_running_stats and corr.size(0) > 1:
+            with torch.no_grad():
+                m = bn.momentum if bn.momentum is not None else 0.1
+                bn.running_var.mul_(1 - m).add_(m * corr.detach().pow(2).mean(0))
+        return corr * bn.weight / (bn.running_var + bn.eps).sqrt()
 
     @torch.no_grad()
     def band_from_laplacian(self) -> None:

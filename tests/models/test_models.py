@@ -140,7 +140,15 @@ def test_displacement_rms_gives_every_mesh_exactly_that_budget(two_mesh_batch):
         MeshEmbedder(num_bits=8, displacement_rms=0.02)  # the paper's branch outputs coordinates, no displacement
 
 
-def test_correlation_readout_is_a_matched_filter_against_the_laplacian(icosphere):
+def _bumped(grid):
+    """An open patch with a bump: its mean Laplacian coordinates are far from 0 (on a closed surface
+    they nearly cancel, and a correlation against constant weights would be ~0 whatever the readout)."""
+    pos = grid.pos.clone()
+    pos[:, 2] = 0.3 * pos[:, :2].pow(2).sum(-1)
+    return pos
+
+
+def test_correlation_readout_is_a_matched_filter_against_the_laplacian(grid):
     """With the MLP silenced and constant probe weights u_k, logit_k = mean_v <u_k, 20 (p_v - mean nbrs)>."""
     from lit_meshwm.geometry import neighbour_mean
 
@@ -151,12 +159,46 @@ def test_correlation_readout_is_a_matched_filter_against_the_laplacian(icosphere
         ext.mlp[-1].bias.zero_()
         ext.probe.weight.zero_()
         ext.probe.bias.copy_(u.flatten())
-        pos = icosphere.pos * torch.tensor([1.0, 0.7, 0.4]) + 0.2 * icosphere.pos.pow(2)
-        lap = 20.0 * (pos - neighbour_mean(pos, icosphere.edge_index))
+        pos = _bumped(grid)
+        lap = 20.0 * (pos - neighbour_mean(pos, grid.edge_index))
         expected = (lap @ u.T).mean(0, keepdim=True) / (1 + ext.corr_norm.eps) ** 0.5  # eval BN: mean 0, var 1
-        assert_close(ext(pos, icosphere.edge_index), expected, atol=1e-5)
+        assert expected.abs().max() > 5e-2  # not a vacuous comparison
+        assert_close(ext(pos, grid.edge_index), expected, atol=1e-5)
     with pytest.raises(ValueError, match="readout"):
         MeshExtractor(num_bits=8, readout="max")
+
+
+def test_matched_readout_is_the_correlation_alone_scaled_not_shifted(grid):
+    """``"matched"`` loads a ``"correlation"`` extractor's weights and reads
+    logit_k = w_k / sqrt(var_k + eps) mean_v <u_k, 20 (p_v - mean nbrs)>: no MLP term, no shift, so a
+    weaker correlation (a denser mesh) gives smaller logits of the same signs."""
+    from lit_meshwm.geometry import neighbour_mean
+
+    _, corr = _nets(readout="correlation")
+    _, matched = _nets(readout="matched")
+    u = torch.randn(8, 3)
+    with torch.no_grad():
+        corr.probe.weight.zero_()
+        corr.probe.bias.copy_(u.flatten())
+        bn = corr.corr_norm
+        bn.running_mean.uniform_(-1, 1), bn.running_var.uniform_(0.5, 2), bn.weight.uniform_(0.5, 2)
+        bn.bias.uniform_(-1, 1)
+        matched.load_state_dict(corr.state_dict())  # the same parameters and buffers
+        pos = _bumped(grid)
+        raw = (20.0 * (pos - neighbour_mean(pos, grid.edge_index)) @ u.T).mean(0, keepdim=True)  # (1, 8)
+        assert raw.abs().max() > 5e-2
+        scale = bn.weight / (bn.running_var + bn.eps).sqrt()
+        assert_close(matched(pos, grid.edge_index), raw * scale, atol=1e-5)
+        assert not torch.allclose(corr(pos, grid.edge_index), raw * scale, atol=1e-2)  # shifted, plus the MLP
+    matched.train()  # training: the same function; the running variance follows the second moment
+    var = matched.corr_norm.running_var.clone()
+    ei2 = torch.cat([grid.edge_index, grid.edge_index + pos.size(0)], dim=1)
+    batch = torch.arange(2).repeat_interleave(pos.size(0))
+    raw2 = torch.cat([raw, 0.5 * raw])  # the second mesh at half size: Laplacian coordinates halve
+    logits = matched(torch.cat([pos, 0.5 * pos]), ei2, batch, 2)
+    new_var = 0.9 * var + 0.1 * raw2.pow(2).mean(0)
+    assert_close(matched.corr_norm.running_var, new_var, atol=1e-6)
+    assert_close(logits.detach(), raw2 * bn.weight / (new_var + bn.eps).sqrt(), atol=1e-5)
 
 
 def _skewed(icosphere):
@@ -218,7 +260,7 @@ def test_band_filter_starts_with_zero_gain_and_reads_once_trained(torus):
 
 
 def test_band_readout_refuses_bad_settings():
-    with pytest.raises(ValueError, match="needs readout='correlation'"):
+    with pytest.raises(ValueError, match="needs a correlation readout"):
         MeshExtractor(correlate="laplacian+band")
     with pytest.raises(ValueError, match="band_steps"):
         MeshExtractor(readout="correlation", correlate="laplacian+band", band_steps=[(4, 2)])
