@@ -145,11 +145,13 @@ class MeshExtractor(MeshNetwork):
         batch's second moment, so training and inference compute the same function."""
         if self.readout == "correlation":
             return bn(corr)
-        if self.training and bn.track_running_stats and corr.size(0) > 1:
+        var = bn.running_var
+        assert var is not None, "the matched readout needs running statistics (BatchNorm1d's default)"
+        if self.training and corr.size(0) > 1:
             with torch.no_grad():
                 m = bn.momentum if bn.momentum is not None else 0.1
-                bn.running_var.mul_(1 - m).add_(m * corr.detach().pow(2).mean(0))
-        return corr * bn.weight / (bn.running_var + bn.eps).sqrt()
+                var.mul_(1 - m).add_(m * corr.detach().pow(2).mean(0))
+        return corr * bn.weight / (var + bn.eps).sqrt()
 
     @torch.no_grad()
     def band_from_laplacian(self) -> None:
