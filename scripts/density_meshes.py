@@ -35,8 +35,8 @@ def main() -> int:
     p.add_argument("--max_loop", type=int, default=4000, help="subdivide only meshes with fewer vertices")
     p.add_argument("--vertices", type=int, nargs="*", default=[3000], help="simplification targets")
     args = p.parse_args()
-    if args.out.exists() and any(args.out.iterdir()):
-        print(f"{args.out}: exists and is not empty; give a new folder", file=sys.stderr)
+    if args.out.exists() and (not args.out.is_dir() or any(args.out.iterdir())):
+        print(f"{args.out}: exists and is not an empty folder; give a new folder", file=sys.stderr)
         return 2
     cases = load_mesh_files(args.meshes)
     args.out.mkdir(parents=True, exist_ok=True)
