@@ -54,6 +54,18 @@ def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
         assert model.embedder.frame == model.extractor.frame == "principal"
 
 
+def test_hand_connectivity_overlay_serves_remeshed_hand_standins_from_the_general_corpus(tmp_path):
+    cli = lightning_main(["--config", str(ROOT / "conf/general.yaml"),
+                          "--config", str(ROOT / "conf/recipes/hand_fast.yaml"),
+                          "--config", str(ROOT / "conf/recipes/matched_readout.yaml"),
+                          "--config", str(ROOT / "conf/recipes/hand_connectivity.yaml"),
+                          "--model.init_args.freeze_norm_stats=true", "--trainer.logger=false",
+                          f"--trainer.default_root_dir={tmp_path}"], run=False)
+    dm = cli.datamodule
+    assert dm.families == ["hand"] and (dm.min_vertices, dm.max_vertices) == (500, 3000)
+    assert cli.model.freeze_norm_stats and cli.model.extractor.readout == "matched"
+
+
 @pytest.mark.parametrize("config", ["debug.yaml", "hand.yaml"])  # a CSV and a wandb logger
 def test_a_root_dir_on_the_command_line_moves_the_logs_and_checkpoints(config, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

@@ -29,6 +29,32 @@ def test_fit_then_checkpoint_reloads(tmp_path):
     assert "val/bit_acc/Cropping" in cli.trainer.callback_metrics
 
 
+def _norm_stats(system) -> list:
+    import torch
+
+    return [b.clone() for m in system.modules() if isinstance(m, torch.nn.modules.batchnorm._BatchNorm)
+            for b in (m.running_mean, m.running_var)]
+
+
+def test_freeze_norm_stats_keeps_batchnorm_statistics_through_training_and_validation(tmp_path):
+    import torch
+
+    stats = {}
+    for freeze in (False, True):  # two epochs: Lightning restores every submodule's mode after validation
+        torch.manual_seed(0)
+        cli = lightning_main(["--config", str(ROOT / "conf/debug.yaml"), *FAST, "--trainer.max_epochs=2",
+                              "--trainer.limit_train_batches=2", "--trainer.limit_val_batches=1",
+                              f"--model.init_args.freeze_norm_stats={str(freeze).lower()}",
+                              f"--trainer.default_root_dir={tmp_path / str(freeze)}"], run=False)
+        before = _norm_stats(cli.model)
+        assert before, "conf/debug.yaml has BatchNorm layers"
+        cli.trainer.fit(cli.model, cli.datamodule)
+        assert cli.trainer.global_step == 4
+        stats[freeze] = [torch.equal(a, b) for a, b in zip(before, _norm_stats(cli.model))]
+    assert all(stats[True])
+    assert not any(stats[False])
+
+
 def _write_folder(root: Path, n: int, mixed_at: int = -1):
     verts, faces = synthetic.icosphere(2)
     frames = synthetic.smooth_deformations(verts, n, seed=1)

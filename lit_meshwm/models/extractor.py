@@ -147,7 +147,7 @@ class MeshExtractor(MeshNetwork):
             return bn(corr)
         var = bn.running_var
         assert var is not None, "the matched readout needs running statistics (BatchNorm1d's default)"
-        if self.training and corr.size(0) > 1:
+        if bn.training and corr.size(0) > 1:
             with torch.no_grad():
                 m = bn.momentum if bn.momentum is not None else 0.1
                 var.mul_(1 - m).add_(m * corr.detach().pow(2).mean(0))

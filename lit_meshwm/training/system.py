@@ -49,6 +49,10 @@ class LitMeshWatermark(pl.LightningModule):
         init_from (str, optional): start from the embedder and extractor weights of a card name, card
             ``.yaml`` or Lightning ``.ckpt`` of the same architecture (fine-tuning on other data; unlike
             ``fit --ckpt_path`` it restores no optimiser state, step or epoch).
+        freeze_norm_stats (bool): keep every BatchNorm in inference mode while training: normalise with
+            the running statistics and never update them (for fine-tuning a card on narrower data, whose
+            batch statistics would replace the ones its weights were trained with; measured in
+            ``docs/training.md``, "A Hand card from the general one").
     """
 
     def __init__(
@@ -66,6 +70,7 @@ class LitMeshWatermark(pl.LightningModule):
         val_seed: int = 0,
         init_from: Optional[str] = None,
         reframe_attacked: bool = False,
+        freeze_norm_stats: bool = False,
     ):
         super().__init__()
         # Under LightningCLI the hyper-parameters saved are the config of every injected module, so
@@ -85,8 +90,17 @@ class LitMeshWatermark(pl.LightningModule):
         self.num_bits = embedder.num_bits
         self.val_attacks = attacks if attacks else paper_attacks()
         self.val_acc_best = MaxMetric()
+        self.freeze_norm_stats = bool(freeze_norm_stats)
         if init_from:
             self._init_from(init_from)
+
+    def on_train_batch_start(self, batch, batch_idx: int) -> None:
+        """With ``freeze_norm_stats``, every BatchNorm back in inference mode before each step (Lightning
+        restores each submodule's own mode after validation, so this is set per batch, not once)."""
+        if self.freeze_norm_stats:
+            for module in self.modules():
+                if isinstance(module, torch.nn.modules.batchnorm._BatchNorm):
+                    module.eval()
 
     def _init_from(self, source: str) -> None:
         embedder, extractor = load_card(source).build()
