@@ -12,6 +12,7 @@ model was trained, and the inference settings of the API; ``lit_meshwm.load(name
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import shutil
 from pathlib import Path
@@ -19,6 +20,7 @@ from pathlib import Path
 import yaml
 
 from lit_meshwm.cards.hub import export_card
+from lit_meshwm.watermark.settings import Settings
 
 CARDS = Path(__file__).resolve().parents[1] / "lit_meshwm" / "cards"
 
@@ -47,12 +49,17 @@ def main() -> None:
     if args.csv:
         shutil.copyfile(args.csv, args.csv_out)
         training["per_epoch_metrics"] = args.csv_out
-    inference = {}
+    overrides = {}
     for item in args.inference:
         key, _, value = item.partition("=")
-        inference[key] = yaml.safe_load(value)
+        overrides[key] = yaml.safe_load(value)
+    # every setting written out, so the card leaves nothing to a default that may change (tests/test_settings.py)
+    codec = {"ecc_symbols": None, "alphabet": None}  # the message code's defaults (the card's message section)
+    inference = {k: v for k, v in Settings.from_flat(**overrides).flat().items() if k not in codec}
+    inference["budget"] = inference["budget"].name
+    inference["refine"] = dataclasses.asdict(inference["refine"])
     print(export_card(args.ckpt, args.name, args.out_dir, metrics=metrics, training=training, inference=inference,
-                      description=args.description))
+                      message=codec, description=args.description))
 
 
 if __name__ == "__main__":

@@ -44,8 +44,30 @@ model:
       - - 4
         - 16
   share_features: false
-message: {}
-inference: {}
+message:
+  ecc_symbols: null
+  alphabet: null
+inference:
+  budget: invisible
+  lattice: true
+  spectral_step: 1.0
+  refine:
+    steps: 100
+    lr: 0.002
+    margin: 3.0
+    w_curvature: 10.0
+    seed: 0
+  refine_retries: 2
+  rotation_search: true
+  attack_views: true
+  strength: null
+  proxy_threshold: 5000
+  proxy_vertices: 5000
+  proxy_smoothing: 1.0
+  curvature_repair: 50
+  cluster_threshold: 200000
+  normalization: bbox
+  moments_radius: 0.3
 training:
   command: OMP_NUM_THREADS=2 python -m lit_meshwm fit --config conf/general.yaml --config
     conf/recipes/hand_fast.yaml --config conf/recipes/matched_readout.yaml --config
