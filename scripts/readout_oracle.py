@@ -90,7 +90,7 @@ def main() -> int:
     meshes = [m for m in meshes for _ in range(args.messages)]
     grid = paper_grid()
     results = {r: evaluate_method(OracleReader(embedder, extractor, r), meshes, grid, progress=False) for r in READERS}
-    families = [k for k in results["card"]["bit_acc"]]
+    families = list(results["card"]["bit_acc"])
     print(f"{args.ckpt_path}, {len(records)} file(s) x {args.messages} messages; bit accuracy (%), one pass")
     print("| reader | " + " | ".join(families) + " | noise 0.01 / 0.02 | rotation 5 / 10 |")
     print("|---|" + "---|" * (len(families) + 2))
