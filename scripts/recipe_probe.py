@@ -1,4 +1,4 @@
-"""Quick recipe comparison on the Hand stand-in: a plain training loop for a fixed number of steps,
+"""Quick recipe comparison on the (procedural) Hand stand-in: a plain training loop for a fixed number of steps,
 then per-attack validation bit accuracy. Exploration aid for docs/training.md, not a benchmark.
 
     python scripts/recipe_probe.py --steps 300 --batch 16 --lr 1e-3 --residual --msg-loss bce
@@ -14,6 +14,7 @@ from torch_geometric.loader import DataLoader
 
 from lit_meshwm.attacks import RandomAttack, paper_attacks
 from lit_meshwm.data import HandDataModule
+from lit_meshwm.data.general import GeneralMeshDataModule
 from lit_meshwm.losses import WatermarkLoss
 from lit_meshwm.metrics import bit_accuracy
 from lit_meshwm.models import MeshEmbedder, MeshExtractor, Watermarker
@@ -31,19 +32,27 @@ def main() -> None:
     p.add_argument("--w-curvature", type=float, default=1.0)
     p.add_argument("--hidden", type=int, default=64)
     p.add_argument("--message-mode", default="concat", choices=["concat", "carrier"])
-    p.add_argument("--input-features", default="xyz", choices=["xyz", "xyz+laplacian"])
-    p.add_argument("--readout", default="mean", choices=["mean", "correlation"])
+    p.add_argument("--input-features", default="xyz", choices=["xyz", "xyz+laplacian", "invariant"])
+    p.add_argument("--readout", default="mean", choices=["mean", "correlation", "matched"])
     p.add_argument("--correlate", default="laplacian", choices=["laplacian", "laplacian+xyz"])
     p.add_argument("--displacement-rms", type=float, default=None)
-    p.add_argument("--frame", default="world", choices=["world", "principal"])
+    p.add_argument("--frame", default="world", choices=["world", "principal", "local"],
+                   help="local: also --input-features invariant")
     p.add_argument("--threads", type=int, default=None)
     p.add_argument("--warmup", type=int, default=0, help="steps without attacks")
     p.add_argument("--no-attacks", action="store_true")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--data", default="hand", choices=["hand", "hand-connectivity"],
+                   help="hand: the Hand stand-in (one connectivity, canonical pose); hand-connectivity: the data "
+                        "of conf/recipes/hand_connectivity.yaml (random poses and orientations, mostly remeshed)")
     p.add_argument("--out", default=None)
     args = p.parse_args()
     torch.manual_seed(args.seed)
-    dm = HandDataModule(num_train=1554, batch_size=args.batch)
+    if args.data == "hand":
+        dm = HandDataModule(num_train=1554, batch_size=args.batch)
+    else:
+        dm = GeneralMeshDataModule(families=["hand"], num_train=2000, num_val=50, num_test=100, min_vertices=500,
+                                   max_vertices=3000, batch_size=args.batch)
     dm.setup()
     train = DataLoader(dm.splits["train"], batch_size=args.batch, shuffle=True, drop_last=True)
     val = DataLoader(dm.splits["val"], batch_size=50)

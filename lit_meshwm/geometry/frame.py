@@ -1,4 +1,5 @@
-"""Per-mesh frames: the canonical one (centroid, principal axes, RMS radius) and the unit cube."""
+"""Per-mesh frames: the canonical one (centroid, principal axes, RMS radius) and the unit cube; and the
+per-vertex local frame of rotation-invariant scalars and equivariant vectors."""
 from __future__ import annotations
 
 from typing import Optional
@@ -6,6 +7,8 @@ from typing import Optional
 import torch
 from torch import Tensor
 from torch_geometric.utils import scatter
+
+from lit_meshwm.geometry.adjacency import mean_adjacency, neighbour_mean
 
 
 @torch.no_grad()
@@ -25,6 +28,7 @@ def principal_frame(pos: Tensor, batch: Optional[Tensor] = None, num_graphs: Opt
         batch = pos.new_zeros(pos.size(0), dtype=torch.long)
         num_graphs = 1
     num_graphs = num_graphs if num_graphs is not None else int(batch.max()) + 1
+    dtype = pos.dtype if pos.dtype.is_floating_point else torch.get_default_dtype()  # of the result
     pos = pos.double()
     c = scatter(pos, batch, 0, dim_size=num_graphs, reduce="mean")  # (B, 3)
     x = pos - c[batch]  # (N, 3)
@@ -38,7 +42,6 @@ def principal_frame(pos: Tensor, batch: Optional[Tensor] = None, num_graphs: Opt
     det = torch.linalg.det(rot)  # +-1: make it a rotation by flipping the least certain axis
     rot[:, :, 2] = rot[:, :, 2] * det.sign().unsqueeze(-1)
     s = scatter(x.pow(2).sum(-1), batch, 0, dim_size=num_graphs, reduce="mean").sqrt().clamp(min=1e-12)  # (B,)
-    dtype = torch.get_default_dtype() if not pos.dtype.is_floating_point else torch.float32
     return c.to(dtype), rot.to(dtype), s.to(dtype)
 
 
@@ -67,3 +70,58 @@ def unit_cube_frame(pos: Tensor, batch: Optional[Tensor] = None, num_graphs: Opt
         hi = scatter(pos, batch, 0, dim_size=num_graphs, reduce="max")
         center, scale = (lo + hi) / 2, (hi - lo).amax(-1).clamp(min=1e-12)  # (B, 3), (B,)
     return (pos - center[batch]) / scale[batch].unsqueeze(-1)
+
+
+LOCAL_BANDS = ((2, 8), (8, 32))
+"""The smoothing steps ``(a, b)`` of the band vectors :math:`S^a x - S^b x` of :func:`local_frame`: smooth
+bands, so that neither the watermark's own displacement nor noise moves the frame much."""
+NUM_LOCAL_SCALARS = 10
+NUM_LOCAL_VECTORS = 5
+
+
+def local_frame(pos: Tensor, edge_index: Tensor, batch: Optional[Tensor] = None, num_graphs: Optional[int] = None,
+                mean_adj: Optional[Tensor] = None) -> tuple[Tensor, Tensor, Tensor]:
+    r"""Per-vertex rotation-invariant scalars ``(N, 10)``, equivariant vectors ``(N, 5, 3)`` and the scale
+    ``s (B,)`` of every mesh: what a network needs to be exactly invariant to rotation, translation and
+    uniform scaling while still placing and reading 3D displacements.
+
+    The vectors are built from the graph alone, each divided by its RMS length over its mesh: the band
+    vectors :math:`b = S^a x - S^b x` of :data:`LOCAL_BANDS` (:math:`S`: the neighbour mean), the radius
+    :math:`r = x - c` (``c``: the centroid) and the cross products :math:`b \times r` (tangential directions
+    the bands, mostly normal on a smooth surface, lack). All of them turn with the mesh: ``local_frame(x R^T)``
+    gives ``vectors R^T``. The scalars are the inner products of the two bands and the radius (6), their
+    triple product :math:`\det[b_1, b_2, r]` (it changes sign under a reflection) and the quadratic forms
+    :math:`r^T C r`, :math:`r^T C^2 r`, :math:`r^T (C + 0.01)^{-1} r` of the radius's covariance ``C`` (3:
+    where along the shape's long and short directions a vertex lies; with :math:`|r|^2` they give its
+    squared principal coordinates, without choosing axes, so they stay continuous where two principal
+    variances are equal). ``s`` is the RMS radius.
+    """
+    if batch is None:
+        batch = pos.new_zeros(pos.size(0), dtype=torch.long)
+        num_graphs = 1
+    num_graphs = num_graphs if num_graphs is not None else int(batch.max()) + 1
+    if mean_adj is None:
+        mean_adj = mean_adjacency(edge_index, pos.size(0), dtype=pos.dtype)
+
+    def unit_rms(v: Tensor) -> tuple[Tensor, Tensor]:
+        rms = scatter(v.pow(2).sum(-1), batch, 0, dim_size=num_graphs, reduce="mean").sqrt().clamp(min=1e-12)
+        return v / rms[batch].unsqueeze(-1), rms
+
+    centred = pos - scatter(pos, batch, 0, dim_size=num_graphs, reduce="mean")[batch]  # (N, 3); far from the
+    smoothed = [centred]  # origin, differences of smoothed raw coordinates would lose float32 digits
+    for _ in range(max(b for _, b in LOCAL_BANDS)):
+        smoothed.append(neighbour_mean(smoothed[-1], edge_index, mean_adj))
+    bands = [unit_rms(smoothed[a] - smoothed[b])[0] for a, b in LOCAL_BANDS]  # 2 x (N, 3)
+    radius, scale = unit_rms(centred)  # (N, 3), (B,)
+    primary = torch.stack(bands + [radius], dim=1)  # (N, 3, 3)
+    crosses = [unit_rms(torch.linalg.cross(b, radius, dim=-1))[0] for b in bands]  # 2 x (N, 3)
+    vectors = torch.cat([primary, torch.stack(crosses, dim=1)], dim=1)  # (N, 5, 3)
+    gram = torch.einsum("nic,njc->nij", primary, primary)  # (N, 3, 3)
+    i, j = torch.triu_indices(3, 3, device=pos.device)
+    triple = torch.linalg.det(primary).unsqueeze(-1)  # (N, 1)
+    cov = scatter(radius.unsqueeze(2) * radius.unsqueeze(1), batch, 0, dim_size=num_graphs, reduce="mean")  # trace 1
+    eye = torch.eye(3, dtype=pos.dtype, device=pos.device)
+    forms = torch.stack([3 * cov, 9 * cov @ cov, torch.linalg.inv(cov + 0.01 * eye) / 3], dim=1)  # (B, 3, 3, 3)
+    shape = torch.einsum("ni,nkij,nj->nk", radius, forms[batch], radius)  # (N, 3)
+    scalars = torch.cat([gram[:, i, j], triple, shape], dim=-1)  # (N, 10)
+    return scalars, vectors, scale

@@ -8,7 +8,7 @@ from torch import Tensor, nn
 from torch_geometric.nn import global_mean_pool
 
 from lit_meshwm.geometry.frame import vectors_from_frame
-from lit_meshwm.models.features import MeshNetwork
+from lit_meshwm.models.features import INPUT_FEATURES, MeshNetwork
 from lit_meshwm.nn import GraphConv, GraphResBlock
 
 
@@ -44,8 +44,12 @@ class MeshEmbedder(MeshNetwork):
         displacement_rms (float, optional): rescale each mesh's displacement to exactly this vertex RMS
             (a hard distortion budget instead of a loss weight; the network then only shapes the
             displacement). A recipe option, beyond the paper. (default: ``None``)
-        frame (str): ``"world"`` (the paper) or ``"principal"``: work in each mesh's principal frame
-            (see :meth:`MeshNetwork.canonical`); displacements are mapped back to world coordinates.
+        frame (str): ``"world"`` (the paper), ``"principal"``: work in each mesh's principal frame
+            (see :meth:`MeshNetwork.canonical`; displacements are mapped back to world coordinates), or
+            ``"local"``: see rotation-invariant scalars only and output every displacement as coefficients
+            over per-vertex vectors that turn with the mesh (:meth:`MeshNetwork.local_inputs`; needs
+            ``input_features="invariant"`` and a displacement: ``residual`` or ``"carrier"``), so the
+            displacement of a turned mesh is the turned displacement.
         sparse (bool): run GraphConv on a sparse CSR adjacency (fast path) instead of gather/scatter.
 
     Shapes:
@@ -75,7 +79,10 @@ class MeshEmbedder(MeshNetwork):
         self.residual = residual
         self.offset_scale = offset_scale
         self.msg_encoder = nn.Linear(num_bits, hidden_channels)
-        agg_in = 3 + 2 * hidden_channels
+        if frame == "local" and not (residual or message_mode == "carrier"):
+            raise ValueError("frame='local' outputs a displacement: it needs residual=True or message_mode='carrier'")
+        agg_in = INPUT_FEATURES[input_features] if frame == "local" else 3
+        agg_in += 2 * hidden_channels
         sizes = [agg_in] + [hidden_channels] * num_agg_blocks
         self.aggregation = nn.ModuleList(
             GraphResBlock(a, b, degree_norm=degree_norm, batch_norm=batch_norm) for a, b in zip(sizes, sizes[1:])
@@ -87,7 +94,7 @@ class MeshEmbedder(MeshNetwork):
             raise ValueError("displacement_rms needs a positive value and a displacement (residual or carrier mode)")
         self.displacement_rms = displacement_rms
         # "carrier": one learned 3D vector field per bit, displacement = sum_k (2 m_k - 1) field_k / sqrt(L)
-        self.to_xyz = GraphConv(hidden_channels, 3 * num_bits if message_mode == "carrier" else 3,
+        self.to_xyz = GraphConv(hidden_channels, self.vector_dim * (num_bits if message_mode == "carrier" else 1),
                                 degree_norm=degree_norm)
 
     def forward(
@@ -105,19 +112,26 @@ class MeshEmbedder(MeshNetwork):
         if adj is None:
             adj = self.adjacency(edge_index, pos.size(0), pos.dtype)
         num_graphs = msg.size(0)
-        world, (pos, frame) = pos, self.canonical(pos, batch, num_graphs)
-        feat = self.vertex_features(pos, edge_index, adj)  # (N, H)
+        world, vectors = pos, None  # type: tuple[Tensor, Optional[Tensor]]
+        if self.frame == "local":
+            feat, first, vectors, _ = self.local_inputs(pos, edge_index, batch, num_graphs, adj)  # (N, D, 3)
+            frame = None
+        else:
+            pos, frame = self.canonical(pos, batch, num_graphs)
+            feat, first = self.vertex_features(pos, edge_index, adj), pos  # (N, H), (N, 3)
         code = self.msg_encoder(msg)[batch]  # (B, H) -> (N, H)
-        h = torch.cat([pos, feat, code], dim=-1)  # (N, 3 + 2H)
+        h = torch.cat([first, feat, code], dim=-1)  # (N, C + 2H)
         for block in self.aggregation:
             h = block(h, adj)  # (N, H)
-        out = self.to_xyz(h, adj)  # (N, 3) or (N, 3 L)
+        out = self.to_xyz(h, adj)  # (N, D) or (N, D L), D: 3 world components or 5 local-frame coefficients
         if self.message_mode == "carrier":
-            fields = out.view(-1, self.num_bits, 3)  # (N, L, 3)
+            fields = out.view(-1, self.num_bits, self.vector_dim)  # (N, L, D)
+            if vectors is not None:
+                fields = torch.einsum("nlj,njc->nlc", fields, vectors)  # (N, L, 3)
             signs = (2 * msg - 1)[batch]  # (N, L)
             delta = torch.einsum("nl,nlc->nc", signs, fields) / self.num_bits**0.5  # (N, 3)
         elif self.residual:
-            delta = out
+            delta = out if vectors is None else torch.einsum("nj,njc->nc", out, vectors)
         else:
             return out if frame is None else vectors_from_frame(out, frame, batch) + frame[0][batch]
         delta = self.offset_scale * delta

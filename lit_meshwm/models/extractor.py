@@ -1,7 +1,7 @@
 """Watermark extracting sub-network (the paper's Fig. 3, bottom)."""
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from typing import Optional, Sequence, Union
 
 import torch
 from torch import Tensor, nn
@@ -26,7 +26,10 @@ class MeshExtractor(MeshNetwork):
         hidden_channels (int): feature width. (default: ``64``)
         num_blocks (int): residual blocks. (default: ``5``)
         mlp_channels (int): hidden size of the MLP. (default: ``hidden_channels``)
-        degree_norm, batch_norm, sparse, input_features, frame: as in :class:`MeshEmbedder`.
+        degree_norm, batch_norm, sparse, input_features, frame: as in :class:`MeshEmbedder`. With
+            ``frame="local"`` the matched filters' weights are combinations of the local frame's vectors and
+            the signals are in units of each mesh's RMS radius, so the logits are invariant to rotation,
+            translation and uniform scaling.
         readout (str): ``"mean"`` (the paper: global average pooling, then the MLP) or ``"correlation"``
             (a recipe option, beyond the paper): the MLP's logits plus, per bit ``k``, a matched filter
             :math:`\frac{1}{N}\sum_v \langle w_k(v), r(v) \rangle` of learned per-vertex weights
@@ -96,13 +99,14 @@ class MeshExtractor(MeshNetwork):
         self.readout, self.correlate = readout, correlate
         self.num_signals = 6 if correlate == "laplacian+xyz" else 3
         if readout != "mean":
-            self.probe = nn.Linear(hidden_channels, self.num_signals * num_bits)
+            # per bit, one weight vector per 3D signal: world components or local-frame coefficients
+            self.probe = nn.Linear(hidden_channels, self.num_signals // 3 * self.vector_dim * num_bits)
             self.corr_norm = nn.BatchNorm1d(num_bits)
         self.band_steps = tuple((int(a), int(b)) for a, b in band_steps)
         if correlate == "laplacian+band":
             if not self.band_steps or any(not 0 <= a < b for a, b in self.band_steps):
                 raise ValueError(f"band_steps must be pairs (a, b) with 0 <= a < b, got {band_steps!r}")
-            self.band_probe = nn.Linear(hidden_channels, 3 * len(self.band_steps) * num_bits)
+            self.band_probe = nn.Linear(hidden_channels, self.vector_dim * len(self.band_steps) * num_bits)
             self.band_norm = nn.BatchNorm1d(num_bits)
             nn.init.zeros_(self.band_norm.weight)  # zero gain: the band filter adds nothing until trained
 
@@ -121,22 +125,29 @@ class MeshExtractor(MeshNetwork):
             adj = self.adjacency(edge_index, pos.size(0), pos.dtype)
         if num_graphs is None:
             num_graphs = int(batch.max()) + 1 if batch.numel() else 1
-        pos, _ = self.canonical(pos, batch, num_graphs)
-        feat = self.vertex_features(pos, edge_index, adj)  # (N, H)
+        vectors: Optional[Tensor] = None
+        unit: Union[float, Tensor] = LAPLACIAN_SCALE
+        if self.frame == "local":  # signals in units of each mesh's RMS radius: invariant to uniform scaling
+            feat, _, vectors, scale = self.local_inputs(pos, edge_index, batch, num_graphs, adj)  # (N, D, 3)
+            unit = LAPLACIAN_SCALE / scale[batch].unsqueeze(-1)  # (N, 1)
+        else:
+            pos, _ = self.canonical(pos, batch, num_graphs)
+            feat = self.vertex_features(pos, edge_index, adj)  # (N, H)
         if self.readout == "mean":
             return self.mlp(global_mean_pool(feat, batch, size=num_graphs))  # (B, L)
         mean_adj = adj if self.sparse and self.degree_norm else None
-        signal = LAPLACIAN_SCALE * (pos - neighbour_mean(pos, edge_index, mean_adj))  # (N, 3)
+        signal = unit * (pos - neighbour_mean(pos, edge_index, mean_adj))  # (N, 3)
         if self.correlate == "laplacian+xyz":
             centred = pos - global_mean_pool(pos, batch, size=num_graphs)[batch]  # (N, 3)
-            signal = torch.cat([signal, centred], dim=-1)  # (N, 6)
-        logits = self._normalise(self._correlate(self.probe, feat, signal, batch, num_graphs), self.corr_norm)
+            signal = torch.cat([signal, centred * unit / LAPLACIAN_SCALE], dim=-1)  # (N, 6)
+        corr = self._correlate(self.probe, feat, signal, batch, num_graphs, vectors)
+        logits = self._normalise(corr, self.corr_norm)
         if self.readout == "correlation":
             logits = logits + self.mlp(global_mean_pool(feat, batch, size=num_graphs))
         if self.correlate == "laplacian+band":
-            band = LAPLACIAN_SCALE * band_coordinates(pos, edge_index, self.band_steps, mean_adj)  # (N, 3 K)
-            logits = logits + self._normalise(self._correlate(self.band_probe, feat, band, batch, num_graphs),
-                                              self.band_norm)
+            band = unit * band_coordinates(pos, edge_index, self.band_steps, mean_adj)  # (N, 3 K)
+            corr = self._correlate(self.band_probe, feat, band, batch, num_graphs, vectors)
+            logits = logits + self._normalise(corr, self.band_norm)
         return logits
 
     def _normalise(self, corr: Tensor, bn: nn.BatchNorm1d) -> Tensor:
@@ -159,14 +170,22 @@ class MeshExtractor(MeshNetwork):
         lower bands), so a band filter added to a trained card is informative from its first step; its
         zero gain still leaves the logits as they were."""
         k = len(self.band_steps)
-        weight = self.probe.weight.view(self.num_bits, 1, 3, -1).expand(-1, k, -1, -1)  # (L, K, 3, H)
+        d = self.vector_dim
+        weight = self.probe.weight.view(self.num_bits, 1, d, -1).expand(-1, k, -1, -1)  # (L, K, D, H)
         self.band_probe.weight.copy_(weight.reshape_as(self.band_probe.weight))
-        self.band_probe.bias.copy_(self.probe.bias.view(self.num_bits, 1, 3).expand(-1, k, -1).reshape(-1))
+        self.band_probe.bias.copy_(self.probe.bias.view(self.num_bits, 1, d).expand(-1, k, -1).reshape(-1))
 
-    def _correlate(self, probe: nn.Linear, feat: Tensor, signal: Tensor, batch: Tensor, num_graphs: int) -> Tensor:
+    def _correlate(self, probe: nn.Linear, feat: Tensor, signal: Tensor, batch: Tensor, num_graphs: int,
+                   vectors: Optional[Tensor] = None) -> Tensor:
         """Per bit, the mean over each mesh's vertices of the learned weights ``probe(feat)`` against
-        ``signal (N, S)``: ``(B, L)``."""
-        weights = probe(feat).view(-1, self.num_bits, signal.size(1))  # (N, L, S)
+        ``signal (N, S)`` (``S / 3`` 3D vectors): ``(B, L)``. With ``vectors (N, D, 3)`` (``frame="local"``)
+        the probe gives each weight vector's coefficients over them."""
+        weights = probe(feat)
+        if vectors is None:
+            weights = weights.view(-1, self.num_bits, signal.size(1))  # (N, L, S)
+        else:
+            weights = weights.view(-1, self.num_bits, signal.size(1) // 3, vectors.size(1))  # (N, L, S/3, D)
+            weights = torch.einsum("nlkj,njc->nlkc", weights, vectors).flatten(2)  # (N, L, S)
         corr = torch.einsum("nls,ns->nl", weights, signal)  # (N, L)
         return global_mean_pool(corr, batch, size=num_graphs)
 

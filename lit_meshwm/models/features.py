@@ -8,13 +8,13 @@ from torch import Tensor, nn
 
 from lit_meshwm.geometry import mean_adjacency
 from lit_meshwm.geometry.adjacency import neighbour_mean
-from lit_meshwm.geometry.frame import principal_frame, to_frame
+from lit_meshwm.geometry.frame import NUM_LOCAL_SCALARS, NUM_LOCAL_VECTORS, local_frame, principal_frame, to_frame
 from lit_meshwm.nn import GraphResBlock
 from lit_meshwm.nn.typing import Adj
 
-FRAMES = ("world", "principal")
-# name -> number of input channels of the first residual block
-INPUT_FEATURES = {"xyz": 3, "xyz+laplacian": 6}
+FRAMES = ("world", "principal", "local")
+# name -> number of input channels of the first residual block ("invariant": frame="local" only)
+INPUT_FEATURES = {"xyz": 3, "xyz+laplacian": 6, "invariant": NUM_LOCAL_SCALARS}
 LAPLACIAN_SCALE = 20.0  # unit-cube meshes of ~1k vertices have Laplacian coordinates of ~0.01-0.05
 
 
@@ -69,13 +69,19 @@ class MeshNetwork(nn.Module):
             raise ValueError(f"input_features must be one of {sorted(INPUT_FEATURES)}, got {input_features!r}")
         if frame not in FRAMES:
             raise ValueError(f"frame must be one of {FRAMES}, got {frame!r}")
+        if (frame == "local") != (input_features == "invariant"):
+            raise ValueError(f"frame='local' and input_features='invariant' go together, got frame={frame!r} and "
+                             f"input_features={input_features!r}")
         self.input_features, self.degree_norm, self.sparse, self.frame = input_features, degree_norm, sparse, frame
+        # the number of components of a vector the network outputs: world xyz, or local-frame coefficients
+        self.vector_dim = NUM_LOCAL_VECTORS if frame == "local" else 3
         self.features = FeatureModule(INPUT_FEATURES[input_features], hidden_channels, num_blocks, degree_norm,
                                       batch_norm)
 
     def canonical(self, pos: Tensor, batch: Tensor, num_graphs: int) -> tuple[Tensor, Optional[tuple]]:
         """The coordinates the network sees and the frame they are in (``None``: world coordinates).
 
+        ``frame="local"`` networks do not use it (:meth:`local_inputs`).
         ``frame="principal"`` (a recipe option, beyond the paper): each mesh is moved to its centroid,
         rotated to its principal axes and scaled to unit RMS radius first (see
         :func:`~lit_meshwm.geometry.frame.principal_frame`), so embedding and extraction are invariant to
@@ -85,6 +91,18 @@ class MeshNetwork(nn.Module):
             return pos, None
         frame = principal_frame(pos, batch, num_graphs)
         return to_frame(pos, frame, batch), frame
+
+    def local_inputs(self, pos: Tensor, edge_index: Tensor, batch: Tensor, num_graphs: int, adj
+                     ) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+        """``frame="local"`` (a recipe option, beyond the paper): ``F`` of the rotation-invariant scalars of
+        :func:`~lit_meshwm.geometry.frame.local_frame` ``(N, H)``, its scalars ``(N, C)`` and its equivariant
+        vectors ``(N, D, 3)``, and each mesh's RMS radius ``(B,)``. Vectors the network outputs are
+        coefficients over those vectors, so both networks are exactly invariant (equivariant, for
+        displacements) to rotation and translation, and the extractor also to uniform scaling, without a
+        canonical frame that a crop or a symmetric shape could flip."""
+        mean_adj = adj if self.sparse and self.degree_norm else None
+        scalars, vectors, scale = local_frame(pos, edge_index, batch, num_graphs, mean_adj)
+        return self.features(scalars, adj), scalars, vectors, scale
 
     def adjacency(self, edge_index: Tensor, num_nodes: int, dtype: torch.dtype):
         """The operand every GraphConv receives: CSR (fast path) or the edge index itself."""

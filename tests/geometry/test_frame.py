@@ -58,3 +58,25 @@ def test_unit_cube_frame_puts_each_mesh_of_a_batch_in_its_own_box_without_gradie
     out.sum().backward()  # the frame is a constant: d out / d pos = 1 / scale per mesh
     scale_a = float((a.max(0).values - a.min(0).values).max())
     assert_close(pos.grad[:400], torch.full((400, 3), 1.0 / scale_a), atol=1e-6)
+
+
+def test_local_frame_scalars_are_invariant_and_vectors_turn_with_each_mesh(icosphere):
+    from lit_meshwm.geometry.frame import local_frame
+
+    p = icosphere.pos.double() * torch.tensor([3.0, 2.0, 1.0], dtype=torch.float64)  # float64: exact checks
+    n, ei = p.size(0), icosphere.edge_index
+    rot = torch.tensor(Rotation.random(random_state=1).as_matrix())
+    shift = torch.tensor([1.0, 2.0, 3.0], dtype=torch.float64)
+    pos = torch.cat([p, 2.5 * p @ rot.T + shift])  # a batch: the mesh and a turned copy
+    batch = torch.arange(2).repeat_interleave(n)
+    scalars, vectors, scale = local_frame(pos, torch.cat([ei, ei + n], dim=1), batch, 2)
+    assert scalars.shape == (2 * n, 10) and vectors.shape == (2 * n, 5, 3)
+    assert_close(scalars[n:], scalars[:n], atol=1e-9)
+    assert_close(vectors[n:], vectors[:n] @ rot.T, atol=1e-9)
+    assert_close(scale[1], 2.5 * scale[0], atol=1e-9)
+    unit_rms = torch.ones(5, dtype=torch.float64)
+    assert_close(vectors[:n].pow(2).sum(-1).mean(0), unit_rms, atol=1e-9)  # every vector unit RMS length per mesh
+    mirrored, _, _ = local_frame(p * torch.tensor([-1.0, 1.0, 1.0], dtype=torch.float64), ei)
+    sign = torch.ones(10, dtype=torch.float64)
+    sign[6] = -1  # the triple product is a pseudo-scalar
+    assert_close(mirrored, scalars[:n] * sign, atol=1e-9)

@@ -284,3 +284,43 @@ def test_band_filter_can_start_as_the_laplacian_filter(torus):
         one = ext._correlate(ext.probe, feat, lap, batch, 1)
         both = ext._correlate(ext.band_probe, feat, torch.cat([lap, lap], dim=-1), batch, 1)
     assert_close(both, 2 * one, atol=1e-5)
+
+
+def test_local_frame_makes_embedding_and_extraction_exactly_pose_invariant_even_on_a_sphere(icosphere):
+    """The principal frame is ill-defined on a sphere; the local frame needs no global axes."""
+    from scipy.spatial.transform import Rotation
+
+    rot = torch.tensor(Rotation.from_euler("xyz", [140, -70, 25], degrees=True).as_matrix())  # float64: exact
+    mesh = icosphere.clone()
+    mesh.pos = icosphere.pos.double() * (1 + 0.1 * icosphere.pos[:, :1])  # no longer a sphere, still axis-free
+    moved = mesh.clone()
+    moved.pos = mesh.pos @ rot.T + torch.tensor([1.0, -2.0, 0.5], dtype=torch.float64)
+    msg = torch.randint(0, 2, (1, 8)).double()
+    local = {"frame": "local", "input_features": "invariant"}
+    for recipe in ({"message_mode": "carrier", "displacement_rms": 0.03, "readout": "matched"},
+                   {"residual": True, "offset_scale": 0.05, "readout": "correlation", "correlate": "laplacian+xyz"},
+                   {"message_mode": "carrier", "readout": "matched", "correlate": "laplacian+band"}):
+        emb, ext = (net.double() for net in _nets(**local, **recipe))
+        if ext.correlate == "laplacian+band":
+            ext.band_from_laplacian()
+            torch.nn.init.ones_(ext.band_norm.weight)  # the band filter on, so that it is checked too
+        with torch.no_grad():
+            d = emb(mesh.pos, mesh.edge_index, msg) - mesh.pos
+            d_moved = emb(moved.pos, moved.edge_index, msg) - moved.pos
+            assert d.abs().max() > 1e-3
+            assert_close(d_moved, d @ rot.T, atol=1e-10)  # the displacement turns with the mesh
+            logits = ext(mesh.pos + d, mesh.edge_index)
+            scaled = 2.5 * (moved.pos + d_moved)  # and the extractor also ignores the scale
+            assert_close(ext(scaled, moved.edge_index), logits, atol=1e-10)
+            assert not torch.allclose(ext(mesh.pos, mesh.edge_index), logits, atol=1e-3)  # it reads the mark
+
+
+def test_local_frame_needs_invariant_inputs_and_a_displacement():
+    with pytest.raises(ValueError, match="go together"):
+        MeshExtractor(frame="local")
+    with pytest.raises(ValueError, match="go together"):
+        MeshExtractor(input_features="invariant")
+    with pytest.raises(ValueError, match="displacement"):
+        MeshEmbedder(frame="local", input_features="invariant")  # the paper's branch outputs coordinates
+    emb = MeshEmbedder(num_bits=8, frame="local", input_features="invariant", message_mode="carrier")
+    assert emb.aggregation[0].in_channels == 10 + 2 * 64 and emb.to_xyz.out_channels == 5 * 8
