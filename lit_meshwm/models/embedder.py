@@ -112,7 +112,7 @@ class MeshEmbedder(MeshNetwork):
         if adj is None:
             adj = self.adjacency(edge_index, pos.size(0), pos.dtype)
         num_graphs = msg.size(0)
-        world, vectors = pos, None  # type: tuple[Tensor, Optional[Tensor]]
+        world, vectors = pos, None  # vectors: the local frame's (N, D, 3), frame="local" only
         if self.frame == "local":
             feat, first, vectors, _ = self.local_inputs(pos, edge_index, batch, num_graphs, adj)  # (N, D, 3)
             frame = None
