@@ -75,26 +75,42 @@ def unit_cube_frame(pos: Tensor, batch: Optional[Tensor] = None, num_graphs: Opt
 LOCAL_BANDS = ((2, 8), (8, 32))
 """The smoothing steps ``(a, b)`` of the band vectors :math:`S^a x - S^b x` of :func:`local_frame`: smooth
 bands, so that neither the watermark's own displacement nor noise moves the frame much."""
-NUM_LOCAL_SCALARS = 10
-NUM_LOCAL_VECTORS = 5
+NUM_LOCAL_SCALARS = 13
+NUM_LOCAL_VECTORS = 3
+LOCAL_FRAME_TOLERANCE = 0.1
+"""Below this length (in RMS radii) the vectors :func:`local_frame`'s frame is made of are not rescaled to
+unit length but shrink with it: where a direction is undefined (at the centroid, or where the band is
+parallel to the radius, as on a symmetry axis) the frame fades out instead of jumping."""
+LOCAL_LAPLACIAN_SCALE = 6.0
+"""Multiplies the Laplacian coordinates (in units of the RMS radius) among :func:`local_frame`'s scalars:
+about what :data:`lit_meshwm.models.features.LAPLACIAN_SCALE` gives a unit-cube mesh's, whose RMS radius is
+about 0.3."""
 
 
 def local_frame(pos: Tensor, edge_index: Tensor, batch: Optional[Tensor] = None, num_graphs: Optional[int] = None,
                 mean_adj: Optional[Tensor] = None) -> tuple[Tensor, Tensor, Tensor]:
-    r"""Per-vertex rotation-invariant scalars ``(N, 10)``, equivariant vectors ``(N, 5, 3)`` and the scale
+    r"""Per-vertex rotation-invariant scalars ``(N, 13)``, an orthonormal frame ``(N, 3, 3)`` and the scale
     ``s (B,)`` of every mesh: what a network needs to be exactly invariant to rotation, translation and
     uniform scaling while still placing and reading 3D displacements.
 
-    The vectors are built from the graph alone, each divided by its RMS length over its mesh: the band
-    vectors :math:`b = S^a x - S^b x` of :data:`LOCAL_BANDS` (:math:`S`: the neighbour mean), the radius
-    :math:`r = x - c` (``c``: the centroid) and the cross products :math:`b \times r` (tangential directions
-    the bands, mostly normal on a smooth surface, lack). All of them turn with the mesh: ``local_frame(x R^T)``
-    gives ``vectors R^T``. The scalars are the inner products of the two bands and the radius (6), their
-    triple product :math:`\det[b_1, b_2, r]` (it changes sign under a reflection) and the quadratic forms
-    :math:`r^T C r`, :math:`r^T C^2 r`, :math:`r^T (C + 0.01)^{-1} r` of the radius's covariance ``C`` (3:
-    where along the shape's long and short directions a vertex lies; with :math:`|r|^2` they give its
-    squared principal coordinates, without choosing axes, so they stay continuous where two principal
-    variances are equal). ``s`` is the RMS radius.
+    Everything is built from the graph and the centred coordinates: the band vectors
+    :math:`b = S^a x - S^b x` of :data:`LOCAL_BANDS` (:math:`S`: the neighbour mean) and the radius
+    :math:`r = x - c` (``c``: the centroid), each divided by its RMS length over its mesh.
+
+    The frame of a vertex is :math:`e_1 = r / |r|`, :math:`e_2` the unit part of the coarser band
+    orthogonal to :math:`e_1` (mostly along the surface normal) and :math:`e_3 = e_1 	imes e_2`: unit,
+    orthogonal vectors at every vertex, so a displacement has the same reach everywhere on the surface
+    (vectors with one RMS length per mesh vanish where the surface is flat, and were measured to learn
+    far more slowly). The frame turns with the mesh: ``local_frame(x R^T)`` gives ``frame R^T``.
+
+    The 13 scalars are the inner products of the two bands and the radius (6), their triple product
+    :math:`\det[b_1, b_2, r]`, the quadratic forms :math:`r^T C r`, :math:`r^T C^2 r`,
+    :math:`r^T (C + 0.01)^{-1} r` of the radius's covariance ``C`` (3: where along the shape's long and short
+    directions a vertex lies; with :math:`|r|^2` they give its squared principal coordinates without choosing
+    axes, so they stay continuous where two principal variances are equal), and the Laplacian coordinates
+    :math:`x - S x` in the vertex's frame, in units of the RMS radius (3: the local detail a small
+    displacement changes, which world-frame networks see as ``"xyz+laplacian"``). The triple product and
+    the third Laplacian component change sign under a reflection. ``s`` is the RMS radius.
     """
     if batch is None:
         batch = pos.new_zeros(pos.size(0), dtype=torch.long)
@@ -107,6 +123,9 @@ def local_frame(pos: Tensor, edge_index: Tensor, batch: Optional[Tensor] = None,
         rms = scatter(v.pow(2).sum(-1), batch, 0, dim_size=num_graphs, reduce="mean").sqrt().clamp(min=1e-12)
         return v / rms[batch].unsqueeze(-1), rms
 
+    def unit(v: Tensor) -> Tensor:  # unit length, shrinking continuously to 0 where the direction is undefined
+        return v / v.norm(dim=-1, keepdim=True).clamp(min=LOCAL_FRAME_TOLERANCE)
+
     centred = pos - scatter(pos, batch, 0, dim_size=num_graphs, reduce="mean")[batch]  # (N, 3); far from the
     smoothed = [centred]  # origin, differences of smoothed raw coordinates would lose float32 digits
     for _ in range(max(b for _, b in LOCAL_BANDS)):
@@ -114,8 +133,9 @@ def local_frame(pos: Tensor, edge_index: Tensor, batch: Optional[Tensor] = None,
     bands = [unit_rms(smoothed[a] - smoothed[b])[0] for a, b in LOCAL_BANDS]  # 2 x (N, 3)
     radius, scale = unit_rms(centred)  # (N, 3), (B,)
     primary = torch.stack(bands + [radius], dim=1)  # (N, 3, 3)
-    crosses = [unit_rms(torch.linalg.cross(b, radius, dim=-1))[0] for b in bands]  # 2 x (N, 3)
-    vectors = torch.cat([primary, torch.stack(crosses, dim=1)], dim=1)  # (N, 5, 3)
+    e1 = unit(radius)
+    e2 = unit(bands[1] - (bands[1] * e1).sum(-1, keepdim=True) * e1)
+    frame = torch.stack([e1, e2, torch.linalg.cross(e1, e2, dim=-1)], dim=1)  # (N, 3, 3)
     gram = torch.einsum("nic,njc->nij", primary, primary)  # (N, 3, 3)
     i, j = torch.triu_indices(3, 3, device=pos.device)
     triple = torch.linalg.det(primary).unsqueeze(-1)  # (N, 1)
@@ -123,5 +143,7 @@ def local_frame(pos: Tensor, edge_index: Tensor, batch: Optional[Tensor] = None,
     eye = torch.eye(3, dtype=pos.dtype, device=pos.device)
     forms = torch.stack([3 * cov, 9 * cov @ cov, torch.linalg.inv(cov + 0.01 * eye) / 3], dim=1)  # (B, 3, 3, 3)
     shape = torch.einsum("ni,nkij,nj->nk", radius, forms[batch], radius)  # (N, 3)
-    scalars = torch.cat([gram[:, i, j], triple, shape], dim=-1)  # (N, 10)
-    return scalars, vectors, scale
+    laplacian = (centred - smoothed[1]) / scale[batch].unsqueeze(-1)  # (N, 3), in RMS radii
+    detail = LOCAL_LAPLACIAN_SCALE * torch.einsum("nc,njc->nj", laplacian, frame)  # (N, 3)
+    scalars = torch.cat([gram[:, i, j], triple, shape, detail], dim=-1)  # (N, 13)
+    return scalars, frame, scale

@@ -123,7 +123,7 @@ class MeshEmbedder(MeshNetwork):
         h = torch.cat([first, feat, code], dim=-1)  # (N, C + 2H)
         for block in self.aggregation:
             h = block(h, adj)  # (N, H)
-        out = self.to_xyz(h, adj)  # (N, D) or (N, D L), D: 3 world components or 5 local-frame coefficients
+        out = self.to_xyz(h, adj)  # (N, D) or (N, D L), D: 3 world or local-frame components
         if self.message_mode == "carrier":
             fields = out.view(-1, self.num_bits, self.vector_dim)  # (N, L, D)
             if vectors is not None:

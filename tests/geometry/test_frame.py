@@ -64,19 +64,24 @@ def test_local_frame_scalars_are_invariant_and_vectors_turn_with_each_mesh(icosp
     from lit_meshwm.geometry.frame import local_frame
 
     p = icosphere.pos.double() * torch.tensor([3.0, 2.0, 1.0], dtype=torch.float64)  # float64: exact checks
+    p = p + 0.5 * p[:, [1, 2, 0]].pow(2)  # warped: on a scaled sphere every smooth band is parallel to the radius
     n, ei = p.size(0), icosphere.edge_index
     rot = torch.tensor(Rotation.random(random_state=1).as_matrix())
     shift = torch.tensor([1.0, 2.0, 3.0], dtype=torch.float64)
     pos = torch.cat([p, 2.5 * p @ rot.T + shift])  # a batch: the mesh and a turned copy
     batch = torch.arange(2).repeat_interleave(n)
     scalars, vectors, scale = local_frame(pos, torch.cat([ei, ei + n], dim=1), batch, 2)
-    assert scalars.shape == (2 * n, 10) and vectors.shape == (2 * n, 5, 3)
+    assert scalars.shape == (2 * n, 13) and vectors.shape == (2 * n, 3, 3)
     assert_close(scalars[n:], scalars[:n], atol=1e-9)
     assert_close(vectors[n:], vectors[:n] @ rot.T, atol=1e-9)
     assert_close(scale[1], 2.5 * scale[0], atol=1e-9)
-    unit_rms = torch.ones(5, dtype=torch.float64)
-    assert_close(vectors[:n].pow(2).sum(-1).mean(0), unit_rms, atol=1e-9)  # every vector unit RMS length per mesh
+    gram = vectors[:n] @ vectors[:n].transpose(1, 2)  # orthogonal, unit length except where undefined
+    assert_close(gram - torch.diag_embed(gram.diagonal(dim1=1, dim2=2)), torch.zeros(n, 3, 3, dtype=torch.float64),
+                 atol=1e-9)
+    lengths = gram.diagonal(dim1=1, dim2=2)
+    assert bool((lengths <= 1 + 1e-9).all()) and bool((lengths[:, 0] > 1 - 1e-9).all())
+    assert float((lengths[:, 1] > 1 - 1e-9).double().mean()) > 0.25  # e_2 fades out only near the axes
     mirrored, _, _ = local_frame(p * torch.tensor([-1.0, 1.0, 1.0], dtype=torch.float64), ei)
-    sign = torch.ones(10, dtype=torch.float64)
-    sign[6] = -1  # the triple product is a pseudo-scalar
+    sign = torch.ones(13, dtype=torch.float64)
+    sign[[6, 12]] = -1  # the triple product and the Laplacian along e_3 = e_1 x e_2 are pseudo-scalars
     assert_close(mirrored, scalars[:n] * sign, atol=1e-9)

@@ -323,4 +323,4 @@ def test_local_frame_needs_invariant_inputs_and_a_displacement():
     with pytest.raises(ValueError, match="displacement"):
         MeshEmbedder(frame="local", input_features="invariant")  # the paper's branch outputs coordinates
     emb = MeshEmbedder(num_bits=8, frame="local", input_features="invariant", message_mode="carrier")
-    assert emb.aggregation[0].in_channels == 10 + 2 * 64 and emb.to_xyz.out_channels == 5 * 8
+    assert emb.aggregation[0].in_channels == 13 + 2 * 64 and emb.to_xyz.out_channels == 3 * 8
