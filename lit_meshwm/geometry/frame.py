@@ -98,10 +98,11 @@ def local_frame(pos: Tensor, edge_index: Tensor, batch: Optional[Tensor] = None,
     :math:`r = x - c` (``c``: the centroid), each divided by its RMS length over its mesh.
 
     The frame of a vertex is :math:`e_1 = r / |r|`, :math:`e_2` the unit part of the coarser band
-    orthogonal to :math:`e_1` (mostly along the surface normal) and :math:`e_3 = e_1 	imes e_2`: unit,
-    orthogonal vectors at every vertex, so a displacement has the same reach everywhere on the surface
+    orthogonal to :math:`e_1` (mostly along the surface normal) and :math:`e_3 = e_1 \times e_2`: orthogonal
+    vectors of unit length almost everywhere, so a displacement has the same reach all over the surface
     (vectors with one RMS length per mesh vanish where the surface is flat, and were measured to learn
-    far more slowly). The frame turns with the mesh: ``local_frame(x R^T)`` gives ``frame R^T``.
+    far more slowly). Where a direction is undefined its vector shrinks continuously to zero
+    (:data:`LOCAL_FRAME_TOLERANCE`). The frame turns with the mesh: ``local_frame(x R^T)`` gives ``frame R^T``.
 
     The 13 scalars are the inner products of the two bands and the radius (6), their triple product
     :math:`\det[b_1, b_2, r]`, the quadratic forms :math:`r^T C r`, :math:`r^T C^2 r`,
