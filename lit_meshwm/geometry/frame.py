@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Optional
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor
 from torch_geometric.utils import scatter
 
@@ -124,9 +125,6 @@ def local_frame(pos: Tensor, edge_index: Tensor, batch: Optional[Tensor] = None,
         rms = scatter(v.pow(2).sum(-1), batch, 0, dim_size=num_graphs, reduce="mean").sqrt().clamp(min=1e-12)
         return v / rms[batch].unsqueeze(-1), rms
 
-    def unit(v: Tensor) -> Tensor:  # unit length, shrinking continuously to 0 where the direction is undefined
-        return v / v.norm(dim=-1, keepdim=True).clamp(min=LOCAL_FRAME_TOLERANCE)
-
     centred = pos - scatter(pos, batch, 0, dim_size=num_graphs, reduce="mean")[batch]  # (N, 3); far from the
     smoothed = [centred]  # origin, differences of smoothed raw coordinates would lose float32 digits
     for _ in range(max(b for _, b in LOCAL_BANDS)):
@@ -134,8 +132,9 @@ def local_frame(pos: Tensor, edge_index: Tensor, batch: Optional[Tensor] = None,
     bands = [unit_rms(smoothed[a] - smoothed[b])[0] for a, b in LOCAL_BANDS]  # 2 x (N, 3)
     radius, scale = unit_rms(centred)  # (N, 3), (B,)
     primary = torch.stack(bands + [radius], dim=1)  # (N, 3, 3)
-    e1 = unit(radius)
-    e2 = unit(bands[1] - (bands[1] * e1).sum(-1, keepdim=True) * e1)
+    # unit length, shrinking continuously to 0 where the direction is undefined
+    e1 = F.normalize(radius, dim=-1, eps=LOCAL_FRAME_TOLERANCE)
+    e2 = F.normalize(bands[1] - (bands[1] * e1).sum(-1, keepdim=True) * e1, dim=-1, eps=LOCAL_FRAME_TOLERANCE)
     frame = torch.stack([e1, e2, torch.linalg.cross(e1, e2, dim=-1)], dim=1)  # (N, 3, 3)
     gram = torch.einsum("nic,njc->nij", primary, primary)  # (N, 3, 3)
     i, j = torch.triu_indices(3, 3, device=pos.device)
