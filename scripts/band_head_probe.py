@@ -76,7 +76,8 @@ def main() -> int:
         for batch in dm.train_dataloader():
             msg = torch.randint(0, 2, (batch.num_graphs, embedder.num_bits)).float()
             with torch.no_grad():
-                attacked, _ = layers(replace(batch, pos=embedder(batch.pos, batch.edge_index, msg, batch.batch)))
+                marked = embedder(batch.pos, batch.edge_index, msg, batch.batch, face=batch.face)
+                attacked, _ = layers(replace(batch, pos=marked))
             loss = F.binary_cross_entropy_with_logits(read(band, attacked), msg)
             opt.zero_grad()
             loss.backward()
@@ -97,7 +98,7 @@ def main() -> int:
         with torch.no_grad():
             for _ in range(args.messages):
                 msg = torch.randint(0, 2, (1, embedder.num_bits), generator=g).float()
-                marked = replace(mesh, pos=embedder(mesh.pos, mesh.edge_index, msg))
+                marked = replace(mesh, pos=embedder(mesh.pos, mesh.edge_index, msg, face=mesh.face))
                 for name, attack in settings:
                     if attack is None:
                         attacked, _ = layers(marked, generator=g)

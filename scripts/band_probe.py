@@ -62,7 +62,7 @@ def main() -> int:
             host = [rms(band_coordinates(m.pos, ei, [b], adj)) for b in BANDS]
             for _ in range(args.messages):
                 msg = torch.randint(0, 2, (1, embedder.num_bits), generator=g).float()
-                d = embedder(m.pos, ei, msg) - m.pos
+                d = embedder(m.pos, ei, msg, face=m.face) - m.pos
                 noise = torch.randn(d.shape, generator=g) * args.sigma
                 for i, b in enumerate(BANDS):
                     band["watermark"][i] += rms(band_coordinates(d, ei, [b], adj)) / args.messages

@@ -54,7 +54,7 @@ class Frozen(WatermarkMethod):
 
     @torch.no_grad()
     def embed(self, mesh, msg):
-        return self.embedder(mesh.pos, mesh.edge_index, msg)
+        return self.embedder(mesh.pos, mesh.edge_index, msg, face=mesh.face)
 
     @torch.no_grad()
     def extract(self, mesh):
@@ -91,7 +91,7 @@ def main() -> int:
         for batch in dm.train_dataloader():
             msg = torch.randint(0, 2, (batch.num_graphs, embedder.num_bits)).float()
             with torch.no_grad():
-                marked = replace(batch, pos=embedder(batch.pos, batch.edge_index, msg, batch.batch))
+                marked = replace(batch, pos=embedder(batch.pos, batch.edge_index, msg, batch.batch, face=batch.face))
                 attacked, _ = layers(marked)
                 angles = (2 * torch.rand(batch.num_graphs, 3) - 1) * args.degrees * DEG
                 rot = rotation_matrices(angles)[batch.batch]  # (N, 3, 3)

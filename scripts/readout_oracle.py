@@ -50,7 +50,7 @@ class OracleReader(WatermarkMethod):
 
     @torch.no_grad()
     def embed(self, mesh: Data, msg: Tensor) -> Tensor:
-        self.clean = self.embedder(mesh.pos, mesh.edge_index, msg)
+        self.clean = self.embedder(mesh.pos, mesh.edge_index, msg, face=mesh.face)
         if self.reader != "card":  # the oracle's own arithmetic reproduces the card's logits
             assert torch.allclose(self.read(self.clean, self.clean, mesh.edge_index),
                                   self.extractor(self.clean, mesh.edge_index), atol=1e-5)

@@ -66,7 +66,7 @@ def main() -> int:
         with torch.no_grad():
             for _ in range(args.messages):
                 msg = torch.randint(0, 2, (1, embedder.num_bits), generator=g).float()
-                terms = parts(extractor, embedder(m.pos, m.edge_index, msg), m.edge_index)
+                terms = parts(extractor, embedder(m.pos, m.edge_index, msg, face=m.face), m.edge_index)
                 for t, v in terms.items():
                     acc[t] += float(((v > 0).float() == msg).float().mean()) / args.messages
                 raw_std += float(terms["raw correlation"].std()) / args.messages

@@ -326,6 +326,9 @@ def main(argv: Optional[list[str]] = None) -> int:
     p.add_argument("--strength", type=float, default=None,
                    help="embed at this vertex RMS displacement instead of the model's (models trained with "
                         "displacement_rms: trades imperceptibility for robustness without retraining)")
+    p.add_argument("--curvature_null", type=int, default=None, metavar="STEPS",
+                   help="project the model's displacement onto the displacements that keep every vertex curvature "
+                        "(STEPS Gauss-Newton steps, lit_meshwm.nn.curvature_null; 0: off; default: the model's own)")
     p.add_argument("--refine", type=int, default=0, metavar="STEPS",
                    help="informed embedding (what `meshwm embed` does): refine the model's displacement for "
                         "STEPS Adam steps against its extractor (default 0: the paper's one network pass)")
@@ -361,6 +364,13 @@ def main(argv: Optional[list[str]] = None) -> int:
         if embedder is None or getattr(embedder, "displacement_rms", None) is None or not args.strength > 0:
             raise MeshWMError("--strength needs a positive value and a model trained with displacement_rms")
         embedder.displacement_rms = args.strength
+    if args.curvature_null is not None:
+        embedder = model.watermarker.embedder if model is not None else None
+        if embedder is None or not hasattr(embedder, "curvature_null") or args.curvature_null < 0:
+            raise MeshWMError("--curvature_null needs a step count >= 0 and a model with a MeshEmbedder")
+        if args.curvature_null and not (embedder.residual or embedder.message_mode == "carrier"):
+            raise MeshWMError("--curvature_null: this model outputs coordinates, not a displacement to project")
+        embedder.curvature_null = args.curvature_null
     num_bits = model.num_bits if model is not None else 64  # baselines carry as many bits as the model
     methods: list[WatermarkMethod] = []
     for n in names:
@@ -404,6 +414,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         "seed": args.seed,
         "num_samples": args.num_samples,
         "strength": args.strength,
+        "curvature_null": None if model is None else getattr(model.watermarker.embedder, "curvature_null", None),
         "refine": dataclasses.asdict(refine) if refine is not None and "model" in names else None,
     }
     write_outputs(Path(args.out), results, grid, common)

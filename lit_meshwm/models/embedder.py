@@ -9,7 +9,7 @@ from torch_geometric.nn import global_mean_pool
 
 from lit_meshwm.geometry.frame import vectors_from_frame
 from lit_meshwm.models.features import INPUT_FEATURES, MeshNetwork
-from lit_meshwm.nn import GraphConv, GraphResBlock
+from lit_meshwm.nn import GraphConv, GraphResBlock, curvature_null
 
 
 class MeshEmbedder(MeshNetwork):
@@ -51,9 +51,14 @@ class MeshEmbedder(MeshNetwork):
             ``input_features="invariant"`` and a displacement: ``residual`` or ``"carrier"``), so the
             displacement of a turned mesh is the turned displacement.
         sparse (bool): run GraphConv on a sparse CSR adjacency (fast path) instead of gather/scatter.
+        curvature_null (int): Gauss-Newton steps of :func:`lit_meshwm.nn.curvature_null.curvature_null` on the
+            (budgeted) displacement, which then keeps every vertex curvature up to the residual the steps leave
+            (l_cur about 0); needs ``face``. A fixed geometric layer, beyond the paper. (default: ``0``, off)
+        curvature_null_iters (int): conjugate-gradient iterations per step. (default: ``60``)
 
     Shapes:
-        - **input:** ``pos (N, 3)``, ``edge_index (2, E)``, ``batch (N,)``, ``msg (B, L)``
+        - **input:** ``pos (N, 3)``, ``edge_index (2, E)``, ``batch (N,)``, ``msg (B, L)``, ``face (3, F)``
+          (needed by ``curvature_null`` only)
         - **output:** ``pos_w (N, 3)``
     """
 
@@ -72,6 +77,8 @@ class MeshEmbedder(MeshNetwork):
         message_mode: str = "concat",
         displacement_rms: Optional[float] = None,
         frame: str = "world",
+        curvature_null: int = 0,
+        curvature_null_iters: int = 60,
     ):
         super().__init__()
         self._init_mesh_network(input_features, hidden_channels, num_blocks, degree_norm, batch_norm, sparse, frame)
@@ -93,6 +100,9 @@ class MeshEmbedder(MeshNetwork):
         if displacement_rms is not None and not (displacement_rms > 0 and (residual or message_mode == "carrier")):
             raise ValueError("displacement_rms needs a positive value and a displacement (residual or carrier mode)")
         self.displacement_rms = displacement_rms
+        if curvature_null and not (residual or message_mode == "carrier"):
+            raise ValueError("curvature_null projects a displacement: it needs residual=True or message_mode='carrier'")
+        self.curvature_null, self.curvature_null_iters = int(curvature_null), int(curvature_null_iters)
         # "carrier": one learned 3D vector field per bit, displacement = sum_k (2 m_k - 1) field_k / sqrt(L)
         self.to_xyz = GraphConv(hidden_channels, self.vector_dim * (num_bits if message_mode == "carrier" else 1),
                                 degree_norm=degree_norm)
@@ -104,6 +114,7 @@ class MeshEmbedder(MeshNetwork):
         msg: Tensor,
         batch: Optional[Tensor] = None,
         adj: Optional[Tensor] = None,
+        face: Optional[Tensor] = None,
     ) -> Tensor:
         if msg.dim() != 2 or msg.size(1) != self.num_bits:
             raise ValueError(f"msg must have shape (B, {self.num_bits}), got {tuple(msg.shape)}")
@@ -140,4 +151,8 @@ class MeshEmbedder(MeshNetwork):
         if self.displacement_rms is not None:  # every mesh gets exactly this vertex RMS displacement
             rms = global_mean_pool(delta.pow(2).sum(-1, keepdim=True), batch, size=num_graphs).sqrt()  # (B, 1)
             delta = delta * (self.displacement_rms / rms.clamp(min=1e-12))[batch]
+        if self.curvature_null:
+            if face is None:
+                raise ValueError("curvature_null needs the faces: pass face (3, F)")
+            delta = curvature_null(delta, world, face, edge_index, self.curvature_null, self.curvature_null_iters)
         return world + delta

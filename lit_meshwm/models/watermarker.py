@@ -62,7 +62,8 @@ class Watermarker(nn.Module):
     def embed(self, mesh: Data, msg: Tensor) -> Tensor:
         """``pos_w (N, 3)`` of ``mesh`` carrying ``msg (B, L)``."""
         batch, _ = graph_ids(mesh)
-        return self.embedder(mesh.pos, mesh.edge_index, msg, batch, adj=getattr(mesh, "adj", None))
+        return self.embedder(mesh.pos, mesh.edge_index, msg, batch, adj=getattr(mesh, "adj", None),
+                             face=getattr(mesh, "face", None))
 
     def extract(self, mesh: Data) -> Tensor:
         """``msg_logits (B, L)`` of a (possibly attacked) mesh."""

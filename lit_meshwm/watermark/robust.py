@@ -70,7 +70,7 @@ class RobustPipeline:
             with nets.threads_for(len(mesh.pos)):
                 pos, face, edge_index = nets.tensors(mesh)
                 with torch.no_grad():
-                    disp_t = nets.embedder(pos, edge_index, msg) - pos  # (n, 3)
+                    disp_t = nets.embedder(pos, edge_index, msg, face=face) - pos  # (n, 3)
                 stages.step("network")
                 budget = float(disp_t.pow(2).sum(-1).mean().sqrt())
                 views = self.attack_views(mesh) if refine.steps else []
