@@ -328,7 +328,7 @@ def main(argv: Optional[list[str]] = None) -> int:
                         "displacement_rms: trades imperceptibility for robustness without retraining)")
     p.add_argument("--curvature_null", type=int, default=None, metavar="STEPS",
                    help="project the model's displacement onto the displacements that keep every vertex curvature "
-                        "(STEPS Gauss-Newton steps, lit_meshwm.nn.curvature_null; 0: off; default: the model's own)")
+                        "(STEPS Gauss-Newton steps of lit_meshwm.nn.curvature_null; 0: off; default: the model's)")
     p.add_argument("--refine", type=int, default=0, metavar="STEPS",
                    help="informed embedding (what `meshwm embed` does): refine the model's displacement for "
                         "STEPS Adam steps against its extractor (default 0: the paper's one network pass)")

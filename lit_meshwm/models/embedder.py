@@ -51,7 +51,7 @@ class MeshEmbedder(MeshNetwork):
             ``input_features="invariant"`` and a displacement: ``residual`` or ``"carrier"``), so the
             displacement of a turned mesh is the turned displacement.
         sparse (bool): run GraphConv on a sparse CSR adjacency (fast path) instead of gather/scatter.
-        curvature_null (int): Gauss-Newton steps of :func:`lit_meshwm.nn.curvature_null.curvature_null` on the
+        curvature_null (int): Gauss-Newton steps of :func:`lit_meshwm.nn.curvature_projection.curvature_null` on the
             (budgeted) displacement, which then keeps every vertex curvature up to the residual the steps leave
             (l_cur about 0); needs ``face``. A fixed geometric layer, beyond the paper. (default: ``0``, off)
         curvature_null_iters (int): conjugate-gradient iterations per step. (default: ``60``)

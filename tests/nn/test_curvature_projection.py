@@ -115,7 +115,7 @@ def test_embedder_option(icosphere):
 
 
 def test_closed_form_jacobian_matches_autograd(torus64, two_mesh_batch):
-    from lit_meshwm.nn.curvature_null import _operators, _Pattern
+    from lit_meshwm.nn.curvature_projection import _operators, _Pattern
 
     for mesh in (torus64, two_mesh_batch):
         x = mesh.pos.double() + smooth_field(mesh, 0.02)

@@ -1,4 +1,4 @@
-r"""Curvature-null projection: a displacement moved to the nearest one that keeps every vertex curvature.
+r"""Curvature-null projection: a displacement moved to a nearby one that keeps every vertex curvature.
 
 The paper's vertex curvature :math:`cur(i) = \sum_{j \in \mathcal{N}(i)} \cos\theta_{ij}`
 (:func:`lit_meshwm.losses.curvature.vertex_curvature`) gives one constraint per vertex, so the displacements
@@ -12,11 +12,17 @@ on that manifold by Gauss-Newton steps, each the minimum-norm correction
     \text{ at } x + d,
 
 solved by Jacobi-preconditioned conjugate gradients (:math:`J` is assembled in closed form as a sparse matrix once
-per step: about 21 non-zeros per vertex). ``l_cur`` then falls to the residual
-that ``cg_iters`` leaves. It is a fixed geometric layer, not a learned one, and it needs the faces (the
-vertex normals). The gradient is that of the linearised projection at the result,
+per step: about 21 non-zeros per vertex), with a backtracking line search. ``l_cur`` then falls to the residual
+that the steps leave. It is a fixed geometric layer, not a learned one, and it needs the faces (the vertex
+normals). The gradient is that of the linearised projection at the result,
 :math:`g \mapsto g - J^T (J J^T + \epsilon I)^{-1} J g`, from one more CG solve, so no graph of the
 iterations is kept.
+
+What it does not keep: a sum of cosines does not see a vertex slide across a thin triangle, so the correction
+folds some faces over that the input displacement kept. Measured with ``meshwm_general_64_dense`` (4 steps,
+the paper's unit cube) on the real meshes of ``../shared/meshes``: 0.25-1.8 % of the faces (the raw displacement
+folds 0-0.08 %); holding the folded faces' normals as further constraints, or halving the correction at their
+corners, gave the curvature change back (``docs/training.md``).
 """
 from __future__ import annotations
 
