@@ -108,6 +108,28 @@ def test_informed_embedding_reads_more_bits_and_is_recorded(tmp_path):
     assert "informed, 20 steps" in (tmp_path / "a/table.md").read_text()
 
 
+def test_curvature_null_keeps_the_curvature_and_is_recorded(tmp_path):
+    def run(out, *extra):  # the shipped Hand model on 2 test meshes
+        return main(["evaluate", "--config", str(ROOT / "conf/hand.yaml"), "--ckpt_path", "meshwm_hand_64_lcur",
+                     "--out", str(tmp_path / out), "--limit", "2", "--attacks", "rotation", "--num_samples", "1000",
+                     "--no_progress", *extra])
+
+    assert run("plain") == 0 and run("null", "--curvature_null", "3") == 0
+    plain, null = (json.loads((tmp_path / d / "metrics.json").read_text()) for d in ("plain", "null"))
+    assert plain["curvature_null"] == 0 and null["curvature_null"] == 3
+    assert null["l_cur"] < 0.1 * plain["l_cur"]
+    assert null["bit_acc"]["identity"] > 0.6
+
+
+def test_curvature_null_needs_a_displacement(tmp_path, capsys):
+    args = ["evaluate", "--config", str(ROOT / "conf/hand.yaml"), "--random_init", "--out", str(tmp_path),
+            "--limit", "1", "--no_progress", "--curvature_null", "2"]
+    assert main(args) == 2  # the paper's embedder outputs coordinates, not a displacement
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--curvature_null" in err[0]
+    assert not (tmp_path / "metrics.json").exists()
+
+
 @pytest.mark.parametrize("setting", ["steps=3", "margin", "lr=fast", "speed=2", "lr=-1"])
 def test_bad_refine_setting_is_one_line_and_exit_2(debug_ckpt, tmp_path, capsys, setting):
     assert _run(tmp_path, "--ckpt_path", debug_ckpt, "--refine", "5", "--refine_set", setting) == 2
