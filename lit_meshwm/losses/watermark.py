@@ -6,6 +6,7 @@ from typing import Literal, Optional
 from torch import Tensor, nn
 
 from lit_meshwm.losses.curvature import curvature_consistency
+from lit_meshwm.losses.fold import face_turn
 from lit_meshwm.losses.message import message_bce, message_mse
 from lit_meshwm.losses.vertex import vertex_mse
 
@@ -21,6 +22,9 @@ class WatermarkLoss(nn.Module):
         curvature_budget (float, optional): penalise only the part of :math:`l_{cur}` above this value,
             :math:`\lambda_2 \max(0, l_{cur} - b)`: a budget rather than a trade-off, so the message
             loss is free below it (a recipe option, beyond the paper). (default: ``None``, the paper)
+        w_fold (float): weight of :func:`lit_meshwm.losses.fold.face_turn`, faces turned past ``fold_cos``
+            (beyond the paper: what l_cur does not see). (default: ``0.0``, off)
+        fold_cos (float): the cosine below which a face's turn costs. (default: ``0.5``, 60 degrees)
     """
 
     def __init__(
@@ -30,6 +34,8 @@ class WatermarkLoss(nn.Module):
         w_vertex: float = 5.0,
         msg_loss: Literal["mse", "bce"] = "mse",
         curvature_budget: Optional[float] = None,
+        w_fold: float = 0.0,
+        fold_cos: float = 0.5,
     ):
         super().__init__()
         if msg_loss not in ("mse", "bce"):
@@ -39,6 +45,7 @@ class WatermarkLoss(nn.Module):
         if curvature_budget is not None and curvature_budget < 0:
             raise ValueError(f"curvature_budget must be >= 0, got {curvature_budget}")
         self.curvature_budget = curvature_budget
+        self.w_fold, self.fold_cos = w_fold, fold_cos
 
     def forward(
         self, msg_logits: Tensor, msg: Tensor, pos: Tensor, pos_w: Tensor, face: Tensor, edge_index: Tensor
@@ -50,8 +57,12 @@ class WatermarkLoss(nn.Module):
         if self.w_curvature:
             excess = l_cur if self.curvature_budget is None else (l_cur - self.curvature_budget).clamp(min=0)
             total = total + self.w_curvature * excess
-        return {"loss": total, "loss_msg": l_w, "loss_vertex": l_m, "loss_curvature": l_cur}
+        out = {"loss": total, "loss_msg": l_w, "loss_vertex": l_m, "loss_curvature": l_cur}
+        if self.w_fold:
+            out["loss_fold"] = face_turn(pos, pos_w, face, self.fold_cos)
+            out["loss"] = total + self.w_fold * out["loss_fold"]
+        return out
 
     def extra_repr(self) -> str:
         return (f"w_msg={self.w_msg}, w_curvature={self.w_curvature}, w_vertex={self.w_vertex}, "
-                f"msg_loss={self.msg_loss}, curvature_budget={self.curvature_budget}")
+                f"msg_loss={self.msg_loss}, curvature_budget={self.curvature_budget}, w_fold={self.w_fold}")

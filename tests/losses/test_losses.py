@@ -9,6 +9,7 @@ from lit_meshwm.geometry import vertex_normals
 from lit_meshwm.losses import (
     WatermarkLoss,
     curvature_consistency,
+    face_turn,
     message_bce,
     message_mse,
     vertex_curvature,
@@ -113,3 +114,30 @@ def test_curvature_budget_penalises_only_the_excess(bumpy):
     assert float(below["loss_curvature"]) == pytest.approx(l_cur)  # the logged l_cur is always the full value
     with pytest.raises(ValueError):
         WatermarkLoss(curvature_budget=-1.0)
+
+
+def test_face_turn_charges_folded_faces_only():
+    pos = torch.tensor([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0], [2, 2, 2]])
+    face = torch.tensor([[0, 1], [1, 3], [2, 2]])  # two triangles of a unit square; vertex 4 is unused
+    assert float(face_turn(pos, pos, face)) == 0.0
+    c, s_ = float(np.cos(0.5)), float(np.sin(0.5))  # a rigid turn of 29 degrees: under the 60-degree limit
+    rot = torch.tensor([[c, -s_, 0], [s_, c, 0], [0, 0, 1]], dtype=torch.float32) @ torch.tensor(
+        [[1.0, 0, 0], [0, c, -s_], [0, s_, c]])
+    assert float(face_turn(pos, pos @ rot.T, face)) == pytest.approx(0.0, abs=1e-6)
+    folded = pos.clone()
+    folded[3] = torch.tensor([0.2, 0.2, 0.0])  # vertex 3 slides across the diagonal: face 1 turns over
+    assert float(face_turn(pos, folded, face)) == pytest.approx((0.5 + 1.0) / 2)
+    degenerate = pos.clone()
+    degenerate[3] = degenerate[1]  # face 1 collapses to a segment: no normal, no charge
+    assert float(face_turn(pos, degenerate, face)) == 0.0
+
+
+def test_watermark_loss_adds_the_fold_term_when_weighted(bumpy):
+    a, _ = bumpy
+    msg = torch.tensor([[1.0, 0.0, 1.0, 0.0]])
+    logits = 2 * msg - 1
+    pos_w = a.pos + 0.05 * torch.randn(a.pos.shape, generator=torch.Generator().manual_seed(0))
+    plain = WatermarkLoss()(logits, msg, a.pos, pos_w, a.face, a.edge_index)
+    fold = WatermarkLoss(w_fold=3.0)(logits, msg, a.pos, pos_w, a.face, a.edge_index)
+    assert "loss_fold" not in plain and float(fold["loss_fold"]) > 0
+    assert_close(fold["loss"], plain["loss"] + 3.0 * fold["loss_fold"])
