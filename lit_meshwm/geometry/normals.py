@@ -12,7 +12,7 @@ def face_normals(pos: Tensor, face: Tensor, normalized: bool = True) -> Tensor:
     return torch.nn.functional.normalize(n, dim=-1, eps=1e-12) if normalized else n
 
 
-def vertex_normals(pos: Tensor, face: Tensor, eps: float = 1e-12, rel_eps: float = 1e-5) -> Tensor:
+def vertex_normals(pos: Tensor, face: Tensor, eps: float = 1e-12, rel_eps: float = 1e-5, with_length: bool = False):
     """Area-weighted unit vertex normals ``(N, 3)`` (sum of incident face normals, then normalised).
 
     A vertex gets 0 where it has no surface normal: no incident face, or incident face normals that
@@ -20,6 +20,9 @@ def vertex_normals(pos: Tensor, face: Tensor, eps: float = 1e-12, rel_eps: float
     a tet mesh given as its tets' (outward) faces are such vertices: every interior face comes twice,
     once from each side, so the sum is exactly 0; in float32 it is rounding noise ~1e-9 of the area,
     which normalising would turn into a random unit vector (and ``l_cur`` into noise).
+
+    ``with_length=True`` returns ``(normals, length (N, 1))``, the length of each sum before normalising (what
+    the normal's derivative divides by).
     """
     fn = face_normals(pos, face, normalized=False)  # (F, 3), area-weighted
     n = torch.zeros_like(pos)
@@ -29,4 +32,5 @@ def vertex_normals(pos: Tensor, face: Tensor, eps: float = 1e-12, rel_eps: float
         area = area.index_add(0, face[k], fn.detach().norm(dim=-1))
     length = n.norm(dim=-1, keepdim=True)  # (N, 1)
     keep = length.detach() > (rel_eps * area).unsqueeze(-1).clamp(min=eps)
-    return torch.where(keep, n / length.clamp(min=eps), torch.zeros_like(n))
+    normals = torch.where(keep, n / length.clamp(min=eps), torch.zeros_like(n))
+    return (normals, length) if with_length else normals

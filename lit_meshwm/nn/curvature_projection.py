@@ -31,6 +31,7 @@ from typing import Callable, Optional
 import torch
 from torch import Tensor
 
+from lit_meshwm.geometry import vertex_normals
 from lit_meshwm.losses.curvature import vertex_curvature
 
 #: Tikhonov term of the CG system, relative to its mean diagonal (keeps rows of degenerate vertices solvable).
@@ -74,9 +75,9 @@ class _Pattern:
         return mat, mat_t
 
 
-def _operators(x: Tensor, face: Tensor, edge_index: Tensor, pattern: _Pattern,
-               rel_eps: float = 1e-5) -> tuple[Callable, Callable]:
-    r"""``(v -> J^T v, u -> J u)`` at ``x``: ``J`` in closed form, assembled once as a sparse matrix.
+def _operators(x: Tensor, face: Tensor, edge_index: Tensor, pattern: _Pattern) -> tuple[Callable, Callable, Tensor]:
+    r"""``(v -> J^T v, u -> J u, scale)`` at ``x``: ``J`` in closed form, assembled once as a sparse matrix, and
+    ``scale (N,)`` about the squared norm of each of its rows, the Jacobi preconditioner.
 
     With :math:`u_{ij}` the unit edge, :math:`l_{ij}` its length and :math:`n_i = m_i / |m_i|` the normal of
     the sum :math:`m_i` of incident face normals :math:`c_f = (x_b - x_a) \times (x_c - x_a)`:
@@ -85,27 +86,28 @@ def _operators(x: Tensor, face: Tensor, edge_index: Tensor, pattern: _Pattern,
     :math:`\delta cur_i = q_i \cdot \delta m_i`, :math:`q_i = (I - n_i n_i^T) \sum_j u_{ij} / |m_i|`, where
     :math:`\partial (q \cdot c_f) / \partial x_k = q \times w_k` (:math:`w_a = x_c - x_b` and cyclically).
     Vertices without a normal (:func:`lit_meshwm.geometry.vertex_normals` gives them 0) get zero rows, as there.
+    ``scale`` is :math:`\sum_j 1/l_{ij}^2 + (\sum_j 1/l_{ij})^2`: a neighbour's move along the normal changes
+    :math:`\cos\theta_{ij}` by about :math:`1/l_{ij}` of it, the vertex's own by the sum (edge lengths vary a
+    hundredfold on real meshes).
     """
     x = x.detach()
-    f0, f1, f2 = face
-    fn = torch.cross(x[f1] - x[f0], x[f2] - x[f0], dim=-1)  # (F, 3)
-    m, area = torch.zeros_like(x), x.new_zeros(x.size(0))
-    for k in range(3):
-        m, area = m.index_add(0, face[k], fn), area.index_add(0, face[k], fn.norm(dim=-1))
-    length = m.norm(dim=-1, keepdim=True)
-    keep = length > (rel_eps * area).unsqueeze(-1).clamp(min=1e-12)
-    n = torch.where(keep, m / length.clamp(min=1e-12), torch.zeros_like(m))  # (N, 3)
+    n, length = vertex_normals(x, face, with_length=True)  # (N, 3), (N, 1)
     row, col = edge_index
     e = x[col] - x[row]
     ell = e.norm(dim=-1, keepdim=True).clamp(min=1e-12)
     u = e / ell  # (E, 3)
     g = (n[row] - (u * n[row]).sum(-1, keepdim=True) * u) / ell  # (E, 3)
     s = torch.zeros_like(x).index_add(0, row, u)
-    q = torch.where(keep, (s - (s * n).sum(-1, keepdim=True) * n) / length.clamp(min=1e-12), torch.zeros_like(s))
+    q = (s - (s * n).sum(-1, keepdim=True) * n) / length.clamp(min=1e-12)
+    q = torch.where(n.norm(dim=-1, keepdim=True) > 0.5, q, torch.zeros_like(q))
+    f0, f1, f2 = face
     w = (x[f2] - x[f1], x[f0] - x[f2], x[f1] - x[f0])
     qf = [q[corner] for corner in face]
     vals = torch.cat([g, -g] + [torch.cross(qf[a], w[b], dim=-1) for a in range(3) for b in range(3)])
     mat, mat_t = pattern.matrices(vals)
+    inv = 1.0 / ell[:, 0]
+    sums = x.new_zeros(x.size(0))
+    scale = sums.index_add(0, row, inv.pow(2)) + sums.index_add(0, row, inv).pow(2)
 
     def jt(v: Tensor) -> Tensor:
         return (mat_t @ v).view(-1, 3)  # (N, 3)
@@ -113,21 +115,11 @@ def _operators(x: Tensor, face: Tensor, edge_index: Tensor, pattern: _Pattern,
     def j(du: Tensor) -> Tensor:
         return mat @ du.reshape(-1)  # (N,)
 
-    return jt, j
-
-
-def _row_scale(x: Tensor, edge_index: Tensor) -> Tensor:
-    """About the squared norm of each row of ``J`` (``(N,)``): ``sum_j 1/l_ij^2 + (sum_j 1/l_ij)^2`` over the
-    edges ``ij`` (a neighbour's move along the normal changes ``cos theta_ij`` by about ``1/l_ij`` of it, the
-    vertex's own by the sum). The Jacobi preconditioner: edge lengths vary a hundredfold on real meshes."""
-    row, col = edge_index
-    inv = 1.0 / (x[col] - x[row]).norm(dim=-1).clamp(min=1e-12)  # (E,)
-    sums = torch.zeros(x.size(0), dtype=x.dtype, device=x.device)
-    return sums.index_add(0, row, inv.pow(2)) + sums.index_add(0, row, inv).pow(2)
+    return jt, j, scale
 
 
 def _solve(jt: Callable, j: Callable, b: Tensor, scale: Tensor, iters: int) -> Tensor:
-    """``iters`` steps of Jacobi-preconditioned conjugate gradients (``scale``: :func:`_row_scale`) on
+    """``iters`` steps of Jacobi-preconditioned conjugate gradients (``scale``: see :func:`_operators`) on
     ``(J J^T + eps I) y = b`` from ``y = 0``, ``eps``: ``DAMPING`` times the mean of ``scale``."""
     damping = DAMPING * float(scale.mean())
     m_inv = 1.0 / (scale + damping)
@@ -172,8 +164,8 @@ class _CurvatureNull(torch.autograd.Function):
                 if residual <= TOLERANCE * len(cur):
                     break
                 x = pos + d
-                jt, j = _operators(x, face, edge_index, pattern)
-                step = jt(_solve(jt, j, cur - cur0, _row_scale(x, edge_index), cg_iters))
+                jt, j, scale = _operators(x, face, edge_index, pattern)
+                step = jt(_solve(jt, j, cur - cur0, scale, cg_iters))
                 found = _line_search(d, step, pos, face, edge_index, cur0, residual)
                 if found is None:
                     break
@@ -186,8 +178,8 @@ class _CurvatureNull(torch.autograd.Function):
     def backward(ctx, grad: Tensor):
         x, face, edge_index = ctx.saved_tensors
         with torch.no_grad():
-            jt, j = _operators(x, face, edge_index, ctx.pattern)
-            out = grad - jt(_solve(jt, j, j(grad), _row_scale(x, edge_index), ctx.cg_iters))
+            jt, j, scale = _operators(x, face, edge_index, ctx.pattern)
+            out = grad - jt(_solve(jt, j, j(grad), scale, ctx.cg_iters))
         return out, None, None, None, None, None
 
 

@@ -119,7 +119,7 @@ def test_closed_form_jacobian_matches_autograd(torus64, two_mesh_batch):
 
     for mesh in (torus64, two_mesh_batch):
         x = mesh.pos.double() + smooth_field(mesh, 0.02)
-        jt, j = _operators(x, mesh.face, mesh.edge_index, _Pattern(mesh.face, mesh.edge_index, len(x)))
+        jt, j, _ = _operators(x, mesh.face, mesh.edge_index, _Pattern(mesh.face, mesh.edge_index, len(x)))
 
         def f(y):
             return vertex_curvature(y, mesh.face, mesh.edge_index)
