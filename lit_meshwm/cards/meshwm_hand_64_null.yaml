@@ -1,9 +1,9 @@
 name: meshwm_hand_64_null
-description: 'Hand model for the paper''s protocol, trained through the curvature-null projection (embedder curvature_null):
-  meshwm_general_64_dense fine-tuned 60 min on remeshed Hand stand-ins; network alone, one pass, strength 0.028, 8 projection
-  steps: 93.50 % on the real SMPL hand at MRMS 0.0160 and l_cur 0.0000 (10 messages), 86.19 % on the five real meshes, 90.78
-  % on the stand-in test split. It folds 1.5-9.9 % of the real meshes'' faces over (3.6 % of the hand''s, visible): not for
-  assets, whose default is the invisible budget'
+description: 'Hand model for the paper''s protocol, trained through the curvature-null projection (embedder curvature_null): meshwm_general_64_dense
+  fine-tuned 60 min on remeshed Hand stand-ins; network alone, one pass, strength 0.028, 8 projection steps: 93.50 % on the real SMPL
+  hand at MRMS 0.0160 and l_cur 0.0000 (10 messages), 86.19 % on the five real meshes, 90.78 % on the stand-in test split. It folds
+  1.5-9.9 % of the real meshes'' faces over (3.6 % of the hand''s, visible): not for assets, whose default is the invisible budget;
+  superseded by meshwm_hand_64_fold (its fine-tune with the fold term), kept as its starting point'
 checkpoint: meshwm_hand_64_null.pt
 sha256: d76896d40d81fb14b65f9098f8494cb1e63514285622ec0236b3829e177e3bcc
 num_bits: 64
@@ -71,16 +71,15 @@ inference:
   lattice: true
   budget: invisible
 training:
-  command: OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/general.yaml --config conf/recipes/hand_fast.yaml --config
-    conf/recipes/matched_readout.yaml --config conf/recipes/hand_connectivity.yaml --model.init_args.init_from=meshwm_general_64_dense
-    --model.init_args.warmup_steps=0 --model.init_args.freeze_norm_stats=true --model.init_args.optimizer.init_args.lr=3e-4
-    --model.init_args.loss.init_args.w_curvature=3.0 --model.init_args.embedder.init_args.curvature_null=4 --model.init_args.embedder.init_args.curvature_null_iters=40
-    --model.init_args.embedder.init_args.displacement_rms=0.04 --trainer.max_time 00:01:00:00 --trainer.default_root_dir runs/handnull
-    --trainer.logger lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir runs/handnull --trainer.logger.name handnull
-    --trainer.log_every_n_steps 10 (the card then sets displacement_rms 0.028 and curvature_null 8 for inference)
-  data: 'procedural Hand stand-in alone (the general corpus''s hand family, lit_meshwm.data.procedural.shapes: random poses
-    and orientations, 40 % at the stand-in''s 778-vertex connectivity, the rest remeshed to 500-3000 vertices), 2000 train
-    meshes, seed 0; no real mesh'
+  command: OMP_NUM_THREADS=1 python -m lit_meshwm fit --config conf/general.yaml --config conf/recipes/hand_fast.yaml --config conf/recipes/matched_readout.yaml
+    --config conf/recipes/hand_connectivity.yaml --model.init_args.init_from=meshwm_general_64_dense --model.init_args.warmup_steps=0
+    --model.init_args.freeze_norm_stats=true --model.init_args.optimizer.init_args.lr=3e-4 --model.init_args.loss.init_args.w_curvature=3.0
+    --model.init_args.embedder.init_args.curvature_null=4 --model.init_args.embedder.init_args.curvature_null_iters=40 --model.init_args.embedder.init_args.displacement_rms=0.04
+    --trainer.max_time 00:01:00:00 --trainer.default_root_dir runs/handnull --trainer.logger lightning.pytorch.loggers.CSVLogger --trainer.logger.save_dir
+    runs/handnull --trainer.logger.name handnull --trainer.log_every_n_steps 10 (the card then sets displacement_rms 0.028 and curvature_null
+    8 for inference)
+  data: 'procedural Hand stand-in alone (the general corpus''s hand family, lit_meshwm.data.procedural.shapes: random poses and orientations,
+    40 % at the stand-in''s 778-vertex connectivity, the rest remeshed to 500-3000 vertices), 2000 train meshes, seed 0; no real mesh'
   time: 60 min by Lightning's Timer (2350 steps of 16 meshes), from meshwm_general_64_dense's weights; the final weights (last.ckpt)
   hardware: 2 CPU cores, 1 torch thread (OMP_NUM_THREADS=1), a second training on the other core; no GPU
   per_epoch_metrics: docs/runs/meshwm_hand_64_null_metrics.csv
@@ -99,8 +98,8 @@ metrics:
     crop: 0.9165625
   evaluated_on: conf/hand.yaml test split (50 stand-in meshes), python -m lit_meshwm evaluate, seed 0
   real_meshes:
-    command: python -m lit_meshwm evaluate --meshes ../shared/meshes --messages 4 --ckpt_path meshwm_hand_64_null --attacks
-      paper --out results/real5_k4_meshwm_hand_64_null
+    command: python -m lit_meshwm evaluate --meshes ../shared/meshes --messages 4 --ckpt_path meshwm_hand_64_null --attacks paper --out
+      results/real5_k4_meshwm_hand_64_null
     num_meshes: 5
     messages_per_mesh: 4
     hd: 0.0894
