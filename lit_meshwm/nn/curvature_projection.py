@@ -12,11 +12,11 @@ on that manifold by Gauss-Newton steps, each the minimum-norm correction
     \text{ at } x + d,
 
 solved by Jacobi-preconditioned conjugate gradients (:math:`J` is assembled in closed form as a sparse matrix once
-per step: about 21 non-zeros per vertex), with a backtracking line search. ``l_cur`` then falls to the residual
-that the steps leave. It is a fixed geometric layer, not a learned one, and it needs the faces (the vertex
-normals). The gradient is that of the linearised projection at the result,
-:math:`g \mapsto g - J^T (J J^T + \epsilon I)^{-1} J g`, from one more CG solve, so no graph of the
-iterations is kept.
+per step: about 21 non-zeros per vertex), each vertex's move cut to its mean edge length (``TRUST``), with a
+backtracking line search. ``l_cur`` then falls to the residual that the steps leave. It is a fixed geometric
+layer, not a learned one, and it needs the faces (the vertex normals). The gradient is that of the linearised
+projection at the result, :math:`g \mapsto g - J^T (J J^T + \epsilon I)^{-1} J g`, from one more CG solve, so no
+graph of the iterations is kept.
 
 What it does not keep: a sum of cosines does not see a vertex slide across a thin triangle, so the correction
 folds some faces over that the input displacement kept. Measured with ``meshwm_general_64_dense`` (4 steps,
@@ -40,6 +40,9 @@ DAMPING = 1e-6
 TOLERANCE = 1e-8
 #: Fractions of a Gauss-Newton step tried in turn, the first that lowers the curvature residual kept.
 LINE_SEARCH = (1.0, 0.5, 0.25)
+#: Longest move of a vertex in one Gauss-Newton step, in its mean edge length at the input (a trust region per
+#: vertex: without it a step can throw a vertex of a thin part 60 edge lengths away while the residual falls).
+TRUST = 1.0
 
 
 class _Pattern:
@@ -158,6 +161,9 @@ class _CurvatureNull(torch.autograd.Function):
         with torch.no_grad():
             cur0 = vertex_curvature(pos, face, edge_index)
             pattern = _Pattern(face, edge_index, pos.size(0))
+            row, col = edge_index
+            degree = torch.bincount(row, minlength=pos.size(0)).clamp(min=1)
+            reach = TRUST * pos.new_zeros(pos.size(0)).index_add(0, row, (pos[col] - pos[row]).norm(dim=-1)) / degree
             cur = vertex_curvature(pos + d, face, edge_index)
             for _ in range(steps):
                 residual = float((cur - cur0).pow(2).sum())
@@ -166,6 +172,7 @@ class _CurvatureNull(torch.autograd.Function):
                 x = pos + d
                 jt, j, scale = _operators(x, face, edge_index, pattern)
                 step = jt(_solve(jt, j, cur - cur0, scale, cg_iters))
+                step = step * (reach / step.norm(dim=-1).clamp(min=1e-12)).clamp(max=1).unsqueeze(-1)
                 found = _line_search(d, step, pos, face, edge_index, cur0, residual)
                 if found is None:
                     break

@@ -4,6 +4,7 @@ import pytest
 import torch
 from torch_geometric.data import Batch
 
+import lit_meshwm.nn.curvature_projection as projection
 from lit_meshwm.data import mesh_to_data
 from lit_meshwm.data.procedural import synthetic
 from lit_meshwm.geometry import mean_adjacency
@@ -129,3 +130,19 @@ def test_closed_form_jacobian_matches_autograd(torus64, two_mesh_batch):
         v = torch.randn(len(x), generator=g, dtype=torch.float64)
         torch.testing.assert_close(j(u), torch.autograd.functional.jvp(f, x, u)[1], rtol=1e-9, atol=1e-9)
         torch.testing.assert_close(jt(v), torch.autograd.functional.vjp(f, x, v)[1], rtol=1e-9, atol=1e-9)
+
+
+def test_no_vertex_moves_farther_than_its_edges_per_step(torus64, monkeypatch):
+    pos = torus64.pos.double()
+    row, col = torus64.edge_index
+    degree = torch.bincount(row, minlength=pos.size(0))
+    reach = pos.new_zeros(pos.size(0)).index_add(0, row, (pos[col] - pos[row]).norm(dim=-1)) / degree
+    d = 0.5 * reach.unsqueeze(-1) * torch.randn(pos.shape, generator=torch.Generator().manual_seed(1), dtype=pos.dtype)
+
+    def correction(steps):
+        out = curvature_null(d, pos, torus64.face, torus64.edge_index, steps=steps, cg_iters=60)
+        return float(((out - d).norm(dim=-1) / reach).max())
+
+    assert correction(1) <= 1 + 1e-9 and correction(3) <= 3 + 1e-9
+    monkeypatch.setattr(projection, "TRUST", math.inf)  # the untrusted Gauss-Newton step throws vertices away
+    assert correction(1) > 1.5
