@@ -1,9 +1,9 @@
 name: meshwm_hand_64_fold
 description: 'Hand model for the paper''s protocol with few folded faces: meshwm_hand_64_null fine-tuned 60 min with the fold term (WatermarkLoss
   w_fold=4) through the curvature-null projection on remeshed Hand stand-ins; network alone, one pass, strength 0.032, 8 projection
-  steps: 91.91 % on the real SMPL hand at MRMS 0.0171 and l_cur 0.0000 (10 messages), 82.63 % on the five real meshes, 90.40 % on the
-  stand-in test split. It folds 0.15-1.69 % of the real meshes'' faces (meshwm_hand_64_null: 1.5-9.9 %); a few creases remain at the
-  base of the fingers: not for assets, whose default is the invisible budget'
+  steps: 93.31 % on the real SMPL hand at MRMS 0.0157 and l_cur 0.0000 (10 messages), 83.06 % on the five real meshes, 90.78 % on the
+  stand-in test split. It folds 0.14-1.69 % of the real meshes'' faces (meshwm_hand_64_null: 1.5-9.8 %); a few creases remain on the
+  palm: not for assets, whose default is the invisible budget'
 checkpoint: meshwm_hand_64_fold.pt
 sha256: 7b15efac6fb65a0b454a91dfddd096634ad2f7073f7f2d711ab013a5f61b3ea9
 num_bits: 64
@@ -84,56 +84,56 @@ training:
   hardware: 2 CPU cores, 1 torch thread (OMP_NUM_THREADS=1), a second training on the other core; no GPU
   per_epoch_metrics: docs/runs/meshwm_hand_64_fold_metrics.csv
 metrics:
-  hd: 0.08539083411971278
-  hd_vertex: 0.08633193942741858
-  mrms: 0.015393055298945649
-  l_cur: 9.173918430390293e-08
-  snr_db: 20.336093755754007
+  hd: 0.08064550305631574
+  hd_vertex: 0.08156085009977784
+  mrms: 0.014762041213931758
+  l_cur: 6.022720472208788e-09
+  snr_db: 20.42302948796703
   bit_acc:
-    attack_layers: 0.904
-    identity: 0.9471875
-    rotation: 0.6690625
-    gaussian_noise: 0.79625
-    smoothing: 0.9459375
-    crop: 0.91375
+    attack_layers: 0.9078125
+    identity: 0.9540625
+    rotation: 0.6721875
+    gaussian_noise: 0.8028125
+    smoothing: 0.9521875
+    crop: 0.9203125
   evaluated_on: conf/hand.yaml test split (50 stand-in meshes), python -m lit_meshwm evaluate, seed 0
   real_meshes:
     command: python -m lit_meshwm evaluate --meshes ../shared/meshes --messages 4 --ckpt_path meshwm_hand_64_fold --attacks paper --out
       results/real5_k4_meshwm_hand_64_fold
     num_meshes: 5
     messages_per_mesh: 4
-    hd: 0.0691
-    mrms: 0.0167
-    l_cur: 0.0004
+    hd: 0.0652
+    mrms: 0.0163
+    l_cur: 0.0003
     bit_acc:
-      attack_layers: 0.8263
-      identity: 0.8742
-      rotation: 0.6781
-      gaussian_noise: 0.6398
-      smoothing: 0.8695
-      crop: 0.8508
+      attack_layers: 0.8306
+      identity: 0.8789
+      rotation: 0.6789
+      gaussian_noise: 0.6406
+      smoothing: 0.8727
+      crop: 0.8547
     curvature_null: 8
     attack_layers_per_file:
-      armadillo_remeshed: 0.8422
-      skull: 0.7242
-      smpl_hand_lowres: 0.9023
-      smpl_human_man: 0.8461
-      spot: 0.8164
+      armadillo_remeshed: 0.843
+      skull: 0.7227
+      smpl_hand_lowres: 0.9164
+      smpl_human_man: 0.8578
+      spot: 0.8133
     smpl_hand_lowres_10_messages:
       command: python -m lit_meshwm evaluate --meshes ../shared/meshes/smpl_hand_lowres.obj --messages 10 --ckpt_path meshwm_hand_64_fold
         --attacks paper --out results/smpl_hand_k10_meshwm_hand_64_fold
       num_meshes: 1
       messages_per_mesh: 10
-      hd: 0.0784
-      mrms: 0.0171
+      hd: 0.0704
+      mrms: 0.0157
       l_cur: 0.0
       bit_acc:
-        attack_layers: 0.9191
-        identity: 0.9422
-        rotation: 0.7578
-        gaussian_noise: 0.7688
-        smoothing: 0.9453
-        crop: 0.9
+        attack_layers: 0.9331
+        identity: 0.9531
+        rotation: 0.7719
+        gaussian_noise: 0.7766
+        smoothing: 0.9531
+        crop: 0.9109
       curvature_null: 8
   real_folded_faces:
     command: python scripts/network_distortion.py --ckpt_path meshwm_hand_64_fold --render --out results/network_distortion_meshwm_hand_64_fold/distortion.json
@@ -141,16 +141,16 @@ metrics:
     per_file:
       armadillo_remeshed:
         faces: 29170
-        folded: 45
-        fraction: 0.00154
-        normal_change_mean_deg: 4.31
-        normal_change_p99_deg: 19.9
+        folded: 42
+        fraction: 0.00144
+        normal_change_mean_deg: 4.32
+        normal_change_p99_deg: 20.2
       skull:
         faces: 100002
-        folded: 737
-        fraction: 0.00737
-        normal_change_mean_deg: 5.55
-        normal_change_p99_deg: 31.5
+        folded: 744
+        fraction: 0.00744
+        normal_change_mean_deg: 5.57
+        normal_change_p99_deg: 32.7
       smpl_hand_lowres:
         faces: 1602
         folded: 27
@@ -159,16 +159,16 @@ metrics:
         normal_change_p99_deg: 143.4
       smpl_human_man:
         faces: 13776
-        folded: 62
-        fraction: 0.0045
-        normal_change_mean_deg: 6.09
-        normal_change_p99_deg: 34.2
+        folded: 66
+        fraction: 0.00479
+        normal_change_mean_deg: 6.14
+        normal_change_p99_deg: 36.4
       spot:
         faces: 5856
         folded: 24
         fraction: 0.0041
-        normal_change_mean_deg: 4.12
-        normal_change_p99_deg: 20.6
+        normal_change_mean_deg: 4.11
+        normal_change_p99_deg: 20.5
 source:
   checkpoint: last.ckpt
   epoch: 20
