@@ -15,8 +15,8 @@ import trimesh
 from lit_meshwm.data.procedural.shapes import make_mesh
 from lit_meshwm.evaluation.evaluate import load_mesh_files
 from lit_meshwm.evaluation.methods import build_method
-from lit_meshwm.geometry import face_normals
 from lit_meshwm.metrics import bit_accuracy
+from lit_meshwm.watermark import measure_distortion
 
 ROOT = Path(__file__).resolve().parents[1]
 MESHES = Path(os.environ.get("MESHWM_SHARED_MESHES", ROOT.parent / "shared" / "meshes"))
@@ -32,7 +32,7 @@ def _one_pass(method, mesh) -> tuple[int, float]:
     """(faces turned past 90 degrees, bit accuracy with no attack) of one random message."""
     msg = torch.randint(0, 2, (1, method.num_bits), generator=torch.Generator().manual_seed(0)).float()
     marked = method.embed(mesh, msg)
-    folded = int(((face_normals(mesh.pos, mesh.face) * face_normals(marked, mesh.face)).sum(-1) < 0).sum())
+    folded = measure_distortion(mesh.pos.double().numpy(), marked.double().numpy(), mesh.face.t().numpy())["flipped"]
     return folded, float(bit_accuracy(method.extract(mesh.clone().update({"pos": marked})), msg))
 
 
