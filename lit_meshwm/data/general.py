@@ -4,7 +4,9 @@
 :func:`~lit_meshwm.data.procedural.shapes.generate_split`, normalises and packs the meshes
 (:func:`~lit_meshwm.data.datasets.pack_meshes`) with their family, genus and boundary loops, caches
 them under ``<cache_dir>/processed/`` (default ``data/general``) and serves them as a non-template
-set. Everything it serves is procedural (``data_source == "procedural"``), never real data.
+set. Everything it serves is procedural (``data_source == "procedural"``) unless ``real_root`` names a folder
+of real mesh files: their remeshed, turned copies then join the training split alone (``"procedural+real"``;
+validation and test stay procedural).
 """
 from __future__ import annotations
 
@@ -22,7 +24,10 @@ from lit_meshwm.data.datasets import PackedMeshDataset, cache_key, pack_meshes
 from lit_meshwm.data.procedural import asiadragon, hand
 from lit_meshwm.data.procedural.shapes import FAMILIES, VERSION, generate_split
 from lit_meshwm.data.procedural.surface import surface_stats
+from lit_meshwm.data.readers import list_mesh_files
 from lit_meshwm.errors import DataError
+from lit_meshwm.geometry.mesh import compact_faces
+from lit_meshwm.io.load import load_trimesh
 
 log = logging.getLogger(__name__)
 
@@ -42,6 +47,9 @@ class GeneralMeshDataModule(MeshDataModule):
         num_train, num_val, num_test (int): split sizes (disjoint: every mesh its own seed).
         min_vertices, max_vertices (int): vertex-count range (targets drawn log-uniformly).
         cache_dir (str, optional): cache folder (default ``$LIT_MESHWM_DATA/general`` or ``data/general``).
+        real_root (str, optional): a folder of **real** mesh files (a user's; none ship) whose copies join
+            the training split: see :func:`real_copies`. Validation and test stay procedural.
+        num_real (int): how many such copies (default ``0``; needs ``real_root``).
     """
 
     name = "general"
@@ -58,6 +66,8 @@ class GeneralMeshDataModule(MeshDataModule):
         batch_size: int = 16,
         num_workers: int = 0,
         seed: int = 0,
+        real_root: Optional[str] = None,
+        num_real: int = 0,
     ):
         super().__init__(batch_size, num_workers, seed)
         families = list(FAMILIES if families is None else families)
@@ -71,6 +81,10 @@ class GeneralMeshDataModule(MeshDataModule):
         self.families = families
         self.num_train, self.num_val, self.num_test = num_train, num_val, num_test
         self.min_vertices, self.max_vertices = min_vertices, max_vertices
+        if (real_root is None) != (num_real == 0) or num_real < 0:
+            raise DataError(f"real_root and num_real > 0 go together, got real_root={real_root!r}, num_real={num_real}")
+        self.real_files = list_mesh_files(real_root) if real_root else []
+        self.num_real = num_real
         self.cache_dir = Path(cache_dir) if cache_dir else default_data_dir() / self.name
         self.split_rule = ""
         self.packed: Optional[dict] = None
@@ -80,15 +94,19 @@ class GeneralMeshDataModule(MeshDataModule):
                 "sizes": [self.num_train, self.num_val, self.num_test],
                 "vertices": [self.min_vertices, self.max_vertices],
                 "remesh": remesh.VERSION, "hand": getattr(hand, "VERSION", 1),
-                "asiadragon": asiadragon.VERSION, "format": 1}
+                "asiadragon": asiadragon.VERSION, "format": 1,
+                **({"real": [[p.name, p.stat().st_size] for p in self.real_files], "num_real": self.num_real}
+                   if self.num_real else {})}
 
     def build_splits(self) -> dict:
         path = self.cache_dir / "processed" / f"general-{cache_key(self.cache_params())}.pt"
-        sizes = dict(zip(SPLITS, (self.num_train, self.num_val, self.num_test)))
+        sizes = dict(zip(SPLITS, (self.num_train, self.num_val, self.num_test)))  # procedural meshes
+        stored = {**sizes, "train": self.num_train + self.num_real}  # the real copies follow the procedural train
+        family_names = self.families + (["real"] if self.num_real else [])
 
         def build() -> dict:
             t0 = time.perf_counter()
-            meshes, names, seconds = [], [], {k: 0.0 for k in self.families}
+            meshes, names, seconds = [], [], {k: 0.0 for k in family_names}
             for s, split in enumerate(SPLITS):
                 m, n, sec = generate_split(self.families, sizes[split], s, self.seed, self.min_vertices,
                                            self.max_vertices, label=f"{self.name} {split}")
@@ -96,19 +114,25 @@ class GeneralMeshDataModule(MeshDataModule):
                 names += n
                 for k, x in sec.items():
                     seconds[k] += x
+                if split == "train" and self.num_real:
+                    t1 = time.perf_counter()
+                    meshes += real_copies(self.real_files, self.num_real, self.seed, self.min_vertices,
+                                          self.max_vertices)
+                    names += ["real"] * self.num_real
+                    seconds["real"] = time.perf_counter() - t1
             stats = [surface_stats(f, len(v)) for v, f in meshes]
             packed = pack_meshes(meshes)
-            family_id = {k: i for i, k in enumerate(self.families)}
+            family_id = {k: i for i, k in enumerate(family_names)}
             packed.update(
-                split=torch.repeat_interleave(torch.arange(3), torch.tensor([sizes[k] for k in SPLITS])),
+                split=torch.repeat_interleave(torch.arange(3), torch.tensor([stored[k] for k in SPLITS])),
                 family=torch.tensor([family_id[k] for k in names], dtype=torch.long),
                 genus=torch.tensor([s["genus"] for s in stats], dtype=torch.long),
                 boundary_loops=torch.tensor([s["boundary_loops"] for s in stats], dtype=torch.long),
-                family_names=list(self.families),
-                family_seconds=[float(seconds[k]) for k in self.families],
+                family_names=family_names,
+                family_seconds=[float(seconds[k]) for k in family_names],
             )
             log.info("%s: generated %d meshes in %.1f s (%s)", self.name, len(meshes), time.perf_counter() - t0,
-                     ", ".join(f"{k} {seconds[k]:.1f} s" for k in self.families))
+                     ", ".join(f"{k} {seconds[k]:.1f} s" for k in family_names))
             return packed
 
         obj = self._cached(path, build)
@@ -116,12 +140,16 @@ class GeneralMeshDataModule(MeshDataModule):
         self.data_source, self.source_path = "procedural", None
         self.split_rule = ("procedural: mesh i of each split drawn from its own seed (seed, split, i), "
                            f"families round-robin ({len(self.families)} families)")
+        if self.num_real:
+            self.data_source, self.source_path = "procedural+real", str(self.real_files[0].parent)
+            self.split_rule += (f"; train also {self.num_real} copies of the {len(self.real_files)} REAL files in "
+                                f"{self.source_path}")
         split_start = np.searchsorted(obj["split"].numpy(), np.arange(3))  # meshes are stored split by split
         names = [f"{obj['family_names'][int(k)]}-{i - split_start[int(s)]}" for i, (k, s) in
                  enumerate(zip(obj["family"], obj["split"]))]
         counts = obj["num_nodes"]
-        log.info("%s: %d PROCEDURAL meshes (%d families), %d..%d vertices", self.name, len(counts),
-                 len(self.families), int(counts.min()), int(counts.max()))
+        log.info("%s: %d meshes (%s; %d families), %d..%d vertices", self.name, len(counts), self.data_source.upper(),
+                 len(family_names), int(counts.min()), int(counts.max()))
         data = PackedMeshDataset(obj, names=names)
         return {k: data.subset(torch.nonzero(obj["split"] == i).view(-1)) for i, k in enumerate(SPLITS)}
 
@@ -150,4 +178,34 @@ class GeneralMeshDataModule(MeshDataModule):
         return rows
 
 
-__all__ = ["GeneralMeshDataModule"]
+def real_copies(files: list[Path], count: int, seed: int, min_vertices: int, max_vertices: int
+                ) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``count`` training meshes from **real** mesh files, round-robin: copy ``i`` of a file has its
+    duplicate (seam) vertices merged, is decimated to a vertex count drawn log-uniformly from
+    ``[min_vertices, max_vertices]`` (when the file has more), and is turned by a uniform random rotation, all
+    drawn from ``(seed, i)``: the connectivity and the pose vary, the shape is the file's.
+
+    Raises:
+        MeshFileError: a file that does not read as a triangle mesh.
+    """
+    from scipy.spatial.transform import Rotation
+
+    sources = []
+    for path in files:
+        mesh = load_trimesh(path)
+        mesh.merge_vertices(merge_tex=True, merge_norm=True)
+        sources.append(compact_faces(np.asarray(mesh.vertices, dtype=np.float64),
+                                            np.asarray(mesh.faces, dtype=np.int64)))
+    out = []
+    for i in range(count):
+        rng = np.random.default_rng([seed, 3, i])
+        v, f = sources[i % len(sources)]
+        target = int(round(np.exp(rng.uniform(np.log(min_vertices), np.log(max_vertices)))))
+        if len(v) > target:
+            v, f = remesh.decimate_to_vertices(v, f, target)
+        rot = Rotation.random(random_state=rng).as_matrix()
+        out.append((v @ rot.T, f))
+    return out
+
+
+__all__ = ["GeneralMeshDataModule", "real_copies"]

@@ -178,3 +178,56 @@ def test_fit_two_steps_on_the_general_corpus(tmp_path):
     cli = lightning_main(args)
     assert cli.trainer.state.finished and cli.trainer.global_step == 2
     assert cli.datamodule.data_source == "procedural" and cli.model.num_bits == 8
+
+
+def _seamed_sphere(path, subdivisions=3):
+    """An icosphere written with every face's corners as their own vertices (the seams of a UV-mapped OBJ)."""
+    import trimesh
+
+    sphere = trimesh.creation.icosphere(subdivisions=subdivisions)
+    corners = sphere.vertices[sphere.faces].reshape(-1, 3)
+    trimesh.Trimesh(corners, np.arange(len(corners)).reshape(-1, 3), process=False).export(path)
+
+
+def test_real_files_join_the_training_split_alone_remeshed_and_turned(corpus, tmp_path):
+    import trimesh
+
+    real = tmp_path / "real"
+    real.mkdir()
+    _seamed_sphere(real / "sphere.obj")  # 642 vertices once its seams are merged
+    trimesh.creation.torus(0.4, 0.15, major_sections=48, minor_sections=24).export(real / "torus.ply")  # 1152
+    dm = GeneralMeshDataModule(cache_dir=str(tmp_path / "cache"), batch_size=4, real_root=str(real), num_real=4,
+                               **SMALL)
+    dm.setup()
+    assert dm.data_source == "procedural+real" and dm.source_path == str(real)
+    assert {k: len(v) for k, v in dm.splits.items()} == {"train": 16, "val": 3, "test": 3}
+    for split in ("val", "test"):  # validation and test stay the procedural meshes they were
+        for (n0, a), (n1, b) in zip(_meshes(corpus, split), _meshes(dm, split)):
+            assert n0 == n1 and torch.equal(a.pos, b.pos)
+    copies = [d for n, d in _meshes(dm, "train") if _family(n) == "real"]
+    assert len(copies) == 4
+    for i, d in enumerate(copies):
+        n = d.pos.shape[0]
+        source = 642 if i % 2 == 0 else 1152  # round-robin over the files sorted by name: sphere, torus
+        assert LO <= n <= min(source, HI), (i, n)
+        extent = d.pos.max(0).values - d.pos.min(0).values
+        assert abs(float(extent.max()) - 1) < 1e-5  # the unit cube, as every other mesh
+        faces = d.face.t().numpy()
+        edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+        assert (np.unique(edges[:, 0] * n + edges[:, 1], return_counts=True)[1] == 2).all()  # closed: seams merged
+    # each copy is its file's shape: the sphere's vertices stay on a sphere; the torus's axis (its covariance's
+    # least direction, z in the file) is turned away from z
+    pos = copies[0].pos.double().numpy()
+    radius = np.linalg.norm(pos - pos.mean(0), axis=1)
+    assert radius.std() < 0.02 * radius.mean()
+    axes = []
+    for d in copies[1::2]:
+        pos = d.pos.double().numpy()
+        axis = np.linalg.eigh(np.cov(pos.T))[1][:, 0]
+        axes.append(axis)
+        assert abs(axis[2]) < 0.99
+    assert abs(float(axes[0] @ axes[1])) < 0.99  # two copies, two poses
+    with pytest.raises(DataError, match="real_root and num_real"):
+        GeneralMeshDataModule(real_root=str(real), **SMALL)
+    with pytest.raises(Exception, match="no mesh files"):
+        GeneralMeshDataModule(real_root=str(tmp_path / "cache"), num_real=2, **SMALL)
