@@ -137,6 +137,44 @@ metrics:
         smoothing: 0.9469
         crop: 0.9
       curvature_null: 8
+    messages_8:
+      command: python -m lit_meshwm evaluate --meshes ../shared/meshes --messages 8 --ckpt_path meshwm_general_64_fold --attacks paper
+        --out results/real5_k8_meshwm_general_64_fold
+      num_meshes: 5
+      messages_per_mesh: 8
+      hd: 0.0709
+      mrms: 0.0159
+      l_cur: 0.0006
+      bit_acc:
+        attack_layers: 0.8762
+        identity: 0.9402
+        rotation: 0.6758
+        gaussian_noise: 0.6371
+        smoothing: 0.9355
+        crop: 0.909
+      curvature_null: 8
+  public_check_meshes:
+    # four more real meshes nobody here trained on: goathead, koala_low_resolution, sword, wingnut of
+    # github.com/odedstein/meshes (CC BY 3.0 / 4.0; authors in data/README.md), read from a user folder
+    command: python -m lit_meshwm evaluate --meshes data/public/odedstein_check --messages 4 --ckpt_path meshwm_general_64_fold
+      --attacks paper --out results/odcheck_k4_meshwm_general_64_fold
+    num_meshes: 4
+    messages_per_mesh: 4
+    hd: 0.0535
+    mrms: 0.0151
+    l_cur: 0.0008
+    bit_acc:
+      attack_layers: 0.8303
+      identity: 0.8799
+      rotation: 0.5625
+      gaussian_noise: 0.665
+      smoothing: 0.877
+      crop: 0.8613
+    attack_layers_per_file:
+      goathead: 0.8703
+      koala_low_resolution: 0.9016
+      sword: 0.6477
+      wingnut: 0.9016
   real_folded_faces:
     command: python scripts/network_distortion.py --ckpt_path meshwm_general_64_fold --render --out results/network_distortion_meshwm_general_64_fold/distortion.json
     measure: faces whose normal turns by more than 90 degrees, one message

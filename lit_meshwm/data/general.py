@@ -23,7 +23,7 @@ from lit_meshwm.data.datamodules import SPLITS, MeshDataModule, default_data_dir
 from lit_meshwm.data.datasets import PackedMeshDataset, cache_key, pack_meshes
 from lit_meshwm.data.procedural import asiadragon, hand
 from lit_meshwm.data.procedural.shapes import FAMILIES, VERSION, generate_split
-from lit_meshwm.data.procedural.surface import surface_stats
+from lit_meshwm.data.procedural.surface import mesh_problems, surface_stats
 from lit_meshwm.data.readers import list_mesh_files
 from lit_meshwm.errors import DataError
 from lit_meshwm.geometry.mesh import compact_faces
@@ -185,8 +185,15 @@ def real_copies(files: list[Path], count: int, seed: int, min_vertices: int, max
     ``[min_vertices, max_vertices]`` (when the file has more), and is turned by a uniform random rotation, all
     drawn from ``(seed, i)``: the connectivity and the pose vary, the shape is the file's.
 
+    Quadric decimation breaks some real surfaces (measured: the 12-genus boot into 18 pieces with 42
+    non-manifold edges at 2000 vertices); a decimation that adds a kind of problem the file did not have
+    (:func:`~lit_meshwm.data.procedural.surface.mesh_problems`: pieces, non-manifold edges or vertices,
+    duplicated triangles...) is redone with the other aggressiveness values and then other vertex counts, and
+    a file none of them decimates cleanly gives its copy to the next file.
+
     Raises:
         MeshFileError: a file that does not read as a triangle mesh.
+        DataError: no file decimates cleanly.
     """
     from scipy.spatial.transform import Rotation
 
@@ -194,18 +201,42 @@ def real_copies(files: list[Path], count: int, seed: int, min_vertices: int, max
     for path in files:
         mesh = load_trimesh(path)
         mesh.merge_vertices(merge_tex=True, merge_norm=True)
-        sources.append(compact_faces(np.asarray(mesh.vertices, dtype=np.float64),
-                                            np.asarray(mesh.faces, dtype=np.int64)))
-    out = []
+        v, f = compact_faces(np.asarray(mesh.vertices, dtype=np.float64), np.asarray(mesh.faces, dtype=np.int64))
+        sources.append((v, f, _problem_kinds(v, f)))
+    out, used = [], np.zeros(len(sources), dtype=int)
     for i in range(count):
         rng = np.random.default_rng([seed, 3, i])
-        v, f = sources[i % len(sources)]
-        target = int(round(np.exp(rng.uniform(np.log(min_vertices), np.log(max_vertices)))))
-        if len(v) > target:
-            v, f = remesh.decimate_to_vertices(v, f, target)
+        for k in range(len(sources)):
+            mesh = _clean_copy(*sources[(i + k) % len(sources)], rng, min_vertices, max_vertices)
+            if mesh is not None:
+                used[(i + k) % len(sources)] += 1
+                break
+        else:
+            raise DataError(f"no real mesh in {files[0].parent} decimates to {min_vertices}-{max_vertices} vertices "
+                            "without breaking its surface")
         rot = Rotation.random(random_state=rng).as_matrix()
-        out.append((v @ rot.T, f))
+        out.append((mesh[0] @ rot.T, mesh[1]))
+    log.info("real copies per file: %s", ", ".join(f"{p.name} {n}" for p, n in zip(files, used)))
     return out
+
+
+def _problem_kinds(v: np.ndarray, f: np.ndarray) -> set[str]:
+    """:func:`mesh_problems` without their counts."""
+    return {"".join(c for c in p if not c.isdigit()).strip() for p in mesh_problems(v, f)}
+
+
+def _clean_copy(v: np.ndarray, f: np.ndarray, kinds: set[str], rng: np.random.Generator, min_vertices: int,
+                max_vertices: int, targets: int = 3) -> Optional[tuple[np.ndarray, np.ndarray]]:
+    """``(v, f)`` decimated to a drawn vertex count without a new kind of problem, or ``None``."""
+    for _ in range(targets):
+        target = int(round(np.exp(rng.uniform(np.log(min_vertices), np.log(max_vertices)))))
+        if len(v) <= target:
+            return v, f
+        for agg in remesh.AGGRESSIVENESS:
+            dv, df = remesh.decimate_to_vertices(v, f, target, agg=agg)
+            if _problem_kinds(dv, df) <= kinds:
+                return dv, df
+    return None
 
 
 __all__ = ["GeneralMeshDataModule", "real_copies"]

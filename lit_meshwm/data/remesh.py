@@ -41,7 +41,7 @@ log = logging.getLogger(__name__)
 
 VERSION = 2  # bump when the remeshing changes (invalidates caches)
 _MAX_STAGES = 8  # fresh decimation calls when one stalls before the target
-_AGGRESSIVENESS = (7.0, 6.0, 5.0, 8.0, 9.0)  # decimation retried with these until the surface is clean
+AGGRESSIVENESS = (7.0, 6.0, 5.0, 8.0, 9.0)  # decimation retried with these until the surface is clean
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -204,14 +204,14 @@ def remesh_to_vertices(vertices: np.ndarray, faces: np.ndarray, target: int = 10
     subdiv = subdiv or subdivision(len(vertices), faces, min_vertices=2 * target)
     fine = subdiv.apply(vertices)
     best, best_score = None, None
-    for agg in _AGGRESSIVENESS:
+    for agg in AGGRESSIVENESS:
         v, f = decimate_to_vertices(fine, subdiv.faces, target, agg=agg)
         score = (surface_defects(f), abs(len(v) - target))
         if best_score is None or score < best_score:  # best and best_score are set together
             best, best_score = (v, f), score
         if score == (0, 0):
             break
-    assert best is not None  # _AGGRESSIVENESS is not empty
+    assert best is not None  # AGGRESSIVENESS is not empty
     return best
 
 

@@ -215,6 +215,7 @@ def test_real_files_join_the_training_split_alone_remeshed_and_turned(corpus, tm
         faces = d.face.t().numpy()
         edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
         assert (np.unique(edges[:, 0] * n + edges[:, 1], return_counts=True)[1] == 2).all()  # closed: seams merged
+        assert mesh_problems(d.pos.numpy(), faces) == []  # decimation kept the surface whole and manifold
     # each copy is its file's shape: the sphere's vertices stay on a sphere; the torus's axis (its covariance's
     # least direction, z in the file) is turned away from z
     pos = copies[0].pos.double().numpy()
