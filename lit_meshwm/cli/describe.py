@@ -94,6 +94,9 @@ def format_report(info: dict, setup_seconds: float) -> str:
                   "(simulated here; not Zhou et al.'s frames)")
     elif info["source"] == "procedural":
         source = "PROCEDURAL corpus (synthetic shapes generated from seeds; no real meshes)"
+    elif info["source"] == "procedural+real":
+        source = (f"PROCEDURAL corpus + copies of the REAL meshes in {info['source_path']} (training split only; "
+                  "validation and test procedural)")
     else:
         source = "STAND-IN (procedural; point data.init_args.root at the real data to use it)"
     if info["template"]:

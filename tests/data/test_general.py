@@ -228,6 +228,10 @@ def test_real_files_join_the_training_split_alone_remeshed_and_turned(corpus, tm
         axes.append(axis)
         assert abs(axis[2]) < 0.99
     assert abs(float(axes[0] @ axes[1])) < 0.99  # two copies, two poses
+    from lit_meshwm.cli.describe import describe, format_report
+
+    report = format_report(describe(dm), 0.0)
+    assert f"PROCEDURAL corpus + copies of the REAL meshes in {real}" in report and "STAND-IN" not in report
     with pytest.raises(DataError, match="real_root and num_real"):
         GeneralMeshDataModule(real_root=str(real), **SMALL)
     with pytest.raises(Exception, match="no mesh files"):
