@@ -31,6 +31,9 @@ from lit_meshwm.io.load import load_trimesh
 
 log = logging.getLogger(__name__)
 
+#: Bumped when :func:`real_copies` makes other meshes from the same files (2: broken decimations redone).
+REAL_COPIES_VERSION = 2
+
 
 class GeneralMeshDataModule(MeshDataModule):
     """A diverse **procedural** corpus for a general watermarking model (:mod:`lit_meshwm.data.procedural.shapes`).
@@ -95,8 +98,8 @@ class GeneralMeshDataModule(MeshDataModule):
                 "vertices": [self.min_vertices, self.max_vertices],
                 "remesh": remesh.VERSION, "hand": getattr(hand, "VERSION", 1),
                 "asiadragon": asiadragon.VERSION, "format": 1,
-                **({"real": [[p.name, p.stat().st_size] for p in self.real_files], "num_real": self.num_real}
-                   if self.num_real else {})}
+                **({"real": [[p.name, p.stat().st_size] for p in self.real_files], "num_real": self.num_real,
+                    "real_copies": REAL_COPIES_VERSION} if self.num_real else {})}
 
     def build_splits(self) -> dict:
         path = self.cache_dir / "processed" / f"general-{cache_key(self.cache_params())}.pt"
