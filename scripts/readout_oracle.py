@@ -3,12 +3,16 @@
 The matched readout (``readout="matched"``, ``correlate="laplacian"``) reads bit ``k`` as the mean over
 vertices of ``<w_k(v), r(v)>``: per-vertex weights ``w_k`` from the features of the mesh it is given, and
 the signal ``r``, the mesh's uniform Laplacian coordinates. After an attack both come from the attacked
-mesh. This diagnostic reads every attacked mesh three ways, through ``evaluate``'s own loop (the paper's
+mesh. This diagnostic reads every attacked mesh five ways, through ``evaluate``'s own loop (the paper's
 attack layers and grid, the same draws):
 
 - ``card``: as ``evaluate`` does (both from the attacked mesh);
 - ``clean weights``: the weights from the clean watermarked mesh, the signal from the attacked one;
-- ``clean signal``: the weights from the attacked mesh, the signal from the clean watermarked one.
+- ``clean signal``: the weights from the attacked mesh, the signal from the clean watermarked one;
+- ``clean xyz input`` and ``clean Laplacian input``: the weights from the features of a mixed input, one
+  of its two parts (the coordinates, or the Laplacian coordinates ``"xyz+laplacian"`` adds) from the clean
+  mesh and the other from the attacked one; the signal from the attacked mesh. They say which input
+  channel the features lose an attack through (cards with ``input_features="xyz+laplacian"`` only).
 
 The two oracles need the attacked mesh's vertices in the clean mesh's order: rotation, noise and smoothing
 keep them; a crop does not, and is read as ``card`` in every column. An oracle is not a reader (it knows the
@@ -25,6 +29,7 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import Optional
 
 import torch
 from torch import Tensor
@@ -37,7 +42,7 @@ from lit_meshwm.evaluation.methods import WatermarkMethod
 from lit_meshwm.geometry.adjacency import neighbour_mean
 from lit_meshwm.models.features import LAPLACIAN_SCALE
 
-READERS = ("card", "clean weights", "clean signal")
+READERS = ("card", "clean weights", "clean signal", "clean xyz input", "clean Laplacian input")
 
 
 class OracleReader(WatermarkMethod):
@@ -60,15 +65,23 @@ class OracleReader(WatermarkMethod):
     def extract(self, mesh: Data) -> Tensor:
         if self.reader == "card" or mesh.pos.shape != self.clean.shape:
             return self.extractor(mesh.pos, mesh.edge_index)
-        if self.reader == "clean weights":
-            return self.read(self.clean, mesh.pos, mesh.edge_index)
-        return self.read(mesh.pos, self.clean, mesh.edge_index)
+        clean, attacked = self.clean, mesh.pos
+        xyz, lap, signal = {"clean weights": (clean, clean, attacked), "clean signal": (attacked, attacked, clean),
+                            "clean xyz input": (clean, attacked, attacked),
+                            "clean Laplacian input": (attacked, clean, attacked)}[self.reader]
+        return self.read(xyz, signal, mesh.edge_index, lap)
 
-    def read(self, weights_pos: Tensor, signal_pos: Tensor, edge_index: Tensor) -> Tensor:
-        """The matched readout with its weights from ``weights_pos`` and its signal from ``signal_pos``."""
+    def read(self, weights_pos: Tensor, signal_pos: Tensor, edge_index: Tensor,
+             laplacian_pos: Optional[Tensor] = None) -> Tensor:
+        """The matched readout with its weights from ``weights_pos`` and its signal from ``signal_pos``;
+        ``laplacian_pos``: the features' Laplacian input from these coordinates instead (``"xyz+laplacian"``)."""
         ext = self.extractor
         adj = ext.adjacency(edge_index, weights_pos.size(0), weights_pos.dtype)
-        feat = ext.vertex_features(weights_pos, edge_index, adj)
+        if laplacian_pos is None or laplacian_pos is weights_pos:
+            feat = ext.vertex_features(weights_pos, edge_index, adj)
+        else:
+            lap = laplacian_pos - neighbour_mean(laplacian_pos, edge_index, adj)
+            feat = ext.features(torch.cat([weights_pos, LAPLACIAN_SCALE * lap], dim=-1), adj)
         signal = LAPLACIAN_SCALE * (signal_pos - neighbour_mean(signal_pos, edge_index, adj))
         batch = torch.zeros(weights_pos.size(0), dtype=torch.long)
         return ext._normalise(ext._correlate(ext.probe, feat, signal, batch, 1), ext.corr_norm)
@@ -86,10 +99,11 @@ def main() -> int:
     if (extractor.readout, extractor.correlate, extractor.frame) != ("matched", "laplacian", "world"):
         print(f"{args.ckpt_path}: needs a matched Laplacian readout in world coordinates", file=sys.stderr)
         return 2
+    readers = READERS if extractor.input_features == "xyz+laplacian" else READERS[:3]
     meshes, records = load_mesh_files(args.meshes)
     meshes = [m for m in meshes for _ in range(args.messages)]
     grid = paper_grid()
-    results = {r: evaluate_method(OracleReader(embedder, extractor, r), meshes, grid, progress=False) for r in READERS}
+    results = {r: evaluate_method(OracleReader(embedder, extractor, r), meshes, grid, progress=False) for r in readers}
     families = list(results["card"]["bit_acc"])
     print(f"{args.ckpt_path}, {len(records)} file(s) x {args.messages} messages; bit accuracy (%), one pass")
     print("| reader | " + " | ".join(families) + " | noise 0.01 / 0.02 | rotation 5 / 10 |")
