@@ -32,7 +32,7 @@ def main() -> None:
     p.add_argument("--w-curvature", type=float, default=1.0)
     p.add_argument("--hidden", type=int, default=64)
     p.add_argument("--message-mode", default="concat", choices=["concat", "carrier"])
-    p.add_argument("--input-features", default="xyz", choices=["xyz", "xyz+laplacian", "invariant"])
+    p.add_argument("--input-features", default="xyz", choices=["xyz", "xyz+laplacian", "invariant", "laplacian+bands"])
     p.add_argument("--readout", default="mean", choices=["mean", "correlation", "matched"])
     p.add_argument("--correlate", default="laplacian", choices=["laplacian", "laplacian+xyz"])
     p.add_argument("--displacement-rms", type=float, default=None)

@@ -32,7 +32,8 @@ def test_demo_overlay_composes_with_hand(tmp_path):
 
 
 @pytest.mark.parametrize("overlay", ["principal_frame.yaml", "hand_curvature.yaml", "reframe.yaml",
-                                     "band_readout.yaml", "matched_readout.yaml", "local_frame.yaml"])
+                                     "band_readout.yaml", "matched_readout.yaml", "local_frame.yaml",
+                                     "band_inputs.yaml"])
 def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
     cli = lightning_main(["--config", str(ROOT / "conf/hand.yaml"),
                           "--config", str(ROOT / "conf/recipes/hand_fast.yaml"),
@@ -53,6 +54,9 @@ def test_recipe_overlays_compose_after_the_fast_recipe(overlay, tmp_path):
         assert model.embedder.input_features == model.extractor.input_features == "invariant"
     elif overlay == "band_readout.yaml":
         assert model.extractor.correlate == "laplacian+band" and model.extractor.band_steps == ((1, 4), (4, 16))
+    elif overlay == "band_inputs.yaml":
+        assert model.embedder.input_features == model.extractor.input_features == "laplacian+bands"
+        assert model.embedder.frame == model.extractor.frame == "world"
     else:
         assert model.embedder.frame == model.extractor.frame == "principal"
 

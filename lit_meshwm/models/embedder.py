@@ -88,7 +88,8 @@ class MeshEmbedder(MeshNetwork):
         self.msg_encoder = nn.Linear(num_bits, hidden_channels)
         if frame == "local" and not (residual or message_mode == "carrier"):
             raise ValueError("frame='local' outputs a displacement: it needs residual=True or message_mode='carrier'")
-        agg_in = INPUT_FEATURES[input_features] if frame == "local" else 3
+        # the aggregation also sees the network's input: the coordinates, or what stands in for them
+        agg_in = 3 if input_features in ("xyz", "xyz+laplacian") else INPUT_FEATURES[input_features]
         agg_in += 2 * hidden_channels
         sizes = [agg_in] + [hidden_channels] * num_agg_blocks
         self.aggregation = nn.ModuleList(
@@ -129,7 +130,10 @@ class MeshEmbedder(MeshNetwork):
             frame = None
         else:
             pos, frame = self.canonical(pos, batch, num_graphs)
-            feat, first = self.vertex_features(pos, edge_index, adj), pos  # (N, H), (N, 3)
+            first = self.network_input(pos, edge_index, adj, batch, num_graphs)  # (N, C)
+            feat = self.features(first, adj)  # (N, H)
+            if self.input_features == "xyz+laplacian":
+                first = pos  # (N, 3)
         code = self.msg_encoder(msg)[batch]  # (B, H) -> (N, H)
         h = torch.cat([first, feat, code], dim=-1)  # (N, C + 2H)
         for block in self.aggregation:

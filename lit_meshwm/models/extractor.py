@@ -132,7 +132,7 @@ class MeshExtractor(MeshNetwork):
             unit = LAPLACIAN_SCALE / scale[batch].unsqueeze(-1)  # (N, 1)
         else:
             pos, _ = self.canonical(pos, batch, num_graphs)
-            feat = self.vertex_features(pos, edge_index, adj)  # (N, H)
+            feat = self.vertex_features(pos, edge_index, adj, batch, num_graphs)  # (N, H)
         if self.readout == "mean":
             return self.mlp(global_mean_pool(feat, batch, size=num_graphs))  # (B, L)
         mean_adj = adj if self.sparse and self.degree_norm else None

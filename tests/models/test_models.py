@@ -28,8 +28,9 @@ RECIPES = [
     {"input_features": "xyz+laplacian", "message_mode": "carrier", "offset_scale": 0.05},
     {"input_features": "xyz+laplacian", "message_mode": "carrier", "displacement_rms": 0.03, "readout": "correlation",
      "correlate": "laplacian+xyz"},
+    {"input_features": "laplacian+bands", "message_mode": "carrier", "displacement_rms": 0.03, "readout": "matched"},
 ]
-RECIPE_IDS = ["paper", "carrier+laplacian", "fast"]
+RECIPE_IDS = ["paper", "carrier+laplacian", "fast", "bands"]
 
 
 @pytest.mark.parametrize("recipe", RECIPES, ids=RECIPE_IDS)
@@ -313,6 +314,36 @@ def test_local_frame_makes_embedding_and_extraction_exactly_pose_invariant_even_
             scaled = 2.5 * (moved.pos + d_moved)  # and the extractor also ignores the scale
             assert_close(ext(scaled, moved.edge_index), logits, atol=1e-10)
             assert not torch.allclose(ext(mesh.pos, mesh.edge_index), logits, atol=1e-3)  # it reads the mark
+
+
+def test_band_inputs_see_no_coordinates_only_invariant_scalars_and_the_turning_laplacian(icosphere):
+    from scipy.spatial.transform import Rotation
+
+    from lit_meshwm.models.features import LAPLACIAN_SCALE, band_scalars, band_vectors, vertex_features
+
+    rot = torch.tensor(Rotation.from_euler("xyz", [140, -70, 25], degrees=True).as_matrix())  # float64: exact
+    pos = icosphere.pos.double() * (1 + 0.1 * icosphere.pos[:, :1])
+    ei = icosphere.edge_index
+    feats = vertex_features(pos, ei, "laplacian+bands")
+    assert feats.shape == (pos.size(0), 15)
+    bands = band_vectors(pos, ei)
+    assert_close(feats[:, :3], LAPLACIAN_SCALE * bands[0])
+    assert_close(feats[:, 3:], band_scalars(bands))
+    moved = vertex_features(2.5 * pos @ rot.T + torch.tensor([1.0, -2.0, 0.5], dtype=torch.float64), ei,
+                            "laplacian+bands")
+    assert_close(moved[:, 3:], feats[:, 3:], atol=1e-10)  # rotation, translation and scale leave the scalars
+    assert_close(moved[:, :3], 2.5 * feats[:, :3] @ rot.T, atol=1e-10)  # the Laplacian turns with the mesh
+    gram = band_scalars(bands)[:, [0, 4, 7, 9]]  # the squared lengths: unit mean over the mesh
+    assert_close(gram.mean(0), torch.ones(4, dtype=torch.float64), atol=1e-6)
+    emb, ext = (net.double() for net in _nets(input_features="laplacian+bands", message_mode="carrier",
+                                              displacement_rms=0.03, readout="matched"))
+    shift = torch.tensor([1.0, -2.0, 0.5], dtype=torch.float64)
+    msg = torch.randint(0, 2, (1, 8)).double()
+    with torch.no_grad():  # no coordinates in either network: translation changes nothing
+        d = emb(pos, ei, msg) - pos
+        assert_close(emb(pos + shift, ei, msg) - (pos + shift), d, atol=1e-10)
+        assert_close(ext(pos + d + shift, ei), ext(pos + d, ei), atol=1e-10)
+    assert emb.aggregation[0].in_channels == 15 + 2 * 16  # the aggregation sees the input in place of xyz
 
 
 def test_local_frame_needs_invariant_inputs_and_a_displacement():
