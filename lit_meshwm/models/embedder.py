@@ -51,6 +51,10 @@ class MeshEmbedder(MeshNetwork):
             ``input_features="invariant"`` and a displacement: ``residual`` or ``"carrier"``), so the
             displacement of a turned mesh is the turned displacement.
         sparse (bool): run GraphConv on a sparse CSR adjacency (fast path) instead of gather/scatter.
+        input_features (str): what ``F`` sees per vertex (:func:`lit_meshwm.models.features.vertex_features`):
+            ``"xyz"`` (the paper), ``"xyz+laplacian"``, ``"invariant"`` (``frame="local"`` only) or
+            ``"laplacian+bands"``: no coordinates, the Laplacian coordinates and rotation-invariant band
+            scalars, which the aggregation then also sees in place of xyz. (default: ``"xyz"``)
         curvature_null (int): Gauss-Newton steps of :func:`lit_meshwm.nn.curvature_projection.curvature_null` on the
             (budgeted) displacement, which then keeps every vertex curvature up to the residual the steps leave
             (l_cur about 0); needs ``face``. A fixed geometric layer, beyond the paper. (default: ``0``, off)
