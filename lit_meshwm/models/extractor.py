@@ -9,7 +9,7 @@ from torch_geometric.nn import global_mean_pool
 
 from lit_meshwm.geometry import mean_adjacency
 from lit_meshwm.geometry.adjacency import neighbour_mean
-from lit_meshwm.models.features import LAPLACIAN_SCALE, MeshNetwork
+from lit_meshwm.models.features import LAPLACIAN_SCALE, MeshNetwork, band_vectors
 
 READOUTS = ("mean", "correlation", "matched")
 CORRELATE = ("laplacian", "laplacian+xyz", "laplacian+band")
@@ -196,9 +196,4 @@ def band_coordinates(pos: Tensor, edge_index: Tensor, steps: Sequence[tuple[int,
     go to 0 after one step). ``(0, 1)`` is the uniform Laplacian coordinates."""
     if mean_adj is None:
         mean_adj = mean_adjacency(edge_index, pos.size(0), dtype=pos.dtype)
-    smoothed, out = [pos], []
-    for _ in range(max(b for _, b in steps)):
-        smoothed.append(neighbour_mean(smoothed[-1], edge_index, mean_adj))
-    for a, b in steps:
-        out.append(smoothed[a] - smoothed[b])
-    return torch.cat(out, dim=-1)
+    return torch.cat(band_vectors(pos, edge_index, mean_adj, steps), dim=-1)

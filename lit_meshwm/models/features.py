@@ -1,7 +1,7 @@
 """The feature learning module F: cascaded graph residual blocks."""
 from __future__ import annotations
 
-from typing import Optional
+from typing import Optional, Sequence
 
 import torch
 from torch import Tensor, nn
@@ -43,12 +43,13 @@ def vertex_features(pos: Tensor, edge_index: Tensor, kind: str = "xyz", mean_adj
     return torch.cat([pos, LAPLACIAN_SCALE * (pos - mean)], dim=-1)  # (N, 6)
 
 
-def band_vectors(pos: Tensor, edge_index: Tensor, mean_adj: Optional[Tensor] = None) -> list[Tensor]:
-    """``[S^a x - S^b x for (a, b) in BANDS]``, each ``(N, 3)`` (``S``: the neighbour mean)."""
+def band_vectors(pos: Tensor, edge_index: Tensor, mean_adj: Optional[Tensor] = None,
+                 steps: Sequence[tuple[int, int]] = BANDS) -> list[Tensor]:
+    """``[S^a x - S^b x for (a, b) in steps]``, each ``(N, 3)`` (``S``: the neighbour mean)."""
     smoothed = [pos]
-    for _ in range(max(b for _, b in BANDS)):
+    for _ in range(max(b for _, b in steps)):
         smoothed.append(neighbour_mean(smoothed[-1], edge_index, mean_adj))
-    return [smoothed[a] - smoothed[b] for a, b in BANDS]
+    return [smoothed[a] - smoothed[b] for a, b in steps]
 
 
 def band_scalars(bands: list[Tensor], batch: Optional[Tensor] = None, num_graphs: Optional[int] = None) -> Tensor:
